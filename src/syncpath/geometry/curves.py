@@ -1,0 +1,830 @@
+"""Closed curves in R^p: circles, ellipses, expression curves and periodic splines.
+
+Build one with :func:`curve` from a specification dict (the same dicts as in scenario
+files, see ``docs/curves.md``). Every curve is a smooth ``P``-periodic map
+``sigma: R -> R^p`` with compiled derivatives of the orders the geometry needs; on top of
+it the base class :class:`Curve` provides the arc-length map and its inverse, curvature
+and torsion, Frenet frames, the exact closest-point map (global and tracked), the implicit
+form ``s(y)`` and the path-coordinate jet used by the feedback linearization.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import sympy as sp
+from numba import njit
+
+from ..errors import CurveError, SpecError
+from . import kernels as _k
+from .expressions import parse_expression
+
+__all__ = [
+    "Circle",
+    "Curve",
+    "Ellipse",
+    "ExpressionCurve",
+    "PathJet",
+    "WaypointCurve",
+    "curve",
+]
+
+TWO_PI = 2.0 * math.pi
+_T = sp.Symbol("t", real=True)
+_X = sp.Symbol("x", real=True)
+_Y = sp.Symbol("y", real=True)
+
+
+@dataclass(frozen=True)
+class PathJet:
+    """Path coordinates of a point and their time derivatives.
+
+    Attributes
+    ----------
+    lam : float
+        Curve parameter of the closest point (not wrapped when tracked).
+    eta : float
+        Arc length of the closest point, wrapped into [0, L) (m).
+    xi : ndarray, shape (p-1,)
+        Transversal outputs s(y) (m, or the units of the implicit function).
+    eta_dot : float
+        d eta / dt (m/s).
+    xi_dot : ndarray, shape (p-1,)
+        d xi / dt.
+    A : ndarray, shape (p, p)
+        ``[eta_dd; xi_dd] = A @ y_dd + c``.
+    c : ndarray, shape (p,)
+        See ``A``.
+    """
+
+    lam: float
+    eta: float
+    xi: np.ndarray
+    eta_dot: float
+    xi_dot: np.ndarray
+    A: np.ndarray
+    c: np.ndarray
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _number(spec: Mapping[str, Any], key: str, where: str, *, positive: bool = False,
+            default: float | None = None) -> float:
+    if key not in spec:
+        if default is not None:
+            return float(default)
+        raise SpecError(f"missing required key {key!r}", f"{where}")
+    v = spec[key]
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise SpecError(f"expected a number, got {v!r}", f"{where}.{key}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise SpecError(f"expected a finite number, got {v!r}", f"{where}.{key}")
+    if positive and v <= 0.0:
+        raise SpecError(f"expected a positive number, got {v!r}", f"{where}.{key}")
+    return v
+
+
+def _vector(spec: Mapping[str, Any], key: str, where: str, n: int,
+            default: Sequence[float] | None = None) -> np.ndarray:
+    if key not in spec:
+        if default is None:
+            raise SpecError(f"missing required key {key!r}", where)
+        return np.asarray(default, dtype=float)
+    v = spec[key]
+    if not isinstance(v, list | tuple) or len(v) != n:
+        raise SpecError(f"expected a list of {n} numbers, got {v!r}", f"{where}.{key}")
+    out = []
+    for i, x in enumerate(v):
+        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+            raise SpecError(f"expected a finite number at index {i}, got {x!r}", f"{where}.{key}")
+        out.append(float(x))
+    return np.asarray(out)
+
+
+def _check_keys(spec: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    unknown = sorted(set(spec) - allowed)
+    if unknown:
+        raise SpecError(
+            f"unknown key {unknown[0]!r}; expected one of {', '.join(sorted(allowed))}", where
+        )
+
+
+# --------------------------------------------------------------------------- base class
+
+
+class Curve:
+    """A closed, regular, smooth curve ``sigma: R -> R^p`` with period ``P``.
+
+    Subclasses set ``p``, ``period``, ``spec`` and ``_derivs`` (a compiled function
+    ``derivs(lam, out)`` filling rows 0..k of ``out`` with sigma and its derivatives),
+    and may set ``_ellipse`` to use the exact ellipse projection.
+
+    Notes
+    -----
+    Orientation: increasing ``lam``. Arc length ``s = p(lam)`` is 0 at ``lam = 0`` and is
+    wrapped into ``[0, L)``. The transversal outputs are ``xi_k = <v_{k+1}, y - sigma>``
+    with ``v`` the Frenet frame; in the plane ``v_2 = R(pi/2) v_1`` (left of travel), so
+    ``xi_1`` is the signed offset, positive to the left.
+    """
+
+    p: int
+    period: float
+    spec: dict[str, Any]
+    kmax: int
+    _derivs: Any
+    _ellipse: tuple[float, float, float, float] | None = None
+    #: number of coarse samples for the global projection
+    n_coarse: int = 512
+    where: str = "curve"
+
+    # ---- construction helpers -------------------------------------------------------
+
+    def _finish(self) -> None:
+        """Build tables and the implicit override; called at the end of __init__."""
+        self._implicit = None
+        imp = self.spec.get("implicit")
+        if imp is not None:
+            self._setup_implicit(imp)
+
+    @cached_property
+    def kernels(self):
+        """Compiled kernels for this curve (compiled on first use)."""
+        return _k.build_kernels(self._derivs, self.p, self.kmax, self._ellipse)
+
+    @cached_property
+    def _eval_many(self):
+        derivs = self._derivs
+        p = self.p
+
+        @njit
+        def eval_many(lams, k, out):
+            tmp = np.empty((k + 1, p))
+            for i in range(lams.shape[0]):
+                derivs(lams[i], tmp)
+                for j in range(k + 1):
+                    for c in range(p):
+                        out[j, i, c] = tmp[j, c]
+
+        return eval_many
+
+    def derivatives(self, lam: Any, order: int = 0) -> np.ndarray:
+        """sigma and its derivatives with respect to the parameter.
+
+        Parameters
+        ----------
+        lam : array_like, shape (n,) or scalar
+            Parameter values.
+        order : int
+            Highest derivative order (0 <= order <= ``kmax``).
+
+        Returns
+        -------
+        ndarray, shape (order+1, n, p)
+            ``out[k]`` is the k-th derivative at every parameter value.
+        """
+        if not 0 <= order <= self.kmax:
+            raise ValueError(f"order must be in [0, {self.kmax}], got {order}")
+        lam = np.atleast_1d(np.asarray(lam, dtype=float))
+        out = np.empty((order + 1, lam.shape[0], self.p))
+        self._eval_many(lam, order, out)
+        return out
+
+    def __call__(self, lam: Any) -> np.ndarray:
+        """Points sigma(lam), shape (n, p) (or (p,) for a scalar)."""
+        pts = self.derivatives(lam, 0)[0]
+        return pts[0] if np.ndim(lam) == 0 else pts
+
+    # ---- arc length -----------------------------------------------------------------
+
+    @cached_property
+    def _arc_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(cum, spd, dspd) at lam_j = j P / M, adaptively refined to 1e-14 relative."""
+        M = 256
+        while True:
+            h = self.period / M
+            nodes = np.arange(M + 1) * h
+            d = self.derivatives(nodes, 2)
+            spd = np.linalg.norm(d[1], axis=1)
+            if np.min(spd) <= 0.0:
+                raise CurveError("the curve is not regular (sigma' = 0)", self.where)
+            dspd = np.einsum("ij,ij->i", d[1], d[2]) / spd
+            # panel integrals by 16-point Gauss-Legendre
+            gl = (nodes[:-1, None] + h * _k.GL_X[None, :]).ravel()
+            sp_gl = np.linalg.norm(self.derivatives(gl, 1)[1], axis=1).reshape(M, -1)
+            panel = h * (sp_gl @ _k.GL_W)
+            cum = np.concatenate([[0.0], np.cumsum(panel)])
+            # check the Hermite interpolant at panel midpoints
+            mid = nodes[:-1] + 0.5 * h
+            glm = (nodes[:-1, None] + 0.5 * h * _k.GL_X[None, :]).ravel()
+            sp_m = np.linalg.norm(self.derivatives(glm, 1)[1], axis=1).reshape(M, -1)
+            exact = cum[:-1] + 0.5 * h * (sp_m @ _k.GL_W)
+            herm = _arc_many(mid, self.period, cum[-1], cum, spd, dspd)
+            err = np.max(np.abs(herm - exact))
+            if err <= 1e-14 * cum[-1] or M >= 2**17:
+                return cum, spd, dspd
+            M *= 2
+
+    @property
+    def length(self) -> float:
+        """Length L of the curve (m)."""
+        return float(self._arc_table[0][-1])
+
+    def arc_length(self, lam: Any) -> np.ndarray:
+        """Arc length p(lam) from lam = 0, not wrapped (m); same shape as ``lam``."""
+        cum, spd, dspd = self._arc_table
+        lam = np.asarray(lam, dtype=float)
+        out = _arc_many(np.atleast_1d(lam).ravel(), self.period, cum[-1], cum, spd, dspd)
+        return out.reshape(lam.shape) if lam.ndim else float(out[0])
+
+    def parameter_at(self, s: Any) -> np.ndarray:
+        """Inverse arc-length map: lam with p(lam) = s (any real s); same shape as ``s``."""
+        cum, spd, dspd = self._arc_table
+        s = np.asarray(s, dtype=float)
+        out = _arc_inverse_many(np.atleast_1d(s).ravel(), self.period, cum[-1], cum, spd, dspd,
+                                self._speed_kernel)
+        return out.reshape(s.shape) if s.ndim else float(out[0])
+
+    @cached_property
+    def _speed_kernel(self):
+        derivs = self._derivs
+        p = self.p
+
+        @njit
+        def speed(lam):
+            D = np.empty((2, p))
+            derivs(lam, D)
+            s = 0.0
+            for c in range(p):
+                s += D[1, c] * D[1, c]
+            return math.sqrt(s)
+
+        return speed
+
+    # ---- differential geometry ------------------------------------------------------
+
+    def frame(self, lam: Any) -> np.ndarray:
+        """Frenet frame, shape (n, p, p): ``F[i, :, k]`` is v_{k+1} at lam[i].
+
+        Positively oriented (det = +1) and orthonormal. In the plane v_2 = R(pi/2) v_1.
+        """
+        return self.frame_jet(lam)[:, 0].transpose(0, 2, 1)
+
+    def frame_jet(self, lam: Any) -> np.ndarray:
+        """Frame vectors and their first two lam-derivatives, shape (n, 3, p, p).
+
+        ``out[i, j, k]`` is the j-th derivative of v_{k+1} at lam[i].
+        """
+        lam = np.atleast_1d(np.asarray(lam, dtype=float))
+        K = self.kernels.K
+        out = np.empty((lam.shape[0], 3, self.p, self.p))
+        D = np.empty((K + 1, self.p))
+        for i, x in enumerate(lam):
+            self.kernels.frame_jet(x, D, out[i])
+        return out
+
+    def curvature(self, lam: Any) -> np.ndarray:
+        """Curvature (1/m); signed in the plane (positive turning left), >= 0 in R^p."""
+        d = self.derivatives(lam, 2)
+        d1, d2 = d[1], d[2]
+        n1 = np.linalg.norm(d1, axis=1)
+        if self.p == 2:
+            k = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / n1**3
+        else:
+            g = np.einsum("ij,ij->i", d1, d2)
+            perp = d2 - (g / n1**2)[:, None] * d1
+            k = np.linalg.norm(perp, axis=1) / n1**2
+        return k if np.ndim(lam) else float(k[0])
+
+    def torsion(self, lam: Any) -> np.ndarray:
+        """Torsion of a curve in R^3 (1/m): det(s', s'', s''') / |s' x s''|^2."""
+        if self.p != 3:
+            raise ValueError(f"torsion is defined for curves in R^3, this curve is in R^{self.p}")
+        d = self.derivatives(lam, 3)
+        cr = np.cross(d[1], d[2])
+        tau = np.einsum("ij,ij->i", cr, d[3]) / np.einsum("ij,ij->i", cr, cr)
+        return tau if np.ndim(lam) else float(tau[0])
+
+    # ---- projection -----------------------------------------------------------------
+
+    @cached_property
+    def _coarse(self) -> tuple[np.ndarray, np.ndarray]:
+        lam = np.arange(self.n_coarse) * (self.period / self.n_coarse)
+        return lam, np.ascontiguousarray(self.derivatives(lam, 0)[0])
+
+    def _as_points(self, Y: Any) -> tuple[np.ndarray, bool]:
+        Y = np.asarray(Y, dtype=float)
+        single = Y.ndim == 1
+        Y2 = Y.reshape(1, -1) if single else Y
+        if Y2.ndim != 2 or Y2.shape[1] != self.p:
+            raise ValueError(f"expected points of shape (n, {self.p}), got shape {Y.shape}")
+        return np.ascontiguousarray(Y2), single
+
+    def closest_parameter(self, Y: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Global closest point: parameters in [0, P) and distances (m).
+
+        Parameters
+        ----------
+        Y : array_like, shape (n, p) or (p,)
+
+        Returns
+        -------
+        lam, dist : ndarray, shape (n,) (floats for a single point)
+        """
+        Y2, single = self._as_points(Y)
+        cl, cp = self._coarse
+        if single:
+            lam, d = self.kernels.closest(Y2[0], self.period, cl, cp)
+            return lam, d
+        lam = np.empty(Y2.shape[0])
+        dist = np.empty(Y2.shape[0])
+        self.kernels.closest_many(Y2, self.period, cl, cp, lam, dist)
+        return lam, dist
+
+    def closest(self, Y: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Closest point of the curve: arc-length positions in [0, L) and distances (m).
+
+        Parameters
+        ----------
+        Y : array_like, shape (n, p) or (p,)
+            Points.
+
+        Returns
+        -------
+        s, dist : ndarray, shape (n,) (floats for a single point)
+            ``s = p(varpi(y))`` wrapped into [0, L), ``dist = |y - sigma(varpi(y))|``.
+        """
+        cl, cp = self._coarse
+        cum, spd, dspd = self._arc_table
+        if type(Y) is np.ndarray and Y.ndim == 1 and Y.dtype == np.float64 and Y.shape[0] == self.p:
+            # single point: one compiled call
+            return self.kernels.closest_arc(Y, self.period, cl, cp, cum[-1], cum, spd, dspd)
+        Y2, single = self._as_points(Y)
+        if single:
+            return self.kernels.closest_arc(Y2[0], self.period, cl, cp, cum[-1], cum, spd, dspd)
+        s = np.empty(Y2.shape[0])
+        dist = np.empty(Y2.shape[0])
+        self.kernels.closest_arc_many(Y2, self.period, cl, cp, cum[-1], cum, spd, dspd, s, dist)
+        return s, dist
+
+    def track(self, y: Any, lam_prev: float, window: float | None = None) -> tuple[float, float]:
+        """Closest point continued from a previous parameter (for running controllers).
+
+        Searches ``lam_prev +- window`` (default: 1/16 of the period) for the strict local
+        minimum of the distance and returns it unwrapped, so that the parameter of a
+        self-intersecting curve follows the branch it is on.
+
+        Returns
+        -------
+        lam, dist : float
+            Parameter (continuous with ``lam_prev``) and distance (m).
+
+        Raises
+        ------
+        CurveError
+            If no local minimum of the distance lies in the window.
+        """
+        y = np.ascontiguousarray(np.asarray(y, dtype=float))
+        w = self.period / 16.0 if window is None else float(window)
+        lam, d, ok = self.kernels.track(y, float(lam_prev), w, self.period)
+        if not ok:
+            raise CurveError(
+                f"tracked projection lost the curve near lam = {lam_prev:.6g} "
+                f"(no local minimum of the distance within +-{w:.3g})", self.where
+            )
+        return lam, d
+
+    # ---- implicit form and jet ------------------------------------------------------
+
+    def transversal(self, Y: Any) -> np.ndarray:
+        """The implicit form s(y), shape (n, p-1): s = 0 exactly on the curve."""
+        Y2, single = self._as_points(Y)
+        lam, _ = self.closest_parameter(Y2)
+        if self._implicit is not None:
+            F = self._implicit[0]
+            out = np.array([[F(y[0], y[1])] for y in Y2])
+        else:
+            fr = self.frame(lam)
+            d = Y2 - self(lam)
+            out = np.einsum("nck,nc->nk", fr[:, :, 1:], d)
+        return out[0] if single else out
+
+    def _setup_implicit(self, text: str) -> None:
+        if self.p != 2:
+            raise SpecError(f"an implicit form is supported for planar curves only (p = {self.p})",
+                            f"{self.where}.implicit")
+        F = parse_expression(text, ["x", "y"], where=f"{self.where}.implicit",
+                             symbols={"x": _X, "y": _Y})
+        grad = [sp.diff(F, v) for v in (_X, _Y)]
+        hess = [sp.diff(g, v) for g in grad for v in (_X, _Y)]
+        exprs = [F, *grad, *hess]
+        exprs = [sp.Float(float(e)) if e.is_number else e for e in exprs]
+        raw = njit(sp.lambdify((_X, _Y), tuple(exprs), modules="math", cse=True))
+        # check: F = 0 and grad F != 0 on the curve
+        lam = np.linspace(0.0, self.period, 257)[:-1]
+        pts = self(lam)
+        vals = np.array([raw(x, y) for x, y in pts])
+        scale = max(1.0, float(np.max(np.abs(pts))))
+        if np.max(np.abs(vals[:, 0])) > 1e-9 * scale:
+            i = int(np.argmax(np.abs(vals[:, 0])))
+            raise CurveError(
+                f"implicit function {text!r} is not zero on the curve: "
+                f"{vals[i, 0]:.3g} at lam = {lam[i]:.4g}", f"{self.where}.implicit")
+        gn = np.hypot(vals[:, 1], vals[:, 2])
+        if np.min(gn) < 1e-9:
+            i = int(np.argmin(gn))
+            raise CurveError(f"the gradient of {text!r} vanishes on the curve at lam = "
+                             f"{lam[i]:.4g}", f"{self.where}.implicit")
+        self._implicit = (lambda x, y: raw(x, y)[0], raw)
+
+    @cached_property
+    def _jet_kernel(self):
+        """Compiled ``jet(y, ydot, lam, z, zd, A, c)`` including the implicit override."""
+        ker = self.kernels.path_jet
+        period = self.period
+        cum, spd, dspd = self._arc_table
+        L = float(cum[-1])
+        if self._implicit is None:
+            @njit
+            def jet(y, ydot, lam, z, zd, A, c):
+                return ker(y, ydot, lam, period, L, cum, spd, dspd, z, zd, A, c)
+        else:
+            raw = self._implicit[1]
+
+            @njit
+            def jet(y, ydot, lam, z, zd, A, c):
+                ld = ker(y, ydot, lam, period, L, cum, spd, dspd, z, zd, A, c)
+                v = raw(y[0], y[1])
+                z[1] = v[0]
+                zd[1] = v[1] * ydot[0] + v[2] * ydot[1]
+                A[1, 0] = v[1]
+                A[1, 1] = v[2]
+                c[1] = (v[3] * ydot[0] * ydot[0] + (v[4] + v[5]) * ydot[0] * ydot[1]
+                        + v[6] * ydot[1] * ydot[1])
+                return ld
+        return jet
+
+    def jet(self, y: Any, ydot: Any, lam: float | None = None) -> PathJet:
+        """Path-coordinate jet at (y, ydot), exact everywhere in the tubular neighbourhood.
+
+        Parameters
+        ----------
+        y, ydot : array_like, shape (p,)
+            Output and its time derivative.
+        lam : float, optional
+            Parameter of the closest point if already known (e.g. tracked); otherwise the
+            global closest point is used.
+
+        Returns
+        -------
+        PathJet
+            eta, xi and their rates, and A, c with ``[eta_dd; xi_dd] = A @ y_dd + c``.
+        """
+        y = np.ascontiguousarray(np.asarray(y, dtype=float))
+        ydot = np.ascontiguousarray(np.asarray(ydot, dtype=float))
+        if lam is None:
+            lam, _ = self.closest_parameter(y)
+        p = self.p
+        z = np.empty(p)
+        zd = np.empty(p)
+        A = np.empty((p, p))
+        c = np.empty(p)
+        self._jet_kernel(y, ydot, float(lam), z, zd, A, c)
+        L = self.length
+        eta = z[0] % L
+        return PathJet(float(lam), float(eta), z[1:].copy(), float(zd[0]), zd[1:].copy(), A, c)
+
+    # ---- misc -----------------------------------------------------------------------
+
+    def check(self, **kwargs: Any):
+        """Geometric checks (closed, regular, simple, Frenet, reach); see :mod:`.checks`."""
+        from .checks import check_curve
+
+        return check_curve(self, **kwargs)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.spec!r})"
+
+
+@njit(cache=True)
+def _arc_many(lams, period, length, cum, spd, dspd):
+    out = np.empty(lams.shape[0])
+    for i in range(lams.shape[0]):
+        out[i] = _k.arc_length_eval(lams[i], period, length, cum, spd, dspd)
+    return out
+
+
+@njit
+def _arc_inverse_many(ss, period, length, cum, spd, dspd, speed):
+    out = np.empty(ss.shape[0])
+    m = cum.shape[0] - 1
+    h = period / m
+    for i in range(ss.shape[0]):
+        s = ss[i]
+        turns = math.floor(s / length)
+        w = s - turns * length
+        j = np.searchsorted(cum, w, side="right") - 1
+        if j >= m:
+            j = m - 1
+        if j < 0:
+            j = 0
+        lam = j * h + (w - cum[j]) / spd[j]
+        lam = min(max(lam, j * h), (j + 1) * h)
+        for _ in range(8):
+            f = _k.arc_length_eval(lam, period, length, cum, spd, dspd) - w
+            step = f / speed(lam)
+            lam -= step
+            if abs(step) < 1e-16 * period:
+                break
+        out[i] = lam + turns * period
+    return out
+
+
+# --------------------------------------------------------------------------- concrete curves
+
+
+class Ellipse(Curve):
+    """Axis-aligned ellipse ``c + (a cos lam, b sin lam)``, counter-clockwise, period 2 pi."""
+
+    def __init__(self, a: float, b: float, center: Sequence[float] = (0.0, 0.0),
+                 *, spec: dict[str, Any] | None = None, where: str = "curve") -> None:
+        self.where = where
+        self.a, self.b = float(a), float(b)
+        self.center = np.asarray(center, dtype=float)
+        self.p = 2
+        self.period = TWO_PI
+        self.kmax = 8
+        self.spec = spec or {"type": "ellipse", "a": self.a, "b": self.b,
+                             "center": self.center.tolist()}
+        self._ellipse = (self.a, self.b, float(self.center[0]), float(self.center[1]))
+        self._derivs = _make_ellipse_derivs(*self._ellipse)
+        self._finish()
+
+
+class Circle(Ellipse):
+    """Circle ``c + R (cos lam, sin lam)``, counter-clockwise, period 2 pi."""
+
+    def __init__(self, radius: float, center: Sequence[float] = (0.0, 0.0),
+                 *, spec: dict[str, Any] | None = None, where: str = "curve") -> None:
+        self.radius = float(radius)
+        spec = spec or {"type": "circle", "radius": self.radius,
+                        "center": [float(c) for c in center]}
+        super().__init__(radius, radius, center, spec=spec, where=where)
+
+
+def _make_ellipse_derivs(a: float, b: float, cx: float, cy: float):
+    @njit
+    def derivs(lam, out):
+        c = math.cos(lam)
+        s = math.sin(lam)
+        # d^k/dlam^k (cos, sin) cycles through (c, s), (-s, c), (-c, -s), (s, -c)
+        for k in range(out.shape[0]):
+            r = k % 4
+            if r == 0:
+                out[k, 0] = a * c
+                out[k, 1] = b * s
+            elif r == 1:
+                out[k, 0] = -a * s
+                out[k, 1] = b * c
+            elif r == 2:
+                out[k, 0] = -a * c
+                out[k, 1] = -b * s
+            else:
+                out[k, 0] = a * s
+                out[k, 1] = -b * c
+        out[0, 0] += cx
+        out[0, 1] += cy
+
+    return derivs
+
+
+class ExpressionCurve(Curve):
+    """Curve given by one expression per coordinate in the parameter ``t``.
+
+    Derivatives of every order are taken symbolically (SymPy) and compiled (numba).
+    """
+
+    def __init__(self, components: Sequence[str], period: float = TWO_PI,
+                 *, spec: dict[str, Any] | None = None, where: str = "curve") -> None:
+        self.where = where
+        if not isinstance(components, list | tuple) or len(components) < 2:
+            raise SpecError(f"expected a list of at least 2 expression strings, got "
+                            f"{components!r}", f"{where}.components")
+        exprs = [parse_expression(c, ["t"], where=f"{where}.components[{i}]",
+                                  symbols={"t": _T}) for i, c in enumerate(components)]
+        self.p = len(exprs)
+        self.period = float(period)
+        self.kmax = max(3, self.p + 1) + 1
+        self.expressions = exprs
+        self.spec = spec or {"type": "expression", "components": list(components),
+                             "period": self.period}
+        self._derivs = _compile_expression_derivs(exprs, self.kmax)
+        self._check_periodic()
+        self._finish()
+
+    def _check_periodic(self) -> None:
+        lam = np.linspace(0.0, self.period, 7)[:-1]
+        d0 = self.derivatives(lam, 2)
+        d1 = self.derivatives(lam + self.period, 2)
+        scale = 1.0 + np.max(np.abs(d0), axis=(1, 2))
+        gap = np.max(np.abs(d1 - d0), axis=(1, 2)) / scale
+        if gap[0] > 1e-9:
+            raise CurveError(
+                f"the curve is not closed: sigma(t + period) != sigma(t) (gap "
+                f"{np.max(np.abs(d1[0] - d0[0])):.3g} m with period = {self.period:.12g})",
+                self.where)
+        if np.max(gap) > 1e-9:
+            raise CurveError(
+                "the curve is closed but not smooth at the period: its derivatives are not "
+                f"{self.period:.12g}-periodic", self.where)
+
+
+def _compile_expression_derivs(exprs: list[sp.Expr], kmax: int):
+    p = len(exprs)
+    flat_lo: list[sp.Expr] = []
+    flat_hi: list[sp.Expr] = []
+    for k in range(kmax + 1):
+        for e in exprs:
+            d = sp.diff(e, _T, k) if k else e
+            d = sp.Float(float(d)) if d.is_number else d
+            (flat_lo if k <= 2 else flat_hi).append(d)
+    all_exprs = flat_lo + flat_hi
+    lo = njit(sp.lambdify(_T, tuple(flat_lo), modules="math", cse=True))
+    full = njit(sp.lambdify(_T, tuple(all_exprs), modules="math", cse=True))
+
+    @njit
+    def derivs(lam, out):
+        k = out.shape[0]
+        if k <= 3:
+            v = lo(lam)
+            for j in range(k):
+                for c in range(p):
+                    out[j, c] = v[j * p + c]
+        else:
+            w = full(lam)
+            for j in range(k):
+                for c in range(p):
+                    out[j, c] = w[j * p + c]
+
+    return derivs
+
+
+class WaypointCurve(Curve):
+    """Closed periodic quintic interpolating spline through waypoints.
+
+    The parameter is cumulative chord length (period = closed polygon length). A
+    periodic quintic B-spline is C^4: sigma, ..., sigma'''' are continuous, which is what
+    the exact jet needs in R^3 (the Frenet frame's second derivative uses sigma'''').
+    """
+
+    DEGREE = 5
+
+    def __init__(self, points: Sequence[Sequence[float]], *, spec: dict[str, Any] | None = None,
+                 where: str = "curve") -> None:
+        from scipy.interpolate import PPoly, make_interp_spline
+
+        self.where = where
+        try:
+            P = np.asarray(points, dtype=float)
+        except (TypeError, ValueError):
+            raise SpecError(f"expected a list of points (lists of numbers), got {points!r}",
+                            f"{where}.points") from None
+        if P.ndim != 2 or P.shape[1] < 2 or P.shape[0] < 4:
+            raise SpecError("expected at least 4 points of equal dimension >= 2, got shape "
+                            f"{P.shape}", f"{where}.points")
+        if not np.all(np.isfinite(P)):
+            raise SpecError("points must be finite numbers", f"{where}.points")
+        if np.linalg.norm(P[0] - P[-1]) == 0.0:
+            P = P[:-1]  # closing point given explicitly
+        chords = np.linalg.norm(np.diff(np.vstack([P, P[:1]]), axis=0), axis=1)
+        if np.min(chords) <= 0.0:
+            i = int(np.argmin(chords))
+            raise CurveError(f"consecutive waypoints {i} and {(i + 1) % len(P)} coincide",
+                             f"{where}.points")
+        x = np.concatenate([[0.0], np.cumsum(chords)])
+        self.p = P.shape[1]
+        self.period = float(x[-1])
+        self.kmax = max(3, self.p + 1) + 1
+        self.points = P
+        self.spec = spec or {"type": "waypoints", "points": P.tolist()}
+        Pc = np.vstack([P, P[:1]])
+        coefs = []
+        for c in range(self.p):
+            spl = make_interp_spline(x, Pc[:, c], k=self.DEGREE, bc_type="periodic")
+            pp = PPoly.from_spline(spl)
+            keep = (pp.x[:-1] >= -1e-12) & (pp.x[:-1] < self.period - 1e-12)
+            coefs.append(pp.c[:, keep])
+            brk = pp.x[:-1][keep]
+        self._breaks = np.ascontiguousarray(np.concatenate([brk, [self.period]]))
+        self._coefs = np.ascontiguousarray(np.stack(coefs, axis=-1))  # (deg+1, nseg, p)
+        self._derivs = _make_ppoly_derivs(self._breaks, self._coefs, self.period)
+        self._finish()
+
+
+def _make_ppoly_derivs(breaks: np.ndarray, coefs: np.ndarray, period: float):
+    deg = coefs.shape[0] - 1
+    nseg = coefs.shape[1]
+    p = coefs.shape[2]
+
+    @njit
+    def derivs(lam, out):
+        w = lam - period * math.floor(lam / period)
+        j = np.searchsorted(breaks, w, side="right") - 1
+        if j < 0:
+            j = 0
+        if j >= nseg:
+            j = nseg - 1
+        t = w - breaks[j]
+        for k in range(out.shape[0]):
+            for c in range(p):
+                acc = 0.0
+                # coefficient of t^(deg-i) is coefs[i]; k-th derivative by Horner
+                for i in range(deg - k + 1):
+                    pw = deg - i
+                    f = 1.0
+                    for q in range(k):
+                        f *= pw - q
+                    acc = acc * t + f * coefs[i, j, c]
+                out[k, c] = acc
+
+    return derivs
+
+
+# --------------------------------------------------------------------------- factory
+
+_TYPES = ("circle", "ellipse", "expression", "waypoints")
+_CACHE: dict[str, Curve] = {}
+
+
+def curve(spec: Mapping[str, Any] | Curve, *, where: str = "curve") -> Curve:
+    """Build a curve from a specification dict.
+
+    Parameters
+    ----------
+    spec : mapping
+        One of ``{"type": "circle", "radius": R, "center": [cx, cy]}``,
+        ``{"type": "ellipse", "a": A, "b": B, "center": [cx, cy]}``,
+        ``{"type": "expression", "components": [...], "period": P}``,
+        ``{"type": "waypoints", "points": [[x, y(, z)], ...]}``; planar curves may add
+        ``"implicit": "F(x, y)"``. A :class:`Curve` is returned as is.
+    where : str
+        Dotted name of the setting, used in error messages.
+
+    Returns
+    -------
+    Curve
+
+    Raises
+    ------
+    SpecError
+        For unknown types or keys, missing keys, values of the wrong type or range.
+    CurveError
+        If the curve is not closed (expression curves).
+    """
+    if isinstance(spec, Curve):
+        return spec
+    if not isinstance(spec, Mapping):
+        raise SpecError(f"expected a table with a 'type' key, got {spec!r}", where)
+    kind = spec.get("type")
+    if kind is None:
+        raise SpecError(f"missing required key 'type' (one of {', '.join(_TYPES)})", where)
+    if kind not in _TYPES:
+        raise SpecError(f"unknown curve type {kind!r}; expected one of {', '.join(_TYPES)}",
+                        f"{where}.type")
+    key = repr(sorted((k, repr(v)) for k, v in spec.items()))
+    cached = _CACHE.get(key)
+    if cached is not None:
+        return cached
+    imp = {"implicit"}
+    sp_ = dict(spec)
+    if "implicit" in sp_ and not isinstance(sp_["implicit"], str):
+        raise SpecError(f"expected an expression string in x and y, got {sp_['implicit']!r}",
+                        f"{where}.implicit")
+    if kind == "circle":
+        _check_keys(spec, {"type", "radius", "center"} | imp, where)
+        c: Curve = Circle(_number(spec, "radius", where, positive=True),
+                          _vector(spec, "center", where, 2, (0.0, 0.0)), spec=sp_, where=where)
+    elif kind == "ellipse":
+        _check_keys(spec, {"type", "a", "b", "center"} | imp, where)
+        c = Ellipse(_number(spec, "a", where, positive=True), _number(spec, "b", where, positive=True),
+                    _vector(spec, "center", where, 2, (0.0, 0.0)), spec=sp_, where=where)
+    elif kind == "expression":
+        _check_keys(spec, {"type", "components", "period"} | imp, where)
+        if "components" not in spec:
+            raise SpecError("missing required key 'components'", where)
+        c = ExpressionCurve(spec["components"],
+                            _number(spec, "period", where, positive=True, default=TWO_PI),
+                            spec=sp_, where=where)
+    else:
+        _check_keys(spec, {"type", "points"} | imp, where)
+        if "points" not in spec:
+            raise SpecError("missing required key 'points'", where)
+        c = WaypointCurve(spec["points"], spec=sp_, where=where)
+    _CACHE[key] = c
+    return c

@@ -1,0 +1,180 @@
+"""Safe parsing of the small expression language used in scenario files.
+
+Expressions (curve components, implicit functions, synchronization constraints) come
+from user files, so they are never handed to ``eval`` or to ``sympy.sympify`` (which
+evaluates Python). The text is parsed into a Python syntax tree with :func:`ast.parse`
+(which only parses), every node is checked against a whitelist, and a SymPy expression
+is built from the checked tree by hand.
+
+The language
+------------
+* numbers (integer or decimal, optional exponent), ``+ - * / ^ **``, parentheses;
+* the constants ``pi`` and ``e``;
+* the functions ``sin cos tan exp log sqrt abs sinh cosh tanh atan`` (one argument each);
+* the variable names the caller allows (``t`` for curves, ``x``/``y`` for implicit
+  functions, ``s``/``L1``/``L2`` for constraints).
+
+``^`` is exponentiation, as in mathematical notation, not Python's exclusive or.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Iterable, Mapping
+
+import sympy as sp
+
+from ..errors import SpecError
+
+__all__ = ["FUNCTIONS", "ExpressionError", "parse_expression"]
+
+#: Functions of the language and the SymPy functions they build.
+FUNCTIONS: dict[str, sp.Function] = {
+    "sin": sp.sin,
+    "cos": sp.cos,
+    "tan": sp.tan,
+    "exp": sp.exp,
+    "log": sp.log,
+    "sqrt": sp.sqrt,
+    "abs": sp.Abs,
+    "sinh": sp.sinh,
+    "cosh": sp.cosh,
+    "tanh": sp.tanh,
+    "atan": sp.atan,
+}
+
+CONSTANTS: dict[str, sp.Expr] = {"pi": sp.pi, "e": sp.E}
+
+MAX_LENGTH = 10_000
+
+_BINOPS = {
+    ast.Add: lambda a, b: a + b,
+    ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b,
+    ast.Pow: lambda a, b: a**b,
+}
+
+
+class ExpressionError(SpecError):
+    """An expression is not in the language; the message says where and why."""
+
+
+def _describe(node: ast.AST) -> str:
+    try:
+        return repr(ast.unparse(node))
+    except Exception:  # pragma: no cover - unparse handles every parsed node
+        return type(node).__name__
+
+
+def parse_expression(
+    text: str,
+    variables: Iterable[str],
+    *,
+    where: str = "expression",
+    symbols: Mapping[str, sp.Symbol] | None = None,
+) -> sp.Expr:
+    """Parse ``text`` into a SymPy expression without evaluating any Python.
+
+    Parameters
+    ----------
+    text : str
+        The expression, e.g. ``"0.4*cos(t) + 0.07"``.
+    variables : iterable of str
+        Names allowed as free variables (e.g. ``["t"]``).
+    where : str
+        Name of the setting the text came from; it starts every error message.
+    symbols : mapping, optional
+        SymPy symbols to use for the variables (created as real symbols otherwise).
+
+    Returns
+    -------
+    sympy.Expr
+        The expression, built only from numbers, the allowed variables, ``pi``, ``e``
+        and the functions of :data:`FUNCTIONS`.
+
+    Raises
+    ------
+    ExpressionError
+        If the text is not a string, is empty or too long, does not parse, or uses
+        anything outside the language (attribute access, subscripts, unknown names,
+        keyword arguments, strings, comparisons, ...).
+    """
+    if not isinstance(text, str):
+        raise ExpressionError(f"{where}: expected an expression string, got {type(text).__name__}")
+    if not text.strip():
+        raise ExpressionError(f"{where}: expected an expression, got an empty string")
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(f"{where}: expression longer than {MAX_LENGTH} characters")
+    allowed = list(variables)
+    clash = [v for v in allowed if v in FUNCTIONS or v in CONSTANTS]
+    if clash:  # pragma: no cover - programming error, not user input
+        raise ValueError(f"variable names {clash} clash with the language")
+    syms = dict(symbols or {})
+    for v in allowed:
+        syms.setdefault(v, sp.Symbol(v, real=True))
+
+    source = text.replace("^", "**")
+    try:
+        tree = ast.parse(source.strip(), mode="eval")
+    except SyntaxError as exc:
+        col = f" at column {exc.offset}" if exc.offset else ""
+        raise ExpressionError(f"{where}: cannot parse {text!r}{col}: {exc.msg}") from None
+    except (RecursionError, MemoryError, ValueError):
+        raise ExpressionError(f"{where}: cannot parse {text!r}: nested too deeply") from None
+
+    def build(node: ast.AST) -> sp.Expr:
+        if isinstance(node, ast.Constant):
+            value = node.value
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ExpressionError(
+                    f"{where}: only numbers are allowed as constants, got {_describe(node)}"
+                )
+            return sp.Integer(value) if isinstance(value, int) else sp.Float(repr(value))
+        if isinstance(node, ast.Name):
+            if node.id in syms:
+                return syms[node.id]
+            if node.id in CONSTANTS:
+                return CONSTANTS[node.id]
+            if node.id in FUNCTIONS:
+                raise ExpressionError(f"{where}: function {node.id!r} must be called, e.g. {node.id}(...)")
+            names = ", ".join(allowed) or "none"
+            raise ExpressionError(
+                f"{where}: unknown name {node.id!r} in {text!r}; allowed variables: {names}; "
+                f"constants: pi, e"
+            )
+        if isinstance(node, ast.BinOp):
+            op = _BINOPS.get(type(node.op))
+            if op is None:
+                raise ExpressionError(f"{where}: operator not allowed in {_describe(node)}")
+            return op(build(node.left), build(node.right))
+        if isinstance(node, ast.UnaryOp):
+            if isinstance(node.op, ast.USub):
+                return -build(node.operand)
+            if isinstance(node.op, ast.UAdd):
+                return build(node.operand)
+            raise ExpressionError(f"{where}: operator not allowed in {_describe(node)}")
+        if isinstance(node, ast.Call):
+            if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
+                raise ExpressionError(
+                    f"{where}: call of {_describe(node.func)} not allowed; functions: "
+                    + " ".join(FUNCTIONS)
+                )
+            if node.keywords or len(node.args) != 1 or isinstance(node.args[0], ast.Starred):
+                raise ExpressionError(
+                    f"{where}: {node.func.id}() takes exactly one argument, got {_describe(node)}"
+                )
+            return FUNCTIONS[node.func.id](build(node.args[0]))
+        raise ExpressionError(
+            f"{where}: {type(node).__name__.lower()} not allowed in an expression: {_describe(node)}"
+        )
+
+    try:
+        expr = build(tree.body)
+    except RecursionError:
+        raise ExpressionError(f"{where}: cannot parse {text!r}: nested too deeply") from None
+    except (ZeroDivisionError, OverflowError) as exc:
+        raise ExpressionError(f"{where}: {text!r} cannot be evaluated: {exc}") from None
+    if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+        raise ExpressionError(f"{where}: {text!r} is not finite (division by zero?)")
+    return expr
