@@ -20,6 +20,7 @@ The language
 from __future__ import annotations
 
 import ast
+import math
 from collections.abc import Iterable, Mapping
 
 import sympy as sp
@@ -147,7 +148,20 @@ def parse_expression(
             op = _BINOPS.get(type(node.op))
             if op is None:
                 raise ExpressionError(f"{where}: operator not allowed in {_describe(node)}")
-            return op(build(node.left), build(node.right))
+            left, right = build(node.left), build(node.right)
+            if isinstance(node.op, ast.Pow) and left.is_number and right.is_number:
+                # evaluate constant powers in floating point: an exact integer power such
+                # as 9^9^9 would otherwise take SymPy unbounded time and memory
+                try:
+                    value = float(left) ** float(right)
+                except (OverflowError, ZeroDivisionError, TypeError):
+                    raise ExpressionError(
+                        f"{where}: {_describe(node)} cannot be evaluated (overflow or 0^negative)"
+                    ) from None
+                if isinstance(value, complex) or not math.isfinite(value):
+                    raise ExpressionError(f"{where}: {_describe(node)} is not a finite real number")
+                return sp.Float(value)
+            return op(left, right)
         if isinstance(node, ast.UnaryOp):
             if isinstance(node.op, ast.USub):
                 return -build(node.operand)

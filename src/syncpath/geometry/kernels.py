@@ -20,7 +20,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 # Gauss-Legendre nodes/weights on [0, 1] used by the arc-length table.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
@@ -248,15 +248,17 @@ def build_kernels(derivs, p: int, kmax: int, ellipse: tuple[float, float, float,
                     lo = lam
                 else:
                     hi = lam
-            if m > 0.0:
+            newton = m > 0.0
+            if newton:
                 new = lam + g / m
             else:
                 new = 0.5 * (lo + hi) if bracketed else lam + 0.01 * period * (1.0 if g > 0 else -1.0)
             if bracketed and (new <= lo or new >= hi):
                 new = 0.5 * (lo + hi)
+                newton = False
             step = new - lam
             lam = new
-            if m > 0.0 and abs(step) <= 1e-8 * period:
+            if newton and abs(step) <= 1e-8 * period:
                 break
         return lam, d2, m
 
@@ -355,7 +357,7 @@ def build_kernels(derivs, p: int, kmax: int, ellipse: tuple[float, float, float,
             i = b0 if k == 0 else (b1 if k == 1 else b2)
             if i < 0:
                 continue
-            if k > 0 and (k == 1 and d1 > 4.0 * d0 or k == 2 and dd2 > 4.0 * d0):
+            if k > 0 and ((k == 1 and d1 > 4.0 * d0) or (k == 2 and dd2 > 4.0 * d0)):
                 continue
             lam_i = coarse_lam[i]
             lam, d2, m = refine(y, lam_i - h, lam_i + h, lam_i, period)

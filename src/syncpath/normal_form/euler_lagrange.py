@@ -1,0 +1,168 @@
+"""Transverse feedback linearization of fully actuated Euler-Lagrange systems (chapter 3).
+
+Outputs: ``z = (eta, xi_1, ..., xi_{p-1}, w_1, ..., w_{N-p})`` where ``eta, xi`` are the
+path coordinates of the task output ``y = h(q)`` and ``w`` are extra virtual outputs that
+resolve kinematic redundancy (joint coordinates, e.g. the 4-DOF arm's wrist ``q4``,
+thesis (3.12)-(3.14)). With ``y_dd = a_y + b_y tau`` from the plant, the path jet
+``[eta_dd; xi_dd] = A y_dd + c`` and ``q_dd = a_q + b_q tau``, the decoupling matrix is
+
+    D = [A b_y; b_q[extra]],   drift = [A a_y + c; a_q[extra]],
+
+and ``tau = D^-1 (v - drift)`` makes every output a double integrator,
+``z_dd = v``, exactly in the tube (thesis (3.9)-(3.10), (3.13)-(3.14), with the exact
+projection derivative of MATH_NOTES.md 1). D is invertible where the conditions of
+Lemma 3.2.2 hold; :meth:`EulerLagrangeNormalForm.check_along` checks them along the curve.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numba import njit
+
+from ..geometry.curves import Curve
+from ..plants.euler_lagrange import EulerLagrangeSystem
+from .projection import make_projector
+
+__all__ = ["EulerLagrangeNormalForm"]
+
+
+class EulerLagrangeNormalForm:
+    """Exact normal form of a fully actuated Euler-Lagrange system for one curve.
+
+    Parameters
+    ----------
+    curve : Curve
+        Closed curve in the task space R^p (p = plant.n_outputs).
+    plant : EulerLagrangeSystem
+        Fully actuated (``n_inputs = n_dof``) with compiled kernels.
+    extra_joints : sequence of int
+        Indices (0-based) of the joints used as extra virtual outputs, ``N - p`` of them.
+    tracked : bool
+        Use the tracked projection.
+    window : float, optional
+        Tracking window in the curve parameter.
+
+    Notes
+    -----
+    The compiled kernel ``linearize(x, lam_hint, z, zd, D, drift, info)`` fills the outputs
+    ``z = (eta, xi_1..xi_{p-1}, w..)`` (N,), their rates, ``D`` (N, N) and ``drift`` (N,)
+    with ``z_dd = D tau + drift``, and ``info = (lam, dist)``.
+    """
+
+    def __init__(self, curve: Curve, plant: EulerLagrangeSystem,
+                 extra_joints: Sequence[int] = (), *, tracked: bool = True,
+                 window: float | None = None) -> None:
+        N, m, p = plant.n_dof, plant.n_inputs, plant.n_outputs
+        if m != N:
+            raise ValueError(f"the normal form needs a fully actuated system (m = N), got m = {m}, "
+                             f"N = {N}")
+        if curve.p != p:
+            raise ValueError(f"the curve is in R^{curve.p} but the plant's output is in R^{p}")
+        extra = tuple(int(j) for j in extra_joints)
+        if len(extra) != N - p:
+            raise ValueError(f"expected {N - p} extra virtual outputs (N - p), got {len(extra)}")
+        if any(not 0 <= j < N for j in extra) or len(set(extra)) != len(extra):
+            raise ValueError(f"extra_joints must be distinct joint indices in [0, {N}), got {extra}")
+        if plant.output_jet_kernel is None or plant.config_jet_kernel is None:
+            raise ValueError("the plant has no compiled kernels (build it from numba functions "
+                             "or with EulerLagrangeSystem.from_lagrangian)")
+        self.curve = curve
+        self.plant = plant
+        self.extra_joints = extra
+        self.n = N
+        self.p = p
+        self.linearize = _build_kernel(curve, plant, extra, tracked, window)
+        self.length = curve.length
+
+    def _linearize(self, x, lam_hint: float):
+        N = self.n
+        z, zd, D, drift, info = (np.empty(N), np.empty(N), np.empty((N, N)), np.empty(N),
+                                 np.empty(2))
+        self.linearize(np.asarray(x, dtype=float), float(lam_hint), z, zd, D, drift, info)
+        return z, zd, D, drift, info
+
+    def output_names(self) -> list[str]:
+        """Names of the entries of z: eta, xi1.., and the extra joints (q<j+1>)."""
+        return (["eta"] + [f"xi{k}" for k in range(1, self.p)]
+                + [self.plant.state_names[j] for j in self.extra_joints])
+
+    def coordinates(self, x, lam_hint: float = math.nan) -> dict[str, float]:
+        """Normal-form coordinates of ``x``: ``{name: value, name_dot: rate}``, lam, dist."""
+        z, zd, _, _, info = self._linearize(x, lam_hint)
+        out = {"lam": float(info[0]), "dist": float(info[1])}
+        for name, a, b in zip(self.output_names(), z, zd, strict=True):
+            out[name] = float(a)
+            out[f"{name}_dot"] = float(b)
+        out["eta"] %= self.length
+        return out
+
+    def feedback(self, x, v, lam_hint: float = math.nan) -> np.ndarray:
+        """Input ``tau`` imposing ``z_dd = v`` (v ordered as :meth:`output_names`)."""
+        _, _, D, drift, _ = self._linearize(x, lam_hint)
+        return np.linalg.solve(D, np.asarray(v, dtype=float) - drift)
+
+    def decoupling(self, x, lam_hint: float = math.nan) -> tuple[np.ndarray, np.ndarray]:
+        """(D, drift) with ``z_dd = D tau + drift``."""
+        _, _, D, drift, _ = self._linearize(x, lam_hint)
+        return D, drift
+
+
+def _build_kernel(curve: Curve, plant: EulerLagrangeSystem, extra: tuple[int, ...],
+                  tracked: bool, window: float | None):
+    project = make_projector(curve, tracked=tracked, window=window)
+    jet = curve._jet_kernel
+    out_jet = plant.output_jet_kernel
+    cfg_jet = plant.config_jet_kernel
+    params = plant.params_array.copy()
+    N = plant.n_dof
+    p = plant.n_outputs
+    ex = np.array(extra, dtype=np.int64)
+    nw = len(extra)
+
+    @njit
+    def linearize(x, lam_hint, z, zd, D, drift, info):
+        """z = (eta, xi.., w..) (N,), zd, D (N, N), drift (N,): z_dd = D tau + drift.
+
+        info = (lam, dist).
+        """
+        y = np.empty(p)
+        yd = np.empty(p)
+        ay = np.empty(p)
+        by = np.empty((p, N))
+        out_jet(x, params, y, yd, ay, by)
+        lam, dist = project(y, lam_hint)
+        A = np.empty((p, p))
+        c = np.empty(p)
+        zp = np.empty(p)
+        zdp = np.empty(p)
+        jet(y, yd, lam, zp, zdp, A, c)
+        for i in range(p):
+            z[i] = zp[i]
+            zd[i] = zdp[i]
+            f = c[i]
+            for k in range(p):
+                f += A[i, k] * ay[k]
+            drift[i] = f
+            for j in range(N):
+                s = 0.0
+                for k in range(p):
+                    s += A[i, k] * by[k, j]
+                D[i, j] = s
+        if nw > 0:
+            aq = np.empty(N)
+            bq = np.empty((N, N))
+            cfg_jet(x, params, aq, bq)
+            for r in range(nw):
+                jj = ex[r]
+                z[p + r] = x[jj]
+                zd[p + r] = x[N + jj]
+                drift[p + r] = aq[jj]
+                for j in range(N):
+                    D[p + r, j] = bq[jj, j]
+        info[0] = lam
+        info[1] = dist
+
+    return linearize

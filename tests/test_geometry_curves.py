@@ -1,0 +1,171 @@
+"""Curves: derivatives, arc length and its inverse, frames, curvature and torsion."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.special import ellipe
+
+from curves_fixtures import (
+    ARM_ELLIPSE,
+    ARM_LIMACON,
+    ARM_TILTED,
+    CIRCLE,
+    CURVE_4D,
+    ELLIPSE,
+    LIMACON,
+    TREFOIL,
+    WAYPOINTS_2D,
+    WAYPOINTS_3D,
+)
+from syncpath.geometry import curve
+
+ALL = [ELLIPSE, CIRCLE, TREFOIL, ARM_LIMACON, ARM_ELLIPSE, WAYPOINTS_2D, WAYPOINTS_3D, CURVE_4D]
+IDS = ["ellipse", "circle", "trefoil", "arm-limacon", "arm-ellipse", "wp2", "wp3", "r4"]
+
+
+def test_ellipse_length_matches_complete_elliptic_integral():
+    for a, b in [(0.6, 0.3), (0.3, 0.6), (2.0, 0.1), (1.0, 1.0)]:
+        c = curve({"type": "ellipse", "a": a, "b": b})
+        big, small = max(a, b), min(a, b)
+        exact = 4.0 * big * ellipe(1.0 - (small / big) ** 2)
+        assert abs(c.length - exact) <= 1e-10 * exact
+
+
+@pytest.mark.parametrize(
+    ("spec", "length"),
+    [
+        ({"type": "ellipse", "a": 0.6, "b": 0.3}, 2.906534),
+        (ARM_ELLIPSE, 3.162220),
+        (LIMACON, 2.101004),
+        (ARM_LIMACON, 1.689115),
+        (ARM_TILTED, 2.663667),
+    ],
+)
+def test_thesis_curve_lengths(spec, length):
+    # MATH_NOTES.md 3 gives six decimals: agreement to 1e-6 is what the table allows.
+    assert abs(curve(spec).length - length) <= 1e-6
+
+
+@pytest.mark.parametrize("spec", ALL, ids=IDS)
+def test_arc_length_map_and_inverse(spec):
+    c = curve(spec)
+    rng = np.random.default_rng(3)
+    lam = np.sort(rng.uniform(0.0, c.period, 12))
+
+    def speed(x):
+        return float(np.linalg.norm(c.derivatives(x, 1)[1, 0]))
+
+    # Reference: adaptive quadrature, tolerances far below the 1e-12 asked of the table.
+    ref = np.array([quad(speed, 0.0, x, epsabs=0.0, epsrel=1e-13, limit=400)[0] for x in lam])
+    got = c.arc_length(lam)
+    assert np.max(np.abs(got - ref) / c.length) <= 1e-12
+    # inverse, also for arc lengths beyond one turn and negative ones
+    s = np.concatenate([ref, ref + c.length, ref - 2 * c.length])
+    lam_back = c.parameter_at(s)
+    lam_ref = np.concatenate([lam, lam + c.period, lam - 2 * c.period])
+    assert np.max(np.abs(lam_back - lam_ref)) <= 1e-12 * c.period
+    assert abs(c.arc_length(c.period) - c.length) <= 1e-12 * c.length
+
+
+@pytest.mark.parametrize("spec", ALL, ids=IDS)
+def test_derivatives_match_finite_differences(spec):
+    c = curve(spec)
+    lam = np.array([0.3, 1.7, 0.71 * c.period])
+    K = min(c.kmax, 5)
+    d = c.derivatives(lam, K)
+    h = 1e-5 * c.period
+    dp = c.derivatives(lam + h, K)
+    dm = c.derivatives(lam - h, K)
+    for k in range(K):
+        fd = (dp[k] - dm[k]) / (2 * h)
+        scale = 1.0 + np.max(np.abs(d[k + 1]))
+        # central differences: error ~ h^2 |sigma^(k+3)| / 6, about 1e-9 here
+        assert np.max(np.abs(fd - d[k + 1])) <= 1e-6 * scale, f"order {k + 1}"
+
+
+@pytest.mark.parametrize("spec", ALL, ids=IDS)
+def test_frames_orthonormal_and_positively_oriented(spec):
+    c = curve(spec)
+    lam = np.linspace(0.0, c.period, 41)[:-1] + 0.013
+    F = c.frame(lam)
+    eye = np.eye(c.p)
+    for Fi in F:
+        assert np.max(np.abs(Fi.T @ Fi - eye)) <= 1e-12
+        assert abs(np.linalg.det(Fi) - 1.0) <= 1e-12
+    # v1 is the unit tangent
+    d1 = c.derivatives(lam, 1)[1]
+    T = d1 / np.linalg.norm(d1, axis=1)[:, None]
+    assert np.max(np.abs(F[:, :, 0] - T)) <= 1e-13
+    if c.p == 2:  # N = R(pi/2) T
+        assert np.max(np.abs(F[:, :, 1] - np.c_[-T[:, 1], T[:, 0]])) <= 1e-13
+    else:  # span(v1, v2) = span(sigma', sigma''), <sigma'', v2> > 0 (Frenet)
+        d2 = c.derivatives(lam, 2)[2]
+        assert np.all(np.einsum("ij,ij->i", d2, F[:, :, 1]) > 0)
+        resid = d2 - np.einsum("ij,ijk->ik", np.einsum("ij,ijk->ik", d2, F[:, :, :2]),
+                               F[:, :, :2].transpose(0, 2, 1))
+        assert np.max(np.abs(resid)) <= 1e-12 * (1 + np.max(np.abs(d2)))
+
+
+@pytest.mark.parametrize("spec", ALL, ids=IDS)
+def test_frame_derivatives_match_finite_differences(spec):
+    c = curve(spec)
+    lam = np.array([0.4, 0.57 * c.period])
+    h = 1e-5 * c.period
+    J = c.frame_jet(lam)
+    Jp = c.frame_jet(lam + h)
+    Jm = c.frame_jet(lam - h)
+    for j in range(2):
+        fd = (Jp[:, j] - Jm[:, j]) / (2 * h)
+        scale = 1.0 + np.max(np.abs(J[:, j + 1]))
+        assert np.max(np.abs(fd - J[:, j + 1])) <= 1e-6 * scale
+
+
+def test_curvature_and_torsion_closed_forms():
+    e = curve({"type": "ellipse", "a": 0.6, "b": 0.3})
+    lam = np.linspace(0, 2 * np.pi, 13)
+    a, b = 0.6, 0.3
+    k_exact = a * b / (a**2 * np.sin(lam) ** 2 + b**2 * np.cos(lam) ** 2) ** 1.5
+    assert np.max(np.abs(e.curvature(lam) - k_exact)) <= 1e-12 * np.max(k_exact)
+    # clockwise circle: negative signed curvature
+    cw = curve({"type": "expression", "components": ["0.5*cos(t)", "-0.5*sin(t)"]})
+    assert np.allclose(cw.curvature(lam), -2.0, atol=1e-12)
+    # circular helix closed into a loop is impossible; use a (3,2)-type curve vs a symbolic
+    # formula: for sigma = (cos t, sin t, h sin t) (a planar ellipse in R^3) torsion = 0
+    tilt = curve(ARM_TILTED)
+    assert np.max(np.abs(tilt.torsion(lam))) <= 1e-12
+    # generic torsion vs the cross-product formula evaluated independently with sympy
+    import sympy as sp
+
+    t = sp.Symbol("t")
+    s = sp.Matrix([sp.cos(t), sp.sin(t), 0.3 * sp.sin(2 * t)])
+    d1, d2, d3 = s.diff(t), s.diff(t, 2), s.diff(t, 3)
+    cr = d1.cross(d2)
+    tau_expr = sp.lambdify(t, cr.dot(d3) / cr.dot(cr))
+    c3 = curve({"type": "expression", "components": ["cos(t)", "sin(t)", "0.3*sin(2*t)"]})
+    assert np.max(np.abs(c3.torsion(lam) - np.array([tau_expr(x) for x in lam]))) <= 1e-12
+
+
+def test_waypoint_spline_interpolates_and_is_c4():
+    c = curve(WAYPOINTS_3D)
+    P = np.asarray(WAYPOINTS_3D["points"])
+    lam_nodes = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+    assert np.max(np.abs(c(lam_nodes) - P)) <= 1e-13
+    # derivatives up to order 4 continuous across the knots (C^4), the fifth jumps
+    eps = 1e-9
+    left = c.derivatives(lam_nodes[1:] - eps, 5)
+    right = c.derivatives(lam_nodes[1:] + eps, 5)
+    for k in range(5):
+        assert np.max(np.abs(left[k] - right[k])) <= 1e-6 * (1 + np.max(np.abs(left[k])))
+    assert np.max(np.abs(left[5] - right[5])) > 1e-3
+    # closed: periodic in value and derivatives
+    d0 = c.derivatives([0.0], 4)
+    d1 = c.derivatives([c.period], 4)
+    assert np.max(np.abs(d0 - d1)) <= 1e-9
+
+
+def test_expression_curve_with_custom_period():
+    c = curve({"type": "expression", "components": ["2*cos(pi*t)", "sin(pi*t)"], "period": 2.0})
+    ref = curve({"type": "ellipse", "a": 2.0, "b": 1.0})
+    assert abs(c.length - ref.length) <= 1e-12 * ref.length

@@ -1,0 +1,128 @@
+"""The safe expression language and curve-specification errors."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import sympy as sp
+
+from syncpath.errors import CurveError, SpecError
+from syncpath.geometry import ExpressionError, curve, parse_expression
+
+t = sp.Symbol("t", real=True)
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [
+        ("1 + 2*3", 7.0),
+        ("2^3^2", 512.0),  # right associative like **
+        ("-2^2", -4.0),
+        ("2**-1", 0.5),
+        ("sin(pi/2) + cos(0) + e", 2.0 + math.e),
+        ("sqrt(16) + abs(-3) + exp(0) + log(e)", 9.0),
+        ("tan(0) + sinh(0) + cosh(0) + tanh(0) + atan(1)", 1.0 + math.pi / 4),
+        ("1.5e-3 * 2", 3e-3),
+    ],
+)
+def test_language_evaluates(text, value):
+    assert float(parse_expression(text, [])) == pytest.approx(value, rel=1e-15)
+
+
+def test_variables_and_caret_precedence():
+    e = parse_expression("t^2 + 3*t - 1", ["t"], symbols={"t": t})
+    assert sp.simplify(e - (t**2 + 3 * t - 1)) == 0
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "__import__('os').system('touch /tmp/syncpath-pwned')",
+        "().__class__",
+        "().__class__.__bases__[0].__subclasses__()",
+        "open('x')",
+        "eval('1')",
+        "exec('import os')",
+        "t.real",
+        "[1, 2][0]",
+        "lambda: 1",
+        "'abc'",
+        "1 if t else 2",
+        "t < 1",
+        "sin(t, 2)",
+        "sin(x=1)",
+        "sin(*t)",
+        "globals()",
+        "x",
+        "sin",
+        "1 +",
+        "",
+        "   ",
+        "True",
+        "1j",
+        "t @ t",
+        "t // 2",
+        "t % 2",
+        "~t",
+        "(" * 500 + "1" + ")" * 500,
+        "1/0",
+        "9^9^9^9",
+        "(-8)^(1/3)",
+        "0^-1",
+    ],
+)
+def test_unsafe_or_invalid_expressions_are_rejected(text, tmp_path):
+    with pytest.raises(ExpressionError) as err:
+        parse_expression(text, ["t"], where="agents.arm.curve.components[0]")
+    assert str(err.value).startswith("agents.arm.curve.components[0]: ")
+    assert not (tmp_path / "x").exists()
+
+
+def test_non_string_is_rejected():
+    with pytest.raises(ExpressionError, match="expected an expression string"):
+        parse_expression(3.0, ["t"])
+
+
+def test_unknown_name_lists_allowed_variables():
+    with pytest.raises(ExpressionError, match=r"unknown name 'y'.*allowed variables: t"):
+        parse_expression("cos(y)", ["t"])
+
+
+@pytest.mark.parametrize(
+    ("spec", "match"),
+    [
+        ("circle", "expected a table"),
+        ({}, "missing required key 'type'"),
+        ({"type": "spiral"}, r"curve.type: unknown curve type 'spiral'"),
+        ({"type": "circle"}, "missing required key 'radius'"),
+        ({"type": "circle", "radius": -1.0}, "curve.radius: expected a positive number"),
+        ({"type": "circle", "radius": "1"}, "curve.radius: expected a number"),
+        ({"type": "circle", "radius": float("nan")}, "curve.radius: expected a finite number"),
+        ({"type": "circle", "radius": True}, "curve.radius: expected a number"),
+        ({"type": "circle", "radius": 1.0, "centre": [0, 0]}, "unknown key 'centre'"),
+        ({"type": "ellipse", "a": 1.0, "b": 0.5, "center": [0.0]}, "curve.center: expected a list of 2"),
+        ({"type": "ellipse", "a": 1.0}, "missing required key 'b'"),
+        ({"type": "expression"}, "missing required key 'components'"),
+        ({"type": "expression", "components": ["cos(t)"]}, "at least 2"),
+        ({"type": "expression", "components": "cos(t)"}, "at least 2"),
+        ({"type": "expression", "components": ["cos(t)", "sin(t)"], "period": 0}, "positive"),
+        ({"type": "expression", "components": ["cos(t)", "open('f')"]}, r"components\[1\]"),
+        ({"type": "waypoints", "points": [[0, 0], [1, 0], [1, 1]]}, "at least 4 points"),
+        ({"type": "waypoints", "points": [[0, 0], [1, "a"], [1, 1], [0, 1]]}, "points"),
+        ({"type": "waypoints", "points": [[0, 0], [1, 0], [1, 0], [0, 1]]}, "coincide"),
+        ({"type": "circle", "radius": 1.0, "implicit": 3}, "curve.implicit: expected an expression"),
+        ({"type": "circle", "radius": 1.0, "implicit": "x^2 + y^2 - 4"}, "not zero on the curve"),
+        ({"type": "circle", "radius": 1.0, "implicit": "(x^2 + y^2 - 1)^2"}, "gradient"),
+    ],
+)
+def test_curve_spec_errors_name_the_key(spec, match):
+    with pytest.raises(SpecError, match=match):
+        curve(spec)
+
+
+def test_non_closed_expression_curve_is_rejected():
+    with pytest.raises(CurveError, match="not closed"):
+        curve({"type": "expression", "components": ["cos(t)", "sin(t) + 0.1*t"]})
+    with pytest.raises(CurveError, match="not closed"):
+        curve({"type": "expression", "components": ["cos(t)", "sin(t)"], "period": 3.0})

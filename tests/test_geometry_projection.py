@@ -1,0 +1,212 @@
+"""Closest-point map (global and tracked), implicit form s(y) and the path-coordinate jet."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from curves_fixtures import (
+    ARM_ELLIPSE,
+    ARM_LIMACON,
+    CIRCLE,
+    CURVE_4D,
+    ELLIPSE,
+    LIMACON,
+    TREFOIL,
+    WAYPOINTS_2D,
+    WAYPOINTS_3D,
+)
+from syncpath.geometry import curve
+
+CURVES = [ELLIPSE, CIRCLE, TREFOIL, ARM_LIMACON, ARM_ELLIPSE, WAYPOINTS_2D, WAYPOINTS_3D, CURVE_4D]
+IDS = ["ellipse", "circle", "trefoil", "arm-limacon", "arm-ellipse", "wp2", "wp3", "r4"]
+
+
+def tube_points(c, n, fraction, rng):
+    """Points sigma(lam) + normal offset of norm < fraction * reach, with their feet.
+
+    Inside the reach the foot of the normal is the unique closest point, so (lam, |offset|)
+    is the exact answer of the projection.
+    """
+    reach = c.check().reach
+    lam = rng.uniform(0.0, c.period, n)
+    F = c.frame(lam)
+    direction = rng.normal(size=(n, c.p - 1))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    radius = fraction * reach * rng.uniform(0.0, 1.0, n) ** (1.0 / (c.p - 1))
+    off = np.einsum("nck,nk->nc", F[:, :, 1:], direction * radius[:, None])
+    return c(lam) + off, lam, radius, reach
+
+
+def brute_force(c, Y, n_dense=4096):
+    """Dense global search over the curve, then bisection on the stationarity condition."""
+    lam_d = np.arange(n_dense) * (c.period / n_dense)
+    P = c(lam_d)
+    best = np.empty(len(Y), dtype=int)
+    for i0 in range(0, len(Y), 1000):
+        blk = Y[i0:i0 + 1000]
+        d2 = ((blk[:, None, :] - P[None, :, :]) ** 2).sum(-1)
+        best[i0:i0 + 1000] = np.argmin(d2, axis=1)
+    h = c.period / n_dense
+    lo = lam_d[best] - h
+    hi = lam_d[best] + h
+
+    def g(lam):
+        d = c.derivatives(lam, 1)
+        return np.einsum("ij,ij->i", d[1], Y - d[0])
+
+    glo = g(lo)
+    for _ in range(60):  # bisection on the sign of <sigma', y - sigma> (no Newton)
+        mid = 0.5 * (lo + hi)
+        gm = g(mid)
+        left = np.sign(gm) == np.sign(glo)
+        lo = np.where(left, mid, lo)
+        glo = np.where(left, gm, glo)
+        hi = np.where(left, hi, mid)
+    lam = np.mod(0.5 * (lo + hi), c.period)
+    return lam, np.linalg.norm(Y - c(lam), axis=1)
+
+
+def circ_diff(a, b, period):
+    d = np.mod(a - b + 0.5 * period, period) - 0.5 * period
+    return np.abs(d)
+
+
+@pytest.mark.parametrize("spec", CURVES, ids=IDS)
+def test_closest_point_global_matches_brute_force(spec):
+    c = curve(spec)
+    rng = np.random.default_rng(11)
+    Y, lam_true, radius, _ = tube_points(c, 20_000, 0.9, rng)
+    lam, dist = c.closest_parameter(Y)
+    # exact answer inside the tube
+    assert np.max(np.abs(dist - radius)) <= 1e-9
+    assert np.max(circ_diff(lam, lam_true, c.period)) <= 1e-9 * c.period
+    # independent brute force on a subset (it is slow)
+    lam_b, dist_b = brute_force(c, Y[:4000])
+    assert np.max(np.abs(dist[:4000] - dist_b)) <= 1e-9
+    assert np.max(circ_diff(lam[:4000], lam_b, c.period)) <= 1e-9 * c.period
+    # arc-length version
+    s, d2 = c.closest(Y)
+    assert np.all((s >= 0.0) & (s < c.length))
+    assert np.max(np.abs(circ_diff(s, c.arc_length(lam_true), c.length))) <= 1e-9 * c.length
+    assert np.array_equal(d2, dist)
+    # single-point call returns floats and agrees
+    s1, d1 = c.closest(Y[0])
+    assert isinstance(s1, float) and abs(s1 - s[0]) <= 1e-15 * c.length and d1 == dist[0]
+
+
+@pytest.mark.parametrize("spec", [ELLIPSE, TREFOIL, ARM_LIMACON, WAYPOINTS_3D],
+                         ids=["ellipse", "trefoil", "arm-limacon", "wp3"])
+def test_tracked_projection_agrees_with_global(spec):
+    c = curve(spec)
+    rng = np.random.default_rng(5)
+    reach = c.check().reach
+    # a wandering point that goes round the curve twice, staying in the tube
+    t = np.linspace(0.0, 2.0 * c.period, 3000)
+    lam_path = t + 0.05 * np.sin(3.1 * t)
+    F = c.frame(lam_path)
+    wobble = 0.8 * reach * np.sin(np.outer(t, np.arange(1, c.p)) * 1.7 + rng.uniform(size=c.p - 1))
+    wobble /= np.sqrt(c.p - 1)
+    Y = c(lam_path) + np.einsum("nck,nk->nc", F[:, :, 1:], wobble)
+    lam_prev = c.closest_parameter(Y[0])[0]
+    tracked = []
+    for y in Y:
+        lam_prev, _ = c.track(y, lam_prev)
+        tracked.append(lam_prev)
+    tracked = np.array(tracked)
+    lam_g, _ = c.closest_parameter(Y)
+    assert np.max(circ_diff(tracked, lam_g, c.period)) <= 1e-9 * c.period
+    # the tracked parameter is continuous (unwrapped): it went round twice
+    assert abs((tracked[-1] - tracked[0]) - (lam_path[-1] - lam_path[0])) < 0.5
+
+
+def test_tracked_projection_follows_branch_of_self_intersecting_limacon():
+    c = curve(LIMACON)
+    # walk along the curve through its node at the origin, slightly off the curve
+    lam = np.linspace(1.5, 5.0, 2000)  # the node is crossed at acos(-2/3) ~ 2.30 and ~3.98
+    F = c.frame(lam)
+    Y = c(lam) + 1e-3 * np.sin(5 * lam)[:, None] * F[:, :, 1]
+    lam_prev = lam[0]
+    out = []
+    for y in Y:
+        lam_prev, _ = c.track(y, lam_prev, window=0.05)
+        out.append(lam_prev)
+    # the tracked parameter stays on the branch it was on (no jump across the node)
+    assert np.max(np.abs(np.array(out) - lam)) <= 1e-6
+
+
+@pytest.mark.parametrize("spec", CURVES, ids=IDS)
+def test_implicit_form_vanishes_on_curve_with_full_rank_differential(spec):
+    c = curve(spec)
+    lam = np.linspace(0.0, c.period, 25)[:-1] + 0.01
+    on = c(lam)
+    assert np.max(np.abs(c.transversal(on))) <= 1e-12
+    # ds/dy by central differences at points of the curve: rank p - 1, rows = v2..vp
+    h = 1e-6
+    F = c.frame(lam)
+    for i in range(0, len(lam), 6):
+        J = np.empty((c.p - 1, c.p))
+        for j in range(c.p):
+            e = np.zeros(c.p)
+            e[j] = h
+            J[:, j] = (c.transversal(on[i] + e) - c.transversal(on[i] - e)) / (2 * h)
+        assert np.linalg.matrix_rank(J, tol=1e-6) == c.p - 1
+        assert np.max(np.abs(J - F[i][:, 1:].T)) <= 1e-6
+
+
+def _trajectory(y0, v0, a0, t):
+    return y0 + v0 * t + 0.5 * a0 * t * t, v0 + a0 * t
+
+
+@pytest.mark.parametrize("spec", CURVES, ids=IDS)
+def test_jet_matches_finite_differences_off_path(spec):
+    c = curve(spec)
+    rng = np.random.default_rng(21)
+    Y, _, _, _ = tube_points(c, 12, 0.7, rng)
+    h = 1e-5
+    for y0 in Y:
+        v0 = rng.normal(size=c.p)
+        a0 = rng.normal(size=c.p)
+        j0 = c.jet(y0, v0)
+        jp = c.jet(*_trajectory(y0, v0, a0, h))
+        jm = c.jet(*_trajectory(y0, v0, a0, -h))
+        z = lambda j: np.concatenate([[j.eta], j.xi])  # noqa: E731
+        zd = lambda j: np.concatenate([[j.eta_dot], j.xi_dot])  # noqa: E731
+        dz = z(jp) - z(jm)
+        dz[0] = (dz[0] + 0.5 * c.length) % c.length - 0.5 * c.length  # unwrap eta
+        fd1 = dz / (2 * h)
+        fd2 = (zd(jp) - zd(jm)) / (2 * h)
+        acc = j0.A @ a0 + j0.c
+        # central differences, h = 1e-5: truncation ~ h^2 * O(1) ~ 1e-10, rounding ~ 1e-11 / h
+        for got, ref in [(zd(j0), fd1), (acc, fd2)]:
+            assert np.max(np.abs(got - ref)) <= 1e-6 * (1.0 + np.max(np.abs(ref)))
+
+
+@pytest.mark.parametrize("spec", [CIRCLE, ELLIPSE, TREFOIL, WAYPOINTS_2D],
+                         ids=["circle", "ellipse", "trefoil", "wp2"])
+def test_planar_jet_closed_forms(spec):
+    """eta_dot = <T, ydot> / (1 - kappa l), xi = l, xi_dot = <N, ydot> (MATH_NOTES.md 1)."""
+    c = curve(spec)
+    rng = np.random.default_rng(8)
+    Y, lam, radius, _ = tube_points(c, 30, 0.8, rng)
+    for y in Y:
+        ydot = rng.normal(size=2)
+        j = c.jet(y, ydot)
+        F = c.frame(j.lam)[0]
+        T, N = F[:, 0], F[:, 1]
+        kappa = c.curvature(j.lam)
+        l = float(N @ (y - c(j.lam)))
+        assert abs(j.xi[0] - l) <= 1e-13
+        assert abs(j.xi_dot[0] - N @ ydot) <= 1e-12
+        assert abs(j.eta_dot - (T @ ydot) / (1.0 - kappa * l)) <= 1e-12 * (1 + abs(j.eta_dot))
+
+
+def test_circle_with_implicit_override_uses_given_function():
+    spec = {"type": "circle", "radius": 1.0, "implicit": "x^2 + y^2 - 1"}
+    c = curve(spec)
+    y = np.array([1.1, 0.3])
+    ydot = np.array([-0.2, 0.5])
+    j = c.jet(y, ydot)
+    assert abs(j.xi[0] - (y @ y - 1.0)) <= 1e-15
+    assert abs(j.xi_dot[0] - 2.0 * y @ ydot) <= 1e-15
+    assert np.allclose(j.A[1], 2.0 * y, atol=1e-15) and abs(j.c[1] - 2.0 * ydot @ ydot) <= 1e-15
