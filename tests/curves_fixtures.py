@@ -52,3 +52,11 @@ CURVE_4D = {
 }
 #: the thesis limacon of the linear-constraint vehicle (self-intersecting)
 LIMACON = {"type": "expression", "components": ["(0.2 + 0.3*cos(t))*cos(t)", "(0.2 + 0.3*cos(t))*sin(t)"]}
+#: a spatial waypoint curve inside the 4-DOF arm's workspace, away from its base axis
+ARM_WAYPOINTS = {
+    "type": "waypoints",
+    "points": [
+        [0.45 + 0.12 * math.cos(a), 0.15 * math.sin(a) + 0.3, 0.25 + 0.06 * math.sin(2 * a + 0.3)]
+        for a in np.linspace(0.0, 2.0 * math.pi, 9)[:-1]
+    ],
+}

@@ -213,7 +213,9 @@ def build_kernels(derivs, p: int, kmax: int, ellipse: tuple[float, float, float,
         Newton's iteration converges quadratically, so once a step is below
         ``1e-8 P`` the next one would be below ~1e-16 P: the iteration then stops after
         that step, and the distance (stationary at the root, so its error is second
-        order in the step) is the one just computed.
+        order in the step) is updated to the new point by its Taylor expansion (without
+        it the square root would turn an O(s^2) error of d^2 into an O(s) error of d on
+        the curve).
 
         Returns (lam, dist^2, m) with m = |sigma'|^2 - <sigma'', y - sigma> (> 0 at a
         strict local minimum).
@@ -259,6 +261,9 @@ def build_kernels(derivs, p: int, kmax: int, ellipse: tuple[float, float, float,
             step = new - lam
             lam = new
             if newton and abs(step) <= 1e-8 * period:
+                # second-order update of the squared distance to the new point:
+                # d2(lam + s) = d2 - 2 g s + m s^2 + O(s^3) with g = m s
+                d2 = max(d2 - m * step * step, 0.0)
                 break
         return lam, d2, m
 
