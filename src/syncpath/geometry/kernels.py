@@ -255,7 +255,7 @@ def build_kernels(derivs, p: int, kmax: int, ellipse: tuple[float, float, float,
                 new = lam + g / m
             else:
                 new = 0.5 * (lo + hi) if bracketed else lam + 0.01 * period * (1.0 if g > 0 else -1.0)
-            if bracketed and (new <= lo or new >= hi):
+            if bracketed and (new < lo or new > hi):
                 new = 0.5 * (lo + hi)
                 newton = False
             step = new - lam

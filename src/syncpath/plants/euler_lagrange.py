@@ -45,11 +45,11 @@ import math
 import os
 import sys
 import tempfile
-import textwrap
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -283,13 +283,18 @@ def output(x, p, y):
     fill_out(x, p, y, J, Jdq)
 '''
 
-_CALLABLE_FILL_SOURCE = '''
+_CALLABLE_FILL_SOURCE = """
 @njit
 def fill_dyn(x, p, M, Cdq, G, B):
     q = x[:NDOF].copy()
     dq = x[NDOF:].copy()
     M[:, :] = user_M(q, p)
-    Cdq[:] = user_C(q, dq, p) @ dq
+    Cm = user_C(q, dq, p)
+    for i in range(NDOF):
+        s = 0.0
+        for j in range(NDOF):
+            s += Cm[i, j] * dq[j]
+        Cdq[i] = s
     G[:] = user_G(q, p)
     B[:, :] = user_B(q, p)
 
@@ -300,8 +305,13 @@ def fill_out(x, p, h, J, Jdq):
     dq = x[NDOF:].copy()
     h[:] = user_h(q, p)
     J[:, :] = user_J(q, p)
-    Jdq[:] = user_Jdot(q, dq, p) @ dq
-'''
+    Jd = user_Jdot(q, dq, p)
+    for i in range(NOUT):
+        s = 0.0
+        for j in range(NDOF):
+            s += Jd[i, j] * dq[j]
+        Jdq[i] = s
+"""
 
 
 def _sized(source: str, n_dof: int, n_inputs: int, n_outputs: int, cache: bool) -> str:
@@ -499,14 +509,8 @@ class EulerLagrangeSystem:
         params = dict(params or {})
         model = _compile_lagrangian(q, dq, lagrangian, output, B, tuple(params))
         system = cls.__new__(cls)
-        system._callables = None
-        system._potential = None
-        system._model = model
-        system._setup(
-            model.kernels,
-            n_dof=model.n_dof,
-            n_inputs=model.n_inputs,
-            n_outputs=model.n_outputs,
+        system._init_from_model(
+            model,
             params={str(k): float(v) for k, v in params.items()},
             state_names=state_names or [str(s) for s in (*q, *dq)],
             input_names=input_names,
@@ -514,6 +518,32 @@ class EulerLagrangeSystem:
             name=name,
         )
         return system
+
+    def _init_from_model(
+        self,
+        model: _CompiledModel,
+        *,
+        params: Mapping[str, float],
+        state_names: Sequence[str] | None,
+        input_names: Sequence[str] | None,
+        output_names: Sequence[str] | None,
+        name: str,
+    ) -> None:
+        """Initialize from a compiled Lagrangian model (used by subclasses such as Arm4)."""
+        self._callables = None
+        self._potential = None
+        self._model = model
+        self._setup(
+            model.kernels,
+            n_dof=model.n_dof,
+            n_inputs=model.n_inputs,
+            n_outputs=model.n_outputs,
+            params=params,
+            state_names=state_names,
+            input_names=input_names,
+            output_names=output_names,
+            name=name,
+        )
 
     def with_params(self, **overrides: float) -> EulerLagrangeSystem:
         """A copy sharing the compiled kernels, with some parameters changed (by name)."""
@@ -803,9 +833,8 @@ def derive_lagrangian_terms(
     if len(dq) != N or N == 0:
         raise ValueError(f"expected q and dq of equal, nonzero length, got {len(q)} and {N}")
     L = sp.sympify(lagrangian)
-    h = sp.Matrix(output).reshape(len(output), 1) if not isinstance(output, sp.MatrixBase) else (
-        sp.Matrix(output).reshape(len(output), 1)
-    )
+    h = sp.Matrix(output)
+    h = h.reshape(h.shape[0] * h.shape[1], 1)
     Bm = sp.eye(N) if B is None else sp.Matrix(B)
     if Bm.shape[0] != N:
         raise ValueError(f"expected B with {N} rows, got shape {Bm.shape}")
@@ -814,7 +843,9 @@ def derive_lagrangian_terms(
         unknown = expr.free_symbols - allowed
         if unknown:
             names = ", ".join(sorted(str(s) for s in unknown))
-            raise ValueError(f"{label} has free symbols that are not coordinates or params: {names}")
+            raise ValueError(
+                f"{label} has free symbols that are neither coordinates nor params: {names}"
+            )
     for label, expr in (("output", h), ("B", Bm)):
         if expr.free_symbols & set(dq):
             raise ValueError(f"{label} must depend on q only, not on dq")
@@ -838,9 +869,7 @@ def derive_lagrangian_terms(
     C = sp.zeros(N, N)
     for k in range(N):
         for j in range(N):
-            C[k, j] = sum(
-                (dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * dq[i] / 2 for i in range(N)
-            )
+            C[k, j] = sum((dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * dq[i] / 2 for i in range(N))
     Mdot = sp.zeros(N, N)
     for i in range(N):
         Mdot += dM[i] * dq[i]
@@ -874,7 +903,6 @@ def _emit_function(
     targets: Sequence[tuple[str, sp.Expr]],
     xsyms: Sequence[sp.Symbol],
     psyms: Sequence[sp.Symbol],
-    returns: bool = False,
 ) -> str:
     printer = _Printer()
     exprs = [sp.sympify(e) for _, e in targets]
@@ -891,8 +919,6 @@ def _emit_function(
         lines.append(f"    {sym} = {printer.doprint(expr)}")
     for (target, _), expr in zip(targets, reduced, strict=True):
         lines.append(f"    {target} = {printer.doprint(sp.sympify(expr))}")
-    if returns:
-        lines.append("    return 0")
     if len(lines) == 1:
         lines.append("    pass")
     return "\n".join(lines) + "\n"
@@ -913,7 +939,8 @@ def _generate_module_source(
         return sp.sympify(expr).xreplace(sub)
 
     def mat(name: str, A: sp.Matrix) -> list[tuple[str, sp.Expr]]:
-        return [(f"{name}[{i}, {j}]", r(A[i, j])) for i in range(A.shape[0]) for j in range(A.shape[1])]
+        rows, cols = A.shape
+        return [(f"{name}[{i}, {j}]", r(A[i, j])) for i in range(rows) for j in range(cols)]
 
     def vec(name: str, v: sp.Matrix) -> list[tuple[str, sp.Expr]]:
         return [(f"{name}[{i}]", r(v[i])) for i in range(v.shape[0])]
@@ -924,21 +951,32 @@ def _generate_module_source(
     parts = [
         "# Generated by syncpath.plants.euler_lagrange; do not edit.\n",
         "import math\n\nimport numpy as np\nfrom numba import njit\n",
-        f"NDOF = {N}\nNIN = {m}\nNOUT = {P}\n",
         _emit_function(
-            "fill_dyn", "x, p, M, Cdq, G, B",
+            "fill_dyn",
+            "x, p, M, Cdq, G, B",
             mat("M", terms.M) + vec("Cdq", Cdq) + vec("G", terms.G) + mat("B", terms.B),
-            xsyms, psyms,
+            xsyms,
+            psyms,
         ),
         _emit_function(
-            "fill_out", "x, p, h, J, Jdq",
-            vec("h", terms.h) + mat("J", terms.J) + vec("Jdq", Jdq), xsyms, psyms,
+            "fill_out",
+            "x, p, h, J, Jdq",
+            vec("h", terms.h) + mat("J", terms.J) + vec("Jdq", Jdq),
+            xsyms,
+            psyms,
         ),
         _emit_function(
-            "fill_terms", "x, p, M, C, G, B, h, J, Jd",
-            mat("M", terms.M) + mat("C", terms.C) + vec("G", terms.G) + mat("B", terms.B)
-            + vec("h", terms.h) + mat("J", terms.J) + mat("Jd", terms.Jdot),
-            xsyms, psyms,
+            "fill_terms",
+            "x, p, M, C, G, B, h, J, Jd",
+            mat("M", terms.M)
+            + mat("C", terms.C)
+            + vec("G", terms.G)
+            + mat("B", terms.B)
+            + vec("h", terms.h)
+            + mat("J", terms.J)
+            + mat("Jd", terms.Jdot),
+            xsyms,
+            psyms,
         ),
         _emit_function("fill_mdot", "x, p, Md", mat("Md", terms.Mdot), xsyms, psyms),
         _emit_function(
@@ -1039,14 +1077,15 @@ def _compile_lagrangian(
                     fh.write(source)
                 os.replace(tmp, path)
             namespace = _load_module(path, f"syncpath_codegen_el_{key}")
-        except OSError:
+        except (OSError, SyntaxError, ImportError):
+            # unwritable cache or a damaged file: fall back to in-memory code (no disk cache)
             path = None
     if path is None:
         derived = derived or terms()
         source = _generate_module_source(derived, param_symbols, cache=False)
         ns: dict[str, Any] = {}
         exec(compile(source, f"<syncpath generated {key}>", "exec"), ns)
-        namespace = type("GeneratedModule", (), ns)
+        namespace = SimpleNamespace(**ns)
     kernels = _Kernels(
         output_jet=namespace.output_jet,
         config_jet=namespace.config_jet,
@@ -1076,7 +1115,3 @@ def _compile_lagrangian(
     )
     _MEMO[key] = model
     return model
-
-
-def _dedent(s: str) -> str:  # pragma: no cover - kept for template maintenance
-    return textwrap.dedent(s)
