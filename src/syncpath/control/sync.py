@@ -28,12 +28,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
-from numba import njit
+from numba import cfunc, njit
+from sympy.printing.pycode import PythonCodePrinter
 
+from ..codegen import load_generated
 from ..errors import SpecError
+from ..kernel_types import CONSTRAINT_SIG, call_constraint
 from ..geometry.expressions import parse_expression
 
-__all__ = ["Constraint", "PositionSync", "VelocitySync", "finite_time_input"]
+__all__ = ["Constraint", "PositionSync", "VelocitySync", "evaluate_law", "finite_time_input"]
 
 _S = sp.Symbol("s", real=True)
 
@@ -54,6 +57,86 @@ def finite_time_input(e1, e2, alpha, period):
     phi = e1 + math.copysign(abs(e2) ** a2, e2) / a2
     s = math.sin(2.0 * math.pi * phi / period)
     return -math.copysign(abs(e2) ** alpha, e2) - math.copysign(abs(s) ** (alpha / a2), s)
+
+
+@cfunc(CONSTRAINT_SIG, cache=True)
+def _no_constraint(s, out):  # pragma: no cover - placeholder, never called
+    return
+
+
+@njit(cache=True)
+def evaluate_law(L, eta1, etad1, eta2, etad2, v, err):
+    """Tangential inputs v (2,) and errors err (2,) of the law record L.
+
+    L = (kind, params, constraint address): kind 1 velocity (params K1, K2), kind 2 position
+    (params k_e1, k_e2, alpha, L1, L2, pacer, pacer_speed, pacer_coupling, communication
+    (0 full, 1 input, 2 none), law (0 linear, 1 finite-time)). err = (e1, e2) for position
+    synchronization, (e_v, 0) for velocity synchronization.
+    """
+    prm = L[1]
+    if L[0] == 1:
+        v[0] = prm[0] * (etad1 - etad2)
+        v[1] = prm[1] * (etad2 - etad1)
+        err[0] = etad1 - etad2
+        err[1] = 0.0
+        return
+    if L[0] != 2:
+        v[0] = 0.0
+        v[1] = 0.0
+        err[0] = 0.0
+        err[1] = 0.0
+        return
+    L1 = prm[3]
+    L2 = prm[4]
+    s = eta1 - L1 * math.floor(eta1 / L1)
+    f = np.empty(3)
+    call_constraint(L[2], s, f.ctypes)
+    fv = f[0]
+    f1 = f[1]
+    f2 = f[2]
+    e1 = wrap_centered(eta2 - fv, L2)
+    e2 = etad2 - f1 * etad1
+    err[0] = e1
+    err[1] = e2
+    mode = int(prm[8])
+    if mode == 0:
+        if int(prm[9]) == 0:
+            ue = prm[0] * e1 + prm[1] * e2
+        else:
+            ue = finite_time_input(e1, e2, prm[2], L2)
+        coupling = prm[7] * e1
+        curv = f2 * etad1 * etad1
+    else:
+        # without the partner's tangential state the error is not observed: the constraint
+        # is only maintained (Prop. 5.3.6 (i), (ii))
+        ue = 0.0
+        coupling = 0.0
+        curv = 0.0
+    if int(prm[5]) == 0:
+        vp = -(etad1 - prm[6]) - coupling
+        v[0] = vp
+        v[1] = 0.0 if mode == 2 else ue + curv + f1 * vp
+    else:
+        vp = -(etad2 - prm[6]) - coupling
+        v[1] = vp
+        v[0] = 0.0 if mode == 2 else (vp - curv - ue) / f1
+
+
+def _constraint_source(exprs: list[sp.Expr]) -> str:
+    """Module text of the constraint callback (CONSTRAINT_SIG) and its Python twin."""
+    printer = PythonCodePrinter({"fully_qualified_modules": True})
+    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"))
+    pre = [f"    {printer.doprint(a)} = {printer.doprint(b)}" for a, b in subs]
+    vals = [printer.doprint(sp.Float(e) if e.is_number else e) for e in reduced]
+    return "\n".join([
+        "import math", "from numba import carray, cfunc, njit",
+        "from syncpath.kernel_types import CONSTRAINT_SIG", "", "",
+        "@njit(cache=CACHE)", "def constraint_values(s):", *pre,
+        "    return (" + ", ".join(vals) + ",)", "", "",
+        "@cfunc(CONSTRAINT_SIG, cache=CACHE)", "def constraint(s, outp):",
+        "    out = carray(outp, (3,))", "    v = constraint_values(s)",
+        "    out[0] = v[0]", "    out[1] = v[1]", "    out[2] = v[2]", "",
+    ])
 
 
 @dataclass
@@ -86,9 +169,9 @@ class Constraint:
         expr = expr.subs({syms["L1"]: self.L1, syms["L2"]: self.L2})
         d1 = sp.diff(expr, _S)
         d2 = sp.diff(d1, _S)
-        parts = [sp.Float(float(e)) if e.is_number else e for e in (expr, d1, d2)]
         self.expr = expr
-        self._f = njit(sp.lambdify(_S, tuple(parts), modules="math", cse=True))
+        self._module = load_generated("constraint", _constraint_source([expr, d1, d2]))
+        self._f = self._module.constraint_values
         self.linear = bool(d2 == 0 and d1.is_number)
         s = np.linspace(0.0, self.L1, 1001)
         vals = np.array([self._f(x) for x in s])
@@ -115,6 +198,11 @@ class Constraint:
         """(f, f', f'') at s."""
         return self._f(float(s))
 
+    @property
+    def address(self) -> int:
+        """Address of the compiled callback (:data:`~syncpath.kernel_types.CONSTRAINT_SIG`)."""
+        return int(self._module.constraint.address)
+
 
 @dataclass
 class VelocitySync:
@@ -130,14 +218,10 @@ class VelocitySync:
             raise SpecError(f"expected two negative gains, got {list(self.gains)!r}", "sync.gains")
         self.params = np.array([K1, K2])
 
-        @njit
-        def evaluate(eta1, etad1, eta2, etad2, prm, v, err):
-            v[0] = prm[0] * (etad1 - etad2)
-            v[1] = prm[1] * (etad2 - etad1)
-            err[0] = etad1 - etad2
-            err[1] = 0.0
-
-        self.evaluate = evaluate
+    @property
+    def record(self) -> tuple:
+        """Law record ``(kind, params, constraint address)`` for :func:`evaluate_law`."""
+        return (np.int64(1), self.params, np.int64(_no_constraint.address))
 
 
 @dataclass
@@ -196,43 +280,11 @@ class PositionSync:
         self.params = np.array([k1, k2, float(self.alpha), f.L1, f.L2, float(self.pacer),
                                 float(self.pacer_speed), float(self.pacer_coupling), float(mode),
                                 float(law)])
-        fn = f._f
 
-        @njit
-        def evaluate(eta1, etad1, eta2, etad2, prm, v, err):
-            L1 = prm[3]
-            L2 = prm[4]
-            s = eta1 - L1 * math.floor(eta1 / L1)
-            fv, f1, f2 = fn(s)
-            e1 = wrap_centered(eta2 - fv, L2)
-            e2 = etad2 - f1 * etad1
-            err[0] = e1
-            err[1] = e2
-            mode = int(prm[8])
-            full = mode == 0
-            if full:
-                if int(prm[9]) == 0:
-                    ue = prm[0] * e1 + prm[1] * e2
-                else:
-                    ue = finite_time_input(e1, e2, prm[2], L2)
-                coupling = prm[7] * e1
-                curv = f2 * etad1 * etad1
-            else:
-                # without the partner's tangential state the error is not observed: the
-                # constraint is only maintained (Prop. 5.3.6 (i), (ii))
-                ue = 0.0
-                coupling = 0.0
-                curv = 0.0
-            if int(prm[5]) == 0:
-                vp = -(etad1 - prm[6]) - coupling
-                v[0] = vp
-                v[1] = 0.0 if mode == 2 else ue + curv + f1 * vp
-            else:
-                vp = -(etad2 - prm[6]) - coupling
-                v[1] = vp
-                v[0] = 0.0 if mode == 2 else (vp - curv - ue) / f1
-
-        self.evaluate = evaluate
+    @property
+    def record(self) -> tuple:
+        """Law record ``(kind, params, constraint address)`` for :func:`evaluate_law`."""
+        return (np.int64(2), self.params, np.int64(self.constraint.address))
 
     def _check_feasible(self) -> None:
         f = self.constraint

@@ -18,8 +18,9 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
-from numba import njit
+from sympy.printing.pycode import PythonCodePrinter
 
+from ..codegen import load_generated
 from ..errors import CurveError, SpecError
 from . import kernels as _k
 from .expressions import parse_expression
@@ -35,6 +36,8 @@ __all__ = [
 ]
 
 TWO_PI = 2.0 * math.pi
+_NO_BREAKS = np.zeros(2)
+_NO_COEFS = np.zeros((1, 1, 1))
 _T = sp.Symbol("t", real=True)
 _X = sp.Symbol("x", real=True)
 _Y = sp.Symbol("y", real=True)
@@ -122,9 +125,9 @@ def _check_keys(spec: Mapping[str, Any], allowed: set[str], where: str) -> None:
 class Curve:
     """A closed, regular, smooth curve ``sigma: R -> R^p`` with period ``P``.
 
-    Subclasses set ``p``, ``period``, ``spec`` and ``_derivs`` (a compiled function
-    ``derivs(lam, out)`` filling rows 0..k of ``out`` with sigma and its derivatives),
-    and may set ``_ellipse`` to use the exact ellipse projection.
+    Subclasses set ``p``, ``period``, ``spec``, ``kmax`` and the data of the curve record
+    (:mod:`.kernels`): ``_kind`` (0 ellipse, 1 piecewise polynomial, 2 compiled
+    callback), ``_fn``, ``_prm``, ``_breaks``, ``_coefs``.
 
     Notes
     -----
@@ -138,8 +141,11 @@ class Curve:
     period: float
     spec: dict[str, Any]
     kmax: int
-    _derivs: Any
-    _ellipse: tuple[float, float, float, float] | None = None
+    _kind: int
+    _fn: Any
+    _prm: np.ndarray
+    _breaks: np.ndarray
+    _coefs: np.ndarray
     #: number of coarse samples for the global projection
     n_coarse: int = 512
     where: str = "curve"
@@ -147,32 +153,40 @@ class Curve:
     # ---- construction helpers -------------------------------------------------------
 
     def _finish(self) -> None:
-        """Build tables and the implicit override; called at the end of __init__."""
+        """Build the tables and the implicit override; called at the end of __init__."""
         self._implicit = None
         imp = self.spec.get("implicit")
         if imp is not None:
             self._setup_implicit(imp)
 
-    @cached_property
-    def kernels(self):
-        """Compiled kernels for this curve (compiled on first use)."""
-        return _k.build_kernels(self._derivs, self.p, self.kmax, self._ellipse)
+    def _base_record(self, cum=None, spd=None, dspd=None, coarse=None) -> tuple:
+        """The curve record of :mod:`.kernels` (tables replaced by placeholders if None)."""
+        z1 = np.zeros(2)
+        cl, cp = coarse if coarse is not None else (np.zeros(1), np.zeros((1, self.p)))
+        imp = getattr(self, "_implicit", None)
+        return (
+            np.int64(self._kind),
+            np.int64(self._fn.address),
+            np.int64(self.p),
+            float(self.period),
+            float(cum[-1]) if cum is not None else 1.0,
+            self._prm,
+            self._breaks,
+            self._coefs,
+            cl,
+            cp,
+            cum if cum is not None else z1,
+            spd if spd is not None else z1,
+            dspd if dspd is not None else z1,
+            np.int64(0 if imp is None else 1),
+            np.int64(_k.no_implicit.address if imp is None else imp.address),
+        )
 
     @cached_property
-    def _eval_many(self):
-        derivs = self._derivs
-        p = self.p
-
-        @njit
-        def eval_many(lams, k, out):
-            tmp = np.empty((k + 1, p))
-            for i in range(lams.shape[0]):
-                derivs(lams[i], tmp)
-                for j in range(k + 1):
-                    for c in range(p):
-                        out[j, i, c] = tmp[j, c]
-
-        return eval_many
+    def record(self) -> tuple:
+        """The complete curve record passed to the compiled kernels."""
+        cum, spd, dspd = self._arc_table
+        return self._base_record(cum, spd, dspd, self._coarse)
 
     def derivatives(self, lam: Any, order: int = 0) -> np.ndarray:
         """sigma and its derivatives with respect to the parameter.
@@ -191,9 +205,10 @@ class Curve:
         """
         if not 0 <= order <= self.kmax:
             raise ValueError(f"order must be in [0, {self.kmax}], got {order}")
-        lam = np.atleast_1d(np.asarray(lam, dtype=float))
+        lam = np.ascontiguousarray(np.atleast_1d(np.asarray(lam, dtype=float)))
         out = np.empty((order + 1, lam.shape[0], self.p))
-        self._eval_many(lam, order, out)
+        rec = self.__dict__.get("record") or self._base_record()
+        _k.eval_many(rec, lam, order, out)
         return out
 
     def __call__(self, lam: Any) -> np.ndarray:
@@ -205,7 +220,10 @@ class Curve:
 
     @cached_property
     def _arc_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(cum, spd, dspd) at lam_j = j P / M, adaptively refined to 1e-14 relative."""
+        """(cum, spd, dspd) at lam_j = j P / M, refined until the quintic Hermite
+        interpolant of p(lam) matches 16-point Gauss-Legendre at the panel midpoints to
+        1e-14 L."""
+        base = self._base_record()
         M = 256
         while True:
             h = self.period / M
@@ -215,18 +233,18 @@ class Curve:
             if np.min(spd) <= 0.0:
                 raise CurveError("the curve is not regular (sigma' = 0)", self.where)
             dspd = np.einsum("ij,ij->i", d[1], d[2]) / spd
-            # panel integrals by 16-point Gauss-Legendre
-            gl = (nodes[:-1, None] + h * _k.GL_X[None, :]).ravel()
-            sp_gl = np.linalg.norm(self.derivatives(gl, 1)[1], axis=1).reshape(M, -1)
-            panel = h * (sp_gl @ _k.GL_W)
-            cum = np.concatenate([[0.0], np.cumsum(panel)])
-            # check the Hermite interpolant at panel midpoints
+            gl = np.ascontiguousarray((nodes[:-1, None] + h * _k.GL_X[None, :]).ravel())
+            sp_gl = np.empty(gl.shape[0])
+            _k.speeds(base, gl, sp_gl)
+            cum = np.concatenate([[0.0], np.cumsum(h * (sp_gl.reshape(M, -1) @ _k.GL_W))])
             mid = nodes[:-1] + 0.5 * h
-            glm = (nodes[:-1, None] + 0.5 * h * _k.GL_X[None, :]).ravel()
-            sp_m = np.linalg.norm(self.derivatives(glm, 1)[1], axis=1).reshape(M, -1)
-            exact = cum[:-1] + 0.5 * h * (sp_m @ _k.GL_W)
-            herm = _arc_many(mid, self.period, cum[-1], cum, spd, dspd)
-            err = np.max(np.abs(herm - exact))
+            glm = np.ascontiguousarray((nodes[:-1, None] + 0.5 * h * _k.GL_X[None, :]).ravel())
+            sp_m = np.empty(glm.shape[0])
+            _k.speeds(base, glm, sp_m)
+            exact = cum[:-1] + 0.5 * h * (sp_m.reshape(M, -1) @ _k.GL_W)
+            herm = np.array([_k.arc_length_table(self.period, cum[-1], cum, spd, dspd, x)
+                             for x in mid[:: max(1, M // 512)]])
+            err = np.max(np.abs(herm - exact[:: max(1, M // 512)]))
             if err <= 1e-14 * cum[-1] or M >= 2**17:
                 return cum, spd, dspd
             M *= 2
@@ -238,34 +256,19 @@ class Curve:
 
     def arc_length(self, lam: Any) -> np.ndarray:
         """Arc length p(lam) from lam = 0, not wrapped (m); same shape as ``lam``."""
-        cum, spd, dspd = self._arc_table
         lam = np.asarray(lam, dtype=float)
-        out = _arc_many(np.atleast_1d(lam).ravel(), self.period, cum[-1], cum, spd, dspd)
+        flat = np.ascontiguousarray(np.atleast_1d(lam).ravel())
+        out = np.empty(flat.shape[0])
+        _k.arc_length_many(self.record, flat, out)
         return out.reshape(lam.shape) if lam.ndim else float(out[0])
 
     def parameter_at(self, s: Any) -> np.ndarray:
         """Inverse arc-length map: lam with p(lam) = s (any real s); same shape as ``s``."""
-        cum, spd, dspd = self._arc_table
         s = np.asarray(s, dtype=float)
-        out = _arc_inverse_many(np.atleast_1d(s).ravel(), self.period, cum[-1], cum, spd, dspd,
-                                self._speed_kernel)
+        flat = np.ascontiguousarray(np.atleast_1d(s).ravel())
+        out = np.empty(flat.shape[0])
+        _k.arc_inverse_many(self.record, flat, out)
         return out.reshape(s.shape) if s.ndim else float(out[0])
-
-    @cached_property
-    def _speed_kernel(self):
-        derivs = self._derivs
-        p = self.p
-
-        @njit
-        def speed(lam):
-            D = np.empty((2, p))
-            derivs(lam, D)
-            s = 0.0
-            for c in range(p):
-                s += D[1, c] * D[1, c]
-            return math.sqrt(s)
-
-        return speed
 
     # ---- differential geometry ------------------------------------------------------
 
@@ -281,12 +284,9 @@ class Curve:
 
         ``out[i, j, k]`` is the j-th derivative of v_{k+1} at lam[i].
         """
-        lam = np.atleast_1d(np.asarray(lam, dtype=float))
-        K = self.kernels.K
+        lam = np.ascontiguousarray(np.atleast_1d(np.asarray(lam, dtype=float)))
         out = np.empty((lam.shape[0], 3, self.p, self.p))
-        D = np.empty((K + 1, self.p))
-        for i, x in enumerate(lam):
-            self.kernels.frame_jet(x, D, out[i])
+        _k.frames_many(self.record, lam, out)
         return out
 
     def curvature(self, lam: Any) -> np.ndarray:
@@ -338,13 +338,11 @@ class Curve:
         lam, dist : ndarray, shape (n,) (floats for a single point)
         """
         Y2, single = self._as_points(Y)
-        cl, cp = self._coarse
         if single:
-            lam, d = self.kernels.closest(Y2[0], self.period, cl, cp)
-            return lam, d
+            return _k.closest(self.record, Y2[0])
         lam = np.empty(Y2.shape[0])
         dist = np.empty(Y2.shape[0])
-        self.kernels.closest_many(Y2, self.period, cl, cp, lam, dist)
+        _k.closest_many(self.record, Y2, lam, dist)
         return lam, dist
 
     def closest(self, Y: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -360,17 +358,14 @@ class Curve:
         s, dist : ndarray, shape (n,) (floats for a single point)
             ``s = p(varpi(y))`` wrapped into [0, L), ``dist = |y - sigma(varpi(y))|``.
         """
-        cl, cp = self._coarse
-        cum, spd, dspd = self._arc_table
         if type(Y) is np.ndarray and Y.ndim == 1 and Y.dtype == np.float64 and Y.shape[0] == self.p:
-            # single point: one compiled call
-            return self.kernels.closest_arc(Y, self.period, cl, cp, cum[-1], cum, spd, dspd)
+            return _k.closest_arc(self.record, Y)  # single point: one compiled call
         Y2, single = self._as_points(Y)
         if single:
-            return self.kernels.closest_arc(Y2[0], self.period, cl, cp, cum[-1], cum, spd, dspd)
+            return _k.closest_arc(self.record, Y2[0])
         s = np.empty(Y2.shape[0])
         dist = np.empty(Y2.shape[0])
-        self.kernels.closest_arc_many(Y2, self.period, cl, cp, cum[-1], cum, spd, dspd, s, dist)
+        _k.closest_arc_many(self.record, Y2, s, dist)
         return s, dist
 
     def track(self, y: Any, lam_prev: float, window: float | None = None) -> tuple[float, float]:
@@ -391,8 +386,8 @@ class Curve:
             If no local minimum of the distance lies in the window.
         """
         y = np.ascontiguousarray(np.asarray(y, dtype=float))
-        w = self.period / 16.0 if window is None else float(window)
-        lam, d, ok = self.kernels.track(y, float(lam_prev), w, self.period)
+        w = self.default_window if window is None else float(window)
+        lam, d, ok = _k.track(self.record, y, float(lam_prev), w)
         if not ok:
             raise CurveError(
                 f"tracked projection lost the curve near lam = {lam_prev:.6g} "
@@ -400,19 +395,26 @@ class Curve:
             )
         return lam, d
 
+    @property
+    def default_window(self) -> float:
+        """Default tracking window in the parameter (P/16)."""
+        return self.period / 16.0
+
     # ---- implicit form and jet ------------------------------------------------------
 
     def transversal(self, Y: Any) -> np.ndarray:
         """The implicit form s(y), shape (n, p-1): s = 0 exactly on the curve."""
         Y2, single = self._as_points(Y)
         lam, _ = self.closest_parameter(Y2)
-        if self._implicit is not None:
-            F = self._implicit[0]
-            out = np.array([[F(y[0], y[1])] for y in Y2])
-        else:
-            fr = self.frame(lam)
-            d = Y2 - self(lam)
-            out = np.einsum("nck,nc->nk", fr[:, :, 1:], d)
+        out = np.empty((Y2.shape[0], self.p - 1))
+        z = np.empty(self.p)
+        zd = np.empty(self.p)
+        A = np.empty((self.p, self.p))
+        c = np.empty(self.p)
+        zero = np.zeros(self.p)
+        for i in range(Y2.shape[0]):
+            _k.path_jet(self.record, Y2[i], zero, float(lam[i]), z, zd, A, c)
+            out[i] = z[1:]
         return out[0] if single else out
 
     def _setup_implicit(self, text: str) -> None:
@@ -421,16 +423,17 @@ class Curve:
                             f"{self.where}.implicit")
         F = parse_expression(text, ["x", "y"], where=f"{self.where}.implicit",
                              symbols={"x": _X, "y": _Y})
-        grad = [sp.diff(F, v) for v in (_X, _Y)]
-        hess = [sp.diff(g, v) for g in grad for v in (_X, _Y)]
-        exprs = [F, *grad, *hess]
-        exprs = [sp.Float(float(e)) if e.is_number else e for e in exprs]
-        raw = njit(sp.lambdify((_X, _Y), tuple(exprs), modules="math", cse=True))
+        Fx, Fy = sp.diff(F, _X), sp.diff(F, _Y)
+        exprs = [F, Fx, Fy, sp.diff(Fx, _X), sp.diff(Fx, _Y), sp.diff(Fy, _Y)]
+        mod = load_generated("implicit", _implicit_source(exprs))
         # check: F = 0 and grad F != 0 on the curve
         lam = np.linspace(0.0, self.period, 257)[:-1]
         pts = self(lam)
-        vals = np.array([raw(x, y) for x, y in pts])
+        vals = np.array([mod.implicit_values(x, y) for x, y in pts])
         scale = max(1.0, float(np.max(np.abs(pts))))
+        if not np.all(np.isfinite(vals)):
+            raise CurveError(f"implicit function {text!r} is not finite on the curve",
+                             f"{self.where}.implicit")
         if np.max(np.abs(vals[:, 0])) > 1e-9 * scale:
             i = int(np.argmax(np.abs(vals[:, 0])))
             raise CurveError(
@@ -441,34 +444,7 @@ class Curve:
             i = int(np.argmin(gn))
             raise CurveError(f"the gradient of {text!r} vanishes on the curve at lam = "
                              f"{lam[i]:.4g}", f"{self.where}.implicit")
-        self._implicit = (lambda x, y: raw(x, y)[0], raw)
-
-    @cached_property
-    def _jet_kernel(self):
-        """Compiled ``jet(y, ydot, lam, z, zd, A, c)`` including the implicit override."""
-        ker = self.kernels.path_jet
-        period = self.period
-        cum, spd, dspd = self._arc_table
-        L = float(cum[-1])
-        if self._implicit is None:
-            @njit
-            def jet(y, ydot, lam, z, zd, A, c):
-                return ker(y, ydot, lam, period, L, cum, spd, dspd, z, zd, A, c)
-        else:
-            raw = self._implicit[1]
-
-            @njit
-            def jet(y, ydot, lam, z, zd, A, c):
-                ld = ker(y, ydot, lam, period, L, cum, spd, dspd, z, zd, A, c)
-                v = raw(y[0], y[1])
-                z[1] = v[0]
-                zd[1] = v[1] * ydot[0] + v[2] * ydot[1]
-                A[1, 0] = v[1]
-                A[1, 1] = v[2]
-                c[1] = (v[3] * ydot[0] * ydot[0] + (v[4] + v[5]) * ydot[0] * ydot[1]
-                        + v[6] * ydot[1] * ydot[1])
-                return ld
-        return jet
+        self._implicit = mod.implicit
 
     def jet(self, y: Any, ydot: Any, lam: float | None = None) -> PathJet:
         """Path-coordinate jet at (y, ydot), exact everywhere in the tubular neighbourhood.
@@ -488,16 +464,16 @@ class Curve:
         """
         y = np.ascontiguousarray(np.asarray(y, dtype=float))
         ydot = np.ascontiguousarray(np.asarray(ydot, dtype=float))
+        rec = self.record
         if lam is None:
-            lam, _ = self.closest_parameter(y)
+            lam, _ = _k.closest(rec, y)
         p = self.p
         z = np.empty(p)
         zd = np.empty(p)
         A = np.empty((p, p))
         c = np.empty(p)
-        self._jet_kernel(y, ydot, float(lam), z, zd, A, c)
-        L = self.length
-        eta = z[0] % L
+        _k.path_jet(rec, y, ydot, float(lam), z, zd, A, c)
+        eta = z[0] % self.length
         return PathJet(float(lam), float(eta), z[1:].copy(), float(zd[0]), zd[1:].copy(), A, c)
 
     # ---- misc -----------------------------------------------------------------------
@@ -510,40 +486,6 @@ class Curve:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.spec!r})"
-
-
-@njit(cache=True)
-def _arc_many(lams, period, length, cum, spd, dspd):
-    out = np.empty(lams.shape[0])
-    for i in range(lams.shape[0]):
-        out[i] = _k.arc_length_eval(lams[i], period, length, cum, spd, dspd)
-    return out
-
-
-@njit
-def _arc_inverse_many(ss, period, length, cum, spd, dspd, speed):
-    out = np.empty(ss.shape[0])
-    m = cum.shape[0] - 1
-    h = period / m
-    for i in range(ss.shape[0]):
-        s = ss[i]
-        turns = math.floor(s / length)
-        w = s - turns * length
-        j = np.searchsorted(cum, w, side="right") - 1
-        if j >= m:
-            j = m - 1
-        if j < 0:
-            j = 0
-        lam = j * h + (w - cum[j]) / spd[j]
-        lam = min(max(lam, j * h), (j + 1) * h)
-        for _ in range(8):
-            f = _k.arc_length_eval(lam, period, length, cum, spd, dspd) - w
-            step = f / speed(lam)
-            lam -= step
-            if abs(step) < 1e-16 * period:
-                break
-        out[i] = lam + turns * period
-    return out
 
 
 # --------------------------------------------------------------------------- concrete curves
@@ -562,8 +504,10 @@ class Ellipse(Curve):
         self.kmax = 8
         self.spec = spec or {"type": "ellipse", "a": self.a, "b": self.b,
                              "center": self.center.tolist()}
-        self._ellipse = (self.a, self.b, float(self.center[0]), float(self.center[1]))
-        self._derivs = _make_ellipse_derivs(*self._ellipse)
+        self._kind = 0
+        self._fn = _k.no_derivs
+        self._prm = np.array([self.a, self.b, float(self.center[0]), float(self.center[1])])
+        self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
         self._finish()
 
 
@@ -576,32 +520,6 @@ class Circle(Ellipse):
         spec = spec or {"type": "circle", "radius": self.radius,
                         "center": [float(c) for c in center]}
         super().__init__(radius, radius, center, spec=spec, where=where)
-
-
-def _make_ellipse_derivs(a: float, b: float, cx: float, cy: float):
-    @njit
-    def derivs(lam, out):
-        c = math.cos(lam)
-        s = math.sin(lam)
-        # d^k/dlam^k (cos, sin) cycles through (c, s), (-s, c), (-c, -s), (s, -c)
-        for k in range(out.shape[0]):
-            r = k % 4
-            if r == 0:
-                out[k, 0] = a * c
-                out[k, 1] = b * s
-            elif r == 1:
-                out[k, 0] = -a * s
-                out[k, 1] = b * c
-            elif r == 2:
-                out[k, 0] = -a * c
-                out[k, 1] = -b * s
-            else:
-                out[k, 0] = a * s
-                out[k, 1] = -b * c
-        out[0, 0] += cx
-        out[0, 1] += cy
-
-    return derivs
 
 
 class ExpressionCurve(Curve):
@@ -624,7 +542,10 @@ class ExpressionCurve(Curve):
         self.expressions = exprs
         self.spec = spec or {"type": "expression", "components": list(components),
                              "period": self.period}
-        self._derivs = _compile_expression_derivs(exprs, self.kmax)
+        self._kind = 2
+        self._fn = load_generated("curve", _derivs_source(exprs, self.kmax)).derivs
+        self._prm = np.zeros(4)
+        self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
         self._check_periodic()
         self._finish()
 
@@ -645,34 +566,49 @@ class ExpressionCurve(Curve):
                 f"{self.period:.12g}-periodic", self.where)
 
 
-def _compile_expression_derivs(exprs: list[sp.Expr], kmax: int):
-    p = len(exprs)
-    flat_lo: list[sp.Expr] = []
-    flat_hi: list[sp.Expr] = []
-    for k in range(kmax + 1):
-        for e in exprs:
-            d = sp.diff(e, _T, k) if k else e
-            d = sp.Float(float(d)) if d.is_number else d
-            (flat_lo if k <= 2 else flat_hi).append(d)
-    all_exprs = flat_lo + flat_hi
-    lo = njit(sp.lambdify(_T, tuple(flat_lo), modules="math", cse=True))
-    full = njit(sp.lambdify(_T, tuple(all_exprs), modules="math", cse=True))
+def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:
+    """Module text of a ``derivs`` callback for expression curves (DERIVS_SIG).
 
-    @njit
-    def derivs(lam, out):
-        k = out.shape[0]
-        if k <= 3:
-            v = lo(lam)
-            for j in range(k):
-                for c in range(p):
-                    out[j, c] = v[j * p + c]
-        else:
-            w = full(lam)
-            for j in range(k):
-                for c in range(p):
-                    out[j, c] = w[j * p + c]
+    Two common-subexpression-eliminated blocks: orders 0..2 (projection) and 0..kmax.
+    """
+    printer = PythonCodePrinter({"fully_qualified_modules": True})
 
-    return derivs
+    def block(order: int, indent: str) -> list[str]:
+        items = []
+        for k in range(order + 1):
+            for c, e in enumerate(exprs):
+                items.append(((k, c), sp.diff(e, _T, k) if k else e))
+        subs, reduced = sp.cse([e for _, e in items], symbols=sp.numbered_symbols("w"))
+        lines = [f"{indent}{printer.doprint(sym)} = {printer.doprint(val)}" for sym, val in subs]
+        for ((k, c), _), e in zip(items, reduced, strict=True):
+            guard = f"if nrows > {k}: " if k else ""
+            lines.append(f"{indent}{guard}out[{k}, {c}] = {printer.doprint(sp.Float(e) if e.is_number else e)}")
+        return lines
+
+    body = ["    out = carray(outp, (nrows, p))", "    if nrows <= 3:"]
+    body += block(2, "        ")
+    body += ["    else:"] + block(kmax, "        ")
+    return "\n".join([
+        "import math", "from numba import carray, cfunc", "from syncpath.kernel_types import DERIVS_SIG",
+        "", "", "@cfunc(DERIVS_SIG, cache=CACHE)", "def derivs(t, outp, nrows, p):", *body, "",
+    ])
+
+
+def _implicit_source(exprs: list[sp.Expr]) -> str:
+    """Module text of the implicit callback (IMPLICIT_SIG) and a Python-callable twin."""
+    printer = PythonCodePrinter({"fully_qualified_modules": True})
+    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"))
+    pre = [f"    {printer.doprint(a)} = {printer.doprint(b)}" for a, b in subs]
+    vals = [printer.doprint(sp.Float(e) if e.is_number else e) for e in reduced]
+    return "\n".join([
+        "import math", "from numba import carray, cfunc, njit",
+        "from syncpath.kernel_types import IMPLICIT_SIG", "", "",
+        "@njit(cache=CACHE)", "def implicit_values(x, y):", *pre,
+        "    return (" + ", ".join(vals) + ",)", "", "",
+        "@cfunc(IMPLICIT_SIG, cache=CACHE)", "def implicit(x, y, outp):",
+        "    out = carray(outp, (6,))", "    v = implicit_values(x, y)",
+        *[f"    out[{i}] = v[{i}]" for i in range(6)], "",
+    ])
 
 
 class WaypointCurve(Curve):
@@ -723,37 +659,10 @@ class WaypointCurve(Curve):
             brk = pp.x[:-1][keep]
         self._breaks = np.ascontiguousarray(np.concatenate([brk, [self.period]]))
         self._coefs = np.ascontiguousarray(np.stack(coefs, axis=-1))  # (deg+1, nseg, p)
-        self._derivs = _make_ppoly_derivs(self._breaks, self._coefs, self.period)
+        self._kind = 1
+        self._fn = _k.no_derivs
+        self._prm = np.zeros(4)
         self._finish()
-
-
-def _make_ppoly_derivs(breaks: np.ndarray, coefs: np.ndarray, period: float):
-    deg = coefs.shape[0] - 1
-    nseg = coefs.shape[1]
-    p = coefs.shape[2]
-
-    @njit
-    def derivs(lam, out):
-        w = lam - period * math.floor(lam / period)
-        j = np.searchsorted(breaks, w, side="right") - 1
-        if j < 0:
-            j = 0
-        if j >= nseg:
-            j = nseg - 1
-        t = w - breaks[j]
-        for k in range(out.shape[0]):
-            for c in range(p):
-                acc = 0.0
-                # coefficient of t^(deg-i) is coefs[i]; k-th derivative by Horner
-                for i in range(deg - k + 1):
-                    pw = deg - i
-                    f = 1.0
-                    for q in range(k):
-                        f *= pw - q
-                    acc = acc * t + f * coefs[i, j, c]
-                out[k, c] = acc
-
-    return derivs
 
 
 # --------------------------------------------------------------------------- factory

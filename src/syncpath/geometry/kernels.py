@@ -1,33 +1,63 @@
-"""Compiled kernels shared by every curve: arc length, projection, frames, path jet.
+"""Compiled geometry kernels shared by every curve: derivatives, arc length, projection,
+frames and the path-coordinate jet.
 
-Every curve supplies one compiled function, ``derivs(lam, out)``, that writes
-``sigma(lam), sigma'(lam), ..., sigma^(k)(lam)`` into the rows ``0..k`` of ``out``
-(``k = out.shape[0] - 1``). :func:`build_kernels` closes the generic algorithms below
-over that function and compiles them once per curve. Tables (coarse samples for the
-global projection, the arc-length table) are passed as arguments, so they are not frozen
-into the compiled code.
+All functions here are compiled once and cached on disk. A curve enters them as a tuple
+of data, the *curve record* ``C`` built by :meth:`syncpath.geometry.Curve.record`:
 
-Conventions (see ``docs/conventions.md``): ``lam`` is the curve's own parameter with
-period ``P``; arc length ``s = p(lam)`` is measured from ``lam = 0`` in the direction of
-increasing ``lam`` and wrapped into ``[0, L)``; frames are orthonormal and positively
-oriented, with ``v1`` the unit tangent; in the plane ``v2 = R(pi/2) v1`` (to the left of
-the direction of travel).
+====  ============  ==========================================================
+ idx  name          content
+====  ============  ==========================================================
+  0   kind          0 ellipse (closed form), 1 piecewise polynomial, 2 compiled
+  1   fn            address of a ``derivs`` callback (:data:`~syncpath.kernel_types.DERIVS_SIG`)
+  2   p             dimension
+  3   period        parameter period P
+  4   length        curve length L (m)
+  5   prm           ellipse (a, b, cx, cy)
+  6   breaks        breakpoints of the piecewise polynomial, (nseg + 1,)
+  7   coefs         its coefficients, (deg + 1, nseg, p), highest power first
+  8   coarse_lam    parameters of the coarse samples, (n,)
+  9   coarse_pts    coarse samples, (n, p)
+ 10   cum           arc length at lam_j = j P / M, (M + 1,)
+ 11   spd           |sigma'| there
+ 12   dspd          d|sigma'|/dlam there
+ 13   imp_kind      0 signed offset, 1 implicit function F(x, y) (planar)
+ 14   imp_fn        address of the implicit callback (:data:`~syncpath.kernel_types.IMPLICIT_SIG`)
+====  ============  ==========================================================
+
+Conventions (``docs/conventions.md``): ``lam`` increases along the curve; arc length
+``s = p(lam)`` is 0 at ``lam = 0`` and wraps into ``[0, L)``; frames are orthonormal and
+positively oriented with ``v1`` the unit tangent; in the plane ``v2 = R(pi/2) v1`` (to the
+left of travel), so ``xi1`` is the signed offset, positive to the left.
 """
 
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
-from numba import njit
+from numba import cfunc, njit, prange
 
-# Gauss-Legendre nodes/weights on [0, 1] used by the arc-length table.
+from ..kernel_types import DERIVS_SIG, IMPLICIT_SIG, call_derivs, call_implicit
+
+# Gauss-Legendre nodes/weights on [0, 1] used to build the arc-length table.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 GL_X = 0.5 * (_GL_X + 1.0)
 GL_W = 0.5 * _GL_W
 
 NEWTON_MAXITER = 60
+
+
+@cfunc(DERIVS_SIG, cache=True)
+def no_derivs(lam, out, nrows, p):  # pragma: no cover - placeholder callback, never called
+    return
+
+
+@cfunc(IMPLICIT_SIG, cache=True)
+def no_implicit(x, y, out):  # pragma: no cover - placeholder callback, never called
+    return
+
+
+# --------------------------------------------------------------------------- evaluation
 
 
 @njit(cache=True)
@@ -47,8 +77,106 @@ def _dot(a, b):
 
 
 @njit(cache=True)
+def _ellipse_derivs(prm, lam, out):
+    a = prm[0]
+    b = prm[1]
+    c = math.cos(lam)
+    s = math.sin(lam)
+    n = out.shape[0]
+    if n <= 3:  # the projection's case, unrolled
+        out[0, 0] = a * c + prm[2]
+        out[0, 1] = b * s + prm[3]
+        if n > 1:
+            out[1, 0] = -a * s
+            out[1, 1] = b * c
+        if n > 2:
+            out[2, 0] = -a * c
+            out[2, 1] = -b * s
+        return
+    # d^k/dlam^k (cos, sin) cycles through (c, s), (-s, c), (-c, -s), (s, -c)
+    for k in range(n):
+        r = k % 4
+        if r == 0:
+            out[k, 0] = a * c
+            out[k, 1] = b * s
+        elif r == 1:
+            out[k, 0] = -a * s
+            out[k, 1] = b * c
+        elif r == 2:
+            out[k, 0] = -a * c
+            out[k, 1] = -b * s
+        else:
+            out[k, 0] = a * s
+            out[k, 1] = -b * c
+    out[0, 0] += prm[2]
+    out[0, 1] += prm[3]
+
+
+@njit(cache=True)
+def _ppoly_derivs(breaks, coefs, period, lam, out):
+    deg = coefs.shape[0] - 1
+    nseg = coefs.shape[1]
+    p = coefs.shape[2]
+    w = lam - period * math.floor(lam / period)
+    j = np.searchsorted(breaks, w, side="right") - 1
+    if j < 0:
+        j = 0
+    if j >= nseg:
+        j = nseg - 1
+    t = w - breaks[j]
+    for k in range(out.shape[0]):
+        for c in range(p):
+            acc = 0.0
+            # the coefficient of t^(deg - i) is coefs[i]; k-th derivative by Horner
+            for i in range(deg - k + 1):
+                pw = deg - i
+                f = 1.0
+                for q in range(k):
+                    f *= pw - q
+                acc = acc * t + f * coefs[i, j, c]
+            out[k, c] = acc
+
+
+@njit(cache=True)
+def derivs(C, lam, out):
+    """Rows 0..k of ``out`` (k+1, p) <- sigma(lam), ..., sigma^(k)(lam)."""
+    kind = C[0]
+    if kind == 0:
+        _ellipse_derivs(C[5], lam, out)
+    elif kind == 1:
+        _ppoly_derivs(C[6], C[7], C[3], lam, out)
+    else:
+        call_derivs(C[1], lam, out.ctypes, out.shape[0], out.shape[1])
+
+
+@njit(cache=True)
+def eval_many(C, lams, k, out):
+    """out (k+1, n, p) <- derivatives up to order k at every lam."""
+    p = C[2]
+    tmp = np.empty((k + 1, p))
+    for i in range(lams.shape[0]):
+        derivs(C, lams[i], tmp)
+        for j in range(k + 1):
+            for c in range(p):
+                out[j, i, c] = tmp[j, c]
+
+
+@njit(cache=True)
+def speeds(C, lams, out):
+    """out (n,) <- |sigma'(lam)|."""
+    p = C[2]
+    tmp = np.empty((2, p))
+    for i in range(lams.shape[0]):
+        derivs(C, lams[i], tmp)
+        out[i] = math.sqrt(_dot(tmp[1], tmp[1]))
+
+
+# --------------------------------------------------------------------------- arc length
+
+
+@njit(cache=True)
 def hermite5(h, t, p0, d0, dd0, p1, d1, dd1):
-    """Quintic Hermite interpolant on [0, h] at local coordinate t, with first derivative."""
+    """Quintic Hermite interpolant on [0, h] at local coordinate t."""
     u = t / h
     u2 = u * u
     u3 = u2 * u
@@ -65,12 +193,8 @@ def hermite5(h, t, p0, d0, dd0, p1, d1, dd1):
 
 
 @njit(cache=True)
-def arc_length_eval(lam, period, length, cum, spd, dspd):
-    """Arc length p(lam) from the quintic Hermite table (any real lam, unwrapped).
-
-    ``cum[j]``, ``spd[j]``, ``dspd[j]`` are p, p' = |sigma'| and p'' at lam_j = j h,
-    j = 0..M (``cum[M] = length``).
-    """
+def arc_length_table(period, length, cum, spd, dspd, lam):
+    """p(lam) from the quintic Hermite table, for any real (unwrapped) lam."""
     m = cum.shape[0] - 1
     h = period / m
     turns = math.floor(lam / period)
@@ -84,8 +208,320 @@ def arc_length_eval(lam, period, length, cum, spd, dspd):
 
 
 @njit(cache=True)
-def _frame_gs_jet(D, p, V):
-    """Frame jets by Gram-Schmidt in truncated Taylor arithmetic.
+def arc_length(C, lam):
+    """Arc length p(lam) (m), unwrapped."""
+    return arc_length_table(C[3], C[4], C[10], C[11], C[12], lam)
+
+
+@njit(cache=True)
+def arc_length_many(C, lams, out):
+    for i in range(lams.shape[0]):
+        out[i] = arc_length(C, lams[i])
+
+
+@njit(cache=True)
+def arc_inverse_many(C, ss, out):
+    """out <- lam with p(lam) = s (Newton on the table, any real s)."""
+    period = C[3]
+    length = C[4]
+    cum = C[10]
+    spd = C[11]
+    m = cum.shape[0] - 1
+    h = period / m
+    tmp = np.empty((2, C[2]))
+    for i in range(ss.shape[0]):
+        s = ss[i]
+        turns = math.floor(s / length)
+        w = s - turns * length
+        j = np.searchsorted(cum, w, side="right") - 1
+        j = min(max(j, 0), m - 1)
+        lam = j * h + (w - cum[j]) / spd[j]
+        lam = min(max(lam, j * h), (j + 1) * h)
+        for _ in range(8):
+            f = arc_length(C, lam) - w
+            derivs(C, lam, tmp)
+            step = f / math.sqrt(_dot(tmp[1], tmp[1]))
+            lam -= step
+            if abs(step) < 1e-16 * period:
+                break
+        out[i] = lam + turns * period
+
+
+# --------------------------------------------------------------------------- projection
+
+
+@njit(cache=True)
+def refine(C, y, lo, hi, lam0):
+    """:func:`refine_into` with its own scratch buffer."""
+    return refine_into(C, y, lo, hi, lam0, np.empty((3, C[2])))
+
+
+@njit(cache=True)
+def refine_into(C, y, lo, hi, lam0, D):
+    """Safeguarded Newton for the stationary point of |y - sigma|^2 in [lo, hi].
+
+    ``hi <= lo`` means no bracket (plain Newton from lam0). Newton's iteration converges
+    quadratically, so once a step is below ``1e-8 P`` the next would be below ~1e-16 P:
+    the iteration stops after that step, and the squared distance is updated to the new
+    point by its Taylor expansion (otherwise the square root would turn the O(s^2) error
+    of d^2 into an O(s) error of d on the curve).
+
+    D (3, p) is scratch. Returns (lam, dist^2, m) with m = |sigma'|^2 - <sigma'', y - sigma>
+    (> 0 at a strict local minimum).
+    """
+    p = C[2]
+    period = C[3]
+    lam = lam0
+    bracketed = False
+    if hi > lo:
+        glo = 0.0
+        ghi = 0.0
+        derivs(C, lo, D)
+        for c in range(p):
+            glo += D[1, c] * (y[c] - D[0, c])
+        derivs(C, hi, D)
+        for c in range(p):
+            ghi += D[1, c] * (y[c] - D[0, c])
+        bracketed = glo > 0.0 and ghi < 0.0  # g = -dphi/dlam decreases through the root
+    d2 = 0.0
+    m = 0.0
+    for _ in range(NEWTON_MAXITER):
+        derivs(C, lam, D)
+        g = 0.0
+        m = 0.0
+        d2 = 0.0
+        for c in range(p):
+            r = y[c] - D[0, c]
+            g += D[1, c] * r
+            m += D[1, c] * D[1, c] - D[2, c] * r
+            d2 += r * r
+        if bracketed:
+            if g > 0.0:
+                lo = lam
+            else:
+                hi = lam
+        newton = m > 0.0
+        if newton:
+            new = lam + g / m
+        elif bracketed:
+            new = 0.5 * (lo + hi)
+        else:
+            new = lam + 0.01 * period * (1.0 if g > 0 else -1.0)
+        if bracketed and (new < lo or new > hi):
+            new = 0.5 * (lo + hi)
+            newton = False
+        step = new - lam
+        lam = new
+        if newton and abs(step) <= 1e-8 * period:
+            d2 = max(d2 - m * step * step, 0.0)  # d2(lam + s) = d2 - 2 g s + m s^2, g = m s
+            break
+    return lam, d2, m
+
+
+@njit(cache=True)
+def ellipse_guess(prm, y):
+    """Parameter of the closest point on an axis-aligned ellipse (global, exact).
+
+    In the first quadrant with a >= b the closest point is (a^2 u/(t + a^2),
+    b^2 v/(t + b^2)) for the root t > -b^2 of the convex decreasing
+    F(t) = (a u/(t + a^2))^2 + (b v/(t + b^2))^2 - 1 (Eberly, "Distance from a point to an
+    ellipse"); Newton from -b^2 + b v (where F >= 0) increases monotonically to it.
+    """
+    ea = prm[0]
+    eb = prm[1]
+    u = abs(y[0] - prm[2])
+    v = abs(y[1] - prm[3])
+    a = ea
+    b = eb
+    swapped = a < b
+    if swapped:
+        a, b = b, a
+        u, v = v, u
+    if v < 1e-300:
+        if u < (a * a - b * b) / a:
+            x0 = a * a * u / (a * a - b * b)
+            x1 = b * math.sqrt(max(0.0, 1.0 - (x0 / a) ** 2))
+        else:
+            x0 = a
+            x1 = 0.0
+    else:
+        t = -b * b + b * v
+        for _ in range(100):
+            ta = t + a * a
+            tb = t + b * b
+            ra = a * u / ta
+            rb = b * v / tb
+            F = ra * ra + rb * rb - 1.0
+            if F <= 0.0:
+                break
+            dF = -2.0 * (ra * ra / ta + rb * rb / tb)
+            step = -F / dF
+            t += step
+            if step <= 1e-8 * (abs(t) + b * b):
+                break
+        x0 = a * a * u / (t + a * a)
+        x1 = b * b * v / (t + b * b)
+    if swapped:
+        x0, x1 = x1, x0
+    if y[0] - prm[2] < 0.0:
+        x0 = -x0
+    if y[1] - prm[3] < 0.0:
+        x1 = -x1
+    lam = math.atan2(x1 / eb, x0 / ea)
+    if lam < 0.0:
+        lam += 2.0 * math.pi
+    return lam
+
+
+@njit(cache=True)
+def closest(C, y):
+    """Global closest point: (lam in [0, P), distance)."""
+    return closest_into(C, y, np.empty((3, C[2])), np.empty(C[9].shape[0]))
+
+
+@njit(cache=True)
+def closest_into(C, y, D, dist):
+    """:func:`closest` with scratch buffers D (3, p) and dist (n_coarse,)."""
+    period = C[3]
+    if C[0] == 0:
+        lam0 = ellipse_guess(C[5], y)  # global; the Newton polish takes 1-2 steps
+        lam, d2, _m = refine_into(C, y, lam0, lam0, lam0, D)
+        return _wrap(lam, period), math.sqrt(d2)
+    coarse_lam = C[8]
+    pts = C[9]
+    p = C[2]
+    n = pts.shape[0]
+    h = period / n
+    for i in range(n):
+        s = 0.0
+        for c in range(p):
+            r = y[c] - pts[i, c]
+            s += r * r
+        dist[i] = s
+    # refine the three best discrete local minima of the sampled distance
+    b0 = -1
+    b1 = -1
+    b2 = -1
+    d0 = np.inf
+    d1 = np.inf
+    dd2 = np.inf
+    for i in range(n):
+        di = dist[i]
+        if di <= dist[i - 1] and di <= dist[(i + 1) % n]:
+            if di < d0:
+                b2, dd2 = b1, d1
+                b1, d1 = b0, d0
+                b0, d0 = i, di
+            elif di < d1:
+                b2, dd2 = b1, d1
+                b1, d1 = i, di
+            elif di < dd2:
+                b2, dd2 = i, di
+    best_lam = 0.0
+    best_d2 = np.inf
+    for k in range(3):
+        i = b0 if k == 0 else (b1 if k == 1 else b2)
+        if i < 0:
+            continue
+        li = coarse_lam[i]
+        lam, d2, _m = refine_into(C, y, li - h, li + h, li, D)
+        if d2 < best_d2:
+            best_d2 = d2
+            best_lam = lam
+    return _wrap(best_lam, period), math.sqrt(best_d2)
+
+
+@njit(cache=True, parallel=True)
+def closest_many(C, Y, lam_out, dist_out):
+    n = Y.shape[0]
+    nchunk = min(n, 64)
+    for k in prange(nchunk):
+        D = np.empty((3, C[2]))
+        dist = np.empty(C[9].shape[0])
+        for i in range(k * n // nchunk, (k + 1) * n // nchunk):
+            lam, d = closest_into(C, Y[i], D, dist)
+            lam_out[i] = lam
+            dist_out[i] = d
+
+
+@njit(cache=True)
+def closest_arc(C, y):
+    """Global closest point as (arc length in [0, L), distance)."""
+    lam, d = closest(C, y)
+    s = arc_length(C, lam)
+    if s >= C[4]:
+        s -= C[4]
+    return s, d
+
+
+@njit(cache=True, parallel=True)
+def closest_arc_many(C, Y, s_out, dist_out):
+    n = Y.shape[0]
+    nchunk = min(n, 64)
+    L = C[4]
+    for k in prange(nchunk):
+        D = np.empty((3, C[2]))
+        dist = np.empty(C[9].shape[0])
+        for i in range(k * n // nchunk, (k + 1) * n // nchunk):
+            lam, d = closest_into(C, Y[i], D, dist)
+            s = arc_length(C, lam)
+            s_out[i] = s - L if s >= L else s
+            dist_out[i] = d
+
+
+@njit(cache=True)
+def track(C, y, lam_prev, window):
+    """Closest point continued from lam_prev (unwrapped), searched in lam_prev +- window.
+
+    Returns (lam, distance, ok); ok is False when no strict local minimum of the distance
+    was found in the window.
+    """
+    lam, d2, m = refine(C, y, lam_prev, lam_prev, lam_prev)
+    ok = m > 0.0 and abs(lam - lam_prev) <= window
+    if not ok:
+        lam, d2, m = refine(C, y, lam_prev - window, lam_prev + window, lam_prev)
+        ok = m > 0.0 and abs(lam - lam_prev) <= window
+    if not ok:
+        # scan the window, then refine around the best sample
+        p = C[2]
+        nscan = 64
+        best = lam_prev
+        bestd = np.inf
+        D = np.empty((1, p))
+        for i in range(nscan + 1):
+            li = lam_prev - window + 2.0 * window * i / nscan
+            derivs(C, li, D)
+            s = 0.0
+            for c in range(p):
+                r = y[c] - D[0, c]
+                s += r * r
+            if s < bestd:
+                bestd = s
+                best = li
+        hh = 2.0 * window / nscan
+        lam, d2, m = refine(C, y, best - hh, best + hh, best)
+        ok = m > 0.0 and abs(lam - lam_prev) <= window + hh
+    return lam, math.sqrt(d2), ok
+
+
+@njit(cache=True)
+def project(C, y, lam_hint, window):
+    """Tracked projection from lam_hint when it is finite and window > 0; else (or if
+    tracking is lost) the global projection."""
+    if window > 0.0 and not math.isnan(lam_hint):
+        lam, d, ok = track(C, y, lam_hint, window)
+        if ok:
+            return lam, d
+    return closest(C, y)
+
+
+# --------------------------------------------------------------------------- frames and jet
+
+
+@njit(cache=True)
+def frame_gs_jet(D, p, V):
+    """Frame vectors and their first two lam-derivatives by Gram-Schmidt in truncated
+    Taylor arithmetic.
 
     D : (K+1, p) derivatives of sigma, K >= p + 1.
     V : (3, p, p) output; V[j, k] is the j-th lam-derivative of frame vector v_{k+1}.
@@ -94,14 +530,15 @@ def _frame_gs_jet(D, p, V):
     wmin = np.inf
     w = np.empty((3, p))
     for k in range(p - 1):
-        # w = sigma^(k+1) - sum_i <sigma^(k+1), v_i> v_i, as a jet (value, ', '').
+        # w = sigma^(k+1) - sum_i <sigma^(k+1), v_i> v_i, as a jet (value, ', '')
         for j in range(3):
             for c in range(p):
                 w[j, c] = D[k + 1 + j, c]
         for i in range(k):
             f0 = _dot(D[k + 1], V[0, i])
             f1 = _dot(D[k + 2], V[0, i]) + _dot(D[k + 1], V[1, i])
-            f2 = _dot(D[k + 3], V[0, i]) + 2.0 * _dot(D[k + 2], V[1, i]) + _dot(D[k + 1], V[2, i])
+            f2 = (_dot(D[k + 3], V[0, i]) + 2.0 * _dot(D[k + 2], V[1, i])
+                  + _dot(D[k + 1], V[2, i]))
             for c in range(p):
                 w[0, c] -= f0 * V[0, i, c]
                 w[1, c] -= f1 * V[0, i, c] + f0 * V[1, i, c]
@@ -120,21 +557,19 @@ def _frame_gs_jet(D, p, V):
             V[0, k, c] = v0
             V[1, k, c] = v1
             V[2, k, c] = v2
-    # The last vector completes a positively oriented orthonormal frame.
     last = p - 1
     if p == 2:
         for j in range(3):
             V[j, 1, 0] = -V[j, 0, 1]
             V[j, 1, 1] = V[j, 0, 0]
     elif p == 3:
+        # v3 = v1 x v2, differentiated by the product rule
         for j in range(3):
             for c in range(3):
                 V[j, 2, c] = 0.0
         for j1 in range(3):
             for j2 in range(3 - j1):
-                coef = 1.0
-                if j1 + j2 == 2 and j1 == 1:
-                    coef = 2.0
+                coef = 2.0 if (j1 == 1 and j2 == 1) else 1.0
                 a = V[j1, 0]
                 b = V[j2, 1]
                 jj = j1 + j2
@@ -144,8 +579,10 @@ def _frame_gs_jet(D, p, V):
     else:
         # value: orthogonal complement of v1..v_{p-1}, sign fixed by orientation
         best = -1.0
+        cand = np.empty(p)
         for e in range(p):
-            cand = np.zeros(p)
+            for c in range(p):
+                cand[c] = 0.0
             cand[e] = 1.0
             for i in range(last):
                 f = V[0, i, e]
@@ -179,314 +616,83 @@ def _frame_gs_jet(D, p, V):
     return wmin
 
 
-def build_kernels(derivs, p: int, kmax: int, ellipse: tuple[float, float, float, float] | None = None):
-    """Compile the generic geometric algorithms for one curve.
+@njit(cache=True)
+def frame_jet(C, lam, D, V):
+    """Fill D (K+1, p) with sigma's derivatives and V (3, p, p) with the frame jets."""
+    derivs(C, lam, D)
+    return frame_gs_jet(D, C[2], V)
 
-    Parameters
-    ----------
-    derivs : numba dispatcher
-        ``derivs(lam, out)`` writing sigma and its derivatives into ``out`` (rows 0..k).
-    p : int
-        Dimension of the ambient space.
-    kmax : int
-        Highest derivative order ``derivs`` supports (at least ``max(3, p + 1)``).
-    ellipse : tuple, optional
-        ``(a, b, cx, cy)`` to use the exact global projection onto an ellipse (a root of
-        a monotone rational function) instead of the coarse-search initialisation.
 
-    Returns
-    -------
-    types.SimpleNamespace
-        Compiled functions ``refine``, ``closest``, ``closest_many``, ``track``,
-        ``frame_jet``, ``path_jet`` (signatures in their docstrings).
+@njit(cache=True)
+def path_jet(C, y, ydot, lam, z, zd, A, c):
+    """The path-coordinate jet at (y, ydot) with closest parameter lam.
+
+    Writes z = (eta, xi_1..xi_{p-1}), zd, and A (p, p), c (p,) such that
+    z_dd = A @ y_dd + c exactly in the tube (MATH_NOTES.md 1). eta is not wrapped.
+    With the lam-derivatives of sigma and of the frame, r = y - sigma and
+    m = |sigma'|^2 - <sigma'', r>:
+
+    * lam' = <sigma', y'> / m, lam'' = (<sigma', y''> + <sigma'', y'> lam' - lam' m') / m;
+    * eta = p(lam), eta' = |sigma'| lam', eta'' = |sigma'|' lam'^2 + |sigma'| lam'';
+    * xi_k = <v_{k+1}, r>, xi_k' = lam' <v', r> + <v, y'>,
+      xi_k'' = lam'' <v', r> + lam'^2 (<v'', r> - <v', sigma'>) + 2 lam' <v', y'> + <v, y''>.
+
+    A planar implicit function F replaces xi_1 by F(y) (imp_kind = 1).
+    Returns lam'.
     """
+    p = C[2]
     K = max(3, p + 1)
-    if kmax < K:
-        raise ValueError(f"curve derivatives up to order {K} are needed, got {kmax}")
-    is_ellipse = ellipse is not None
-    ea, eb, ecx, ecy = ellipse if is_ellipse else (1.0, 1.0, 0.0, 0.0)
+    D = np.empty((K + 1, p))
+    V = np.empty((3, p, p))
+    derivs(C, lam, D)
+    frame_gs_jet(D, p, V)
+    r = np.empty(p)
+    for k in range(p):
+        r[k] = y[k] - D[0, k]
+    s1y = _dot(D[1], ydot)
+    s2r = _dot(D[2], r)
+    s3r = _dot(D[3], r)
+    s2y = _dot(D[2], ydot)
+    s11 = _dot(D[1], D[1])
+    s12 = _dot(D[1], D[2])
+    m = s11 - s2r
+    ld = s1y / m
+    mdot = 3.0 * s12 * ld - s3r * ld - s2y
+    c_lam = (s2y * ld - ld * mdot) / m
+    n = math.sqrt(s11)
+    n1 = s12 / n
+    z[0] = arc_length(C, lam)
+    zd[0] = n * ld
+    for k in range(p):
+        A[0, k] = n * D[1, k] / m
+    c[0] = n1 * ld * ld + n * c_lam
+    for k in range(1, p):
+        v0 = V[0, k]
+        v1 = V[1, k]
+        v2 = V[2, k]
+        v1r = _dot(v1, r)
+        z[k] = _dot(v0, r)
+        zd[k] = ld * v1r + _dot(v0, ydot)
+        for j in range(p):
+            A[k, j] = v0[j] + v1r * D[1, j] / m
+        c[k] = (v1r * c_lam + ld * ld * (_dot(v2, r) - _dot(v1, D[1]))
+                + 2.0 * ld * _dot(v1, ydot))
+    if C[13] == 1:
+        f = np.empty(6)
+        call_implicit(C[14], y[0], y[1], f.ctypes)
+        z[1] = f[0]
+        zd[1] = f[1] * ydot[0] + f[2] * ydot[1]
+        A[1, 0] = f[1]
+        A[1, 1] = f[2]
+        c[1] = f[3] * ydot[0] * ydot[0] + 2.0 * f[4] * ydot[0] * ydot[1] + f[5] * ydot[1] * ydot[1]
+    return ld
 
-    @njit
-    def refine(y, lo, hi, lam0, period):
-        """Safeguarded Newton for the stationary point of |y - sigma|^2 in [lo, hi].
 
-        Newton's iteration converges quadratically, so once a step is below
-        ``1e-8 P`` the next one would be below ~1e-16 P: the iteration then stops after
-        that step, and the distance (stationary at the root, so its error is second
-        order in the step) is updated to the new point by its Taylor expansion (without
-        it the square root would turn an O(s^2) error of d^2 into an O(s) error of d on
-        the curve).
-
-        Returns (lam, dist^2, m) with m = |sigma'|^2 - <sigma'', y - sigma> (> 0 at a
-        strict local minimum).
-        """
-        D = np.empty((3, p))
-        lam = lam0
-        bracketed = False
-        if hi > lo:
-            glo = 0.0
-            ghi = 0.0
-            derivs(lo, D)
-            for c in range(p):
-                glo += D[1, c] * (y[c] - D[0, c])
-            derivs(hi, D)
-            for c in range(p):
-                ghi += D[1, c] * (y[c] - D[0, c])
-            bracketed = glo > 0.0 and ghi < 0.0  # g = -dphi/dlam decreases through the root
-        d2 = 0.0
-        m = 0.0
-        for _ in range(NEWTON_MAXITER):
-            derivs(lam, D)
-            g = 0.0
-            m = 0.0
-            d2 = 0.0
-            for c in range(p):
-                r = y[c] - D[0, c]
-                g += D[1, c] * r
-                m += D[1, c] * D[1, c] - D[2, c] * r
-                d2 += r * r
-            if bracketed:
-                if g > 0.0:
-                    lo = lam
-                else:
-                    hi = lam
-            newton = m > 0.0
-            if newton:
-                new = lam + g / m
-            else:
-                new = 0.5 * (lo + hi) if bracketed else lam + 0.01 * period * (1.0 if g > 0 else -1.0)
-            if bracketed and (new < lo or new > hi):
-                new = 0.5 * (lo + hi)
-                newton = False
-            step = new - lam
-            lam = new
-            if newton and abs(step) <= 1e-8 * period:
-                # second-order update of the squared distance to the new point:
-                # d2(lam + s) = d2 - 2 g s + m s^2 + O(s^3) with g = m s
-                d2 = max(d2 - m * step * step, 0.0)
-                break
-        return lam, d2, m
-
-    @njit
-    def ellipse_guess(y):
-        # Closest point on an axis-aligned ellipse: root t > -b^2 of
-        # F(t) = (a u / (t + a^2))^2 + (b v / (t + b^2))^2 - 1 in the first quadrant.
-        u = abs(y[0] - ecx)
-        v = abs(y[1] - ecy)
-        a = ea
-        b = eb
-        if a < b:  # work with a >= b by swapping the axes
-            a, b = b, a
-            u, v = v, u
-            swapped = True
-        else:
-            swapped = False
-        if v < 1e-300:
-            # on the major axis
-            if u < (a * a - b * b) / a:
-                x0 = a * a * u / (a * a - b * b)
-                x1 = b * math.sqrt(max(0.0, 1.0 - (x0 / a) ** 2))
-            else:
-                x0 = a
-                x1 = 0.0
-        else:
-            # F is convex and decreasing on (-b^2, inf) with F(-b^2 + b v) >= 0: Newton from
-            # there increases monotonically to the root (Eberly, "Distance from a point
-            # to an ellipse, an ellipsoid, or a hyperellipsoid").
-            t = -b * b + b * v
-            for _ in range(100):
-                ta = t + a * a
-                tb = t + b * b
-                ra = a * u / ta
-                rb = b * v / tb
-                F = ra * ra + rb * rb - 1.0
-                if F <= 0.0:
-                    break
-                dF = -2.0 * (ra * ra / ta + rb * rb / tb)
-                step = -F / dF
-                t += step
-                if step <= 1e-12 * (abs(t) + b * b):
-                    break
-            x0 = a * a * u / (t + a * a)
-            x1 = b * b * v / (t + b * b)
-        if swapped:
-            x0, x1 = x1, x0
-            a, b = b, a
-        if y[0] - ecx < 0.0:
-            x0 = -x0
-        if y[1] - ecy < 0.0:
-            x1 = -x1
-        lam = math.atan2(x1 / eb, x0 / ea)
-        if lam < 0.0:
-            lam += 2.0 * math.pi
-        return lam
-
-    @njit
-    def closest(y, period, coarse_lam, coarse_pts):
-        """Global closest point: (lam in [0, P), distance)."""
-        if is_ellipse:
-            lam0 = ellipse_guess(y)  # global; the Newton polish below takes 1-2 steps
-            lam, d2, m = refine(y, lam0, lam0, lam0, period)
-            return _wrap(lam, period), math.sqrt(d2)
-        n = coarse_pts.shape[0]
-        h = period / n
-        # three best discrete local minima of the sampled distance
-        b0 = -1
-        b1 = -1
-        b2 = -1
-        d0 = np.inf
-        d1 = np.inf
-        dd2 = np.inf
-        dist = np.empty(n)
-        for i in range(n):
-            s = 0.0
-            for c in range(p):
-                r = y[c] - coarse_pts[i, c]
-                s += r * r
-            dist[i] = s
-        for i in range(n):
-            di = dist[i]
-            if di <= dist[i - 1] and di <= dist[(i + 1) % n]:
-                if di < d0:
-                    b2, dd2 = b1, d1
-                    b1, d1 = b0, d0
-                    b0, d0 = i, di
-                elif di < d1:
-                    b2, dd2 = b1, d1
-                    b1, d1 = i, di
-                elif di < dd2:
-                    b2, dd2 = i, di
-        best_lam = 0.0
-        best_d2 = np.inf
-        for k in range(3):
-            i = b0 if k == 0 else (b1 if k == 1 else b2)
-            if i < 0:
-                continue
-            if k > 0 and ((k == 1 and d1 > 4.0 * d0) or (k == 2 and dd2 > 4.0 * d0)):
-                continue
-            lam_i = coarse_lam[i]
-            lam, d2, m = refine(y, lam_i - h, lam_i + h, lam_i, period)
-            if d2 < best_d2:
-                best_d2 = d2
-                best_lam = lam
-        return _wrap(best_lam, period), math.sqrt(best_d2)
-
-    @njit
-    def closest_many(Y, period, coarse_lam, coarse_pts, lam_out, dist_out):
-        for i in range(Y.shape[0]):
-            lam, d = closest(Y[i], period, coarse_lam, coarse_pts)
-            lam_out[i] = lam
-            dist_out[i] = d
-
-    @njit
-    def closest_arc(y, period, coarse_lam, coarse_pts, length, cum, spd, dspd):
-        """Global closest point as (arc length in [0, L), distance)."""
-        lam, d = closest(y, period, coarse_lam, coarse_pts)
-        s = arc_length_eval(lam, period, length, cum, spd, dspd)
-        if s >= length:
-            s -= length
-        return s, d
-
-    @njit
-    def closest_arc_many(Y, period, coarse_lam, coarse_pts, length, cum, spd, dspd, s_out,
-                         dist_out):
-        for i in range(Y.shape[0]):
-            s, d = closest_arc(Y[i], period, coarse_lam, coarse_pts, length, cum, spd, dspd)
-            s_out[i] = s
-            dist_out[i] = d
-
-    @njit
-    def track(y, lam_prev, window, period):
-        """Closest point continued from lam_prev (unwrapped), searched in lam_prev +- window.
-
-        Returns (lam, distance, ok); ok is False when no strict local minimum of the
-        distance was found in the window.
-        """
-        lam, d2, m = refine(y, lam_prev - window, lam_prev + window, lam_prev, period)
-        ok = m > 0.0 and abs(lam - lam_prev) <= window
-        if not ok:
-            # local scan of the window, then refine the best sample
-            nscan = 64
-            best = lam_prev
-            bestd = np.inf
-            D = np.empty((3, p))
-            for i in range(nscan + 1):
-                li = lam_prev - window + 2.0 * window * i / nscan
-                derivs(li, D)
-                s = 0.0
-                for c in range(p):
-                    r = y[c] - D[0, c]
-                    s += r * r
-                if s < bestd:
-                    bestd = s
-                    best = li
-            hh = 2.0 * window / nscan
-            lam, d2, m = refine(y, best - hh, best + hh, best, period)
-            ok = m > 0.0 and abs(lam - lam_prev) <= window + hh
-        return lam, math.sqrt(d2), ok
-
-    @njit
-    def frame_jet(lam, D, V):
-        """Fill D (K+1, p) with sigma derivatives and V (3, p, p) with the frame jets."""
-        derivs(lam, D)
-        return _frame_gs_jet(D, p, V)
-
-    @njit
-    def path_jet(y, ydot, lam, period, length, cum, spd, dspd, out_z, out_zd, out_A, out_c):
-        """The path-coordinate jet at (y, ydot) with closest parameter lam.
-
-        Writes z = (eta, xi_1..xi_{p-1}), zdot, and A (p, p), c (p,) such that
-        zddot = A @ yddot + c exactly in the tube. eta is NOT wrapped here.
-        Returns lam_dot.
-        """
-        D = np.empty((K + 1, p))
-        V = np.empty((3, p, p))
-        derivs(lam, D)
-        _frame_gs_jet(D, p, V)
-        r = np.empty(p)
-        for c in range(p):
-            r[c] = y[c] - D[0, c]
-        s1y = _dot(D[1], ydot)
-        s2r = _dot(D[2], r)
-        s3r = _dot(D[3], r)
-        s2y = _dot(D[2], ydot)
-        s11 = _dot(D[1], D[1])
-        s12 = _dot(D[1], D[2])
-        m = s11 - s2r
-        ld = s1y / m
-        mdot = 3.0 * s12 * ld - s3r * ld - s2y
-        c_lam = (s2y * ld - ld * mdot) / m
-        # tangential: eta = p(lam), p' = |sigma'| = n, p'' = <sigma', sigma''>/n
-        n = math.sqrt(s11)
-        n1 = s12 / n
-        out_z[0] = arc_length_eval(lam, period, length, cum, spd, dspd)
-        out_zd[0] = n * ld
-        for c in range(p):
-            out_A[0, c] = n * D[1, c] / m
-        out_c[0] = n1 * ld * ld + n * c_lam
-        # transversal: xi_k = <v_{k+1}, r>
-        for k in range(1, p):
-            v0 = V[0, k]
-            v1 = V[1, k]
-            v2 = V[2, k]
-            v1r = _dot(v1, r)
-            out_z[k] = _dot(v0, r)
-            out_zd[k] = ld * v1r + _dot(v0, ydot)
-            for c in range(p):
-                out_A[k, c] = v0[c] + v1r * D[1, c] / m
-            out_c[k] = (v1r * c_lam + ld * ld * (_dot(v2, r) - _dot(v1, D[1]))
-                        + 2.0 * ld * _dot(v1, ydot))
-        return ld
-
-    return SimpleNamespace(
-        refine=refine,
-        ellipse_guess=ellipse_guess,
-        closest=closest,
-        closest_many=closest_many,
-        closest_arc=closest_arc,
-        closest_arc_many=closest_arc_many,
-        track=track,
-        frame_jet=frame_jet,
-        path_jet=path_jet,
-        K=K,
-    )
+@njit(cache=True)
+def frames_many(C, lams, out):
+    """out (n, 3, p, p) <- frame jets at every lam."""
+    p = C[2]
+    K = max(3, p + 1)
+    D = np.empty((K + 1, p))
+    for i in range(lams.shape[0]):
+        frame_jet(C, lams[i], D, out[i])

@@ -24,7 +24,8 @@ from numba import njit
 
 from ..geometry.curves import Curve
 from ..plants.euler_lagrange import EulerLagrangeSystem
-from .projection import make_projector
+from ..geometry import kernels as gk
+from ..kernel_types import call_p4, call_p6
 
 __all__ = ["EulerLagrangeNormalForm"]
 
@@ -40,21 +41,18 @@ class EulerLagrangeNormalForm:
         Fully actuated (``n_inputs = n_dof``) with compiled kernels.
     extra_joints : sequence of int
         Indices (0-based) of the joints used as extra virtual outputs, ``N - p`` of them.
-    tracked : bool
-        Use the tracked projection.
     window : float, optional
-        Tracking window in the curve parameter.
+        Tracking window of the projection in the curve parameter (default P/16).
 
     Notes
     -----
-    The compiled kernel ``linearize(x, lam_hint, z, zd, D, drift, info)`` fills the outputs
+    The compiled kernel :func:`linearize` fills the outputs
     ``z = (eta, xi_1..xi_{p-1}, w..)`` (N,), their rates, ``D`` (N, N) and ``drift`` (N,)
     with ``z_dd = D tau + drift``, and ``info = (lam, dist)``.
     """
 
     def __init__(self, curve: Curve, plant: EulerLagrangeSystem,
-                 extra_joints: Sequence[int] = (), *, tracked: bool = True,
-                 window: float | None = None) -> None:
+                 extra_joints: Sequence[int] = (), *, window: float | None = None) -> None:
         N, m, p = plant.n_dof, plant.n_inputs, plant.n_outputs
         if m != N:
             raise ValueError(f"the normal form needs a fully actuated system (m = N), got m = {m}, "
@@ -66,22 +64,23 @@ class EulerLagrangeNormalForm:
             raise ValueError(f"expected {N - p} extra virtual outputs (N - p), got {len(extra)}")
         if any(not 0 <= j < N for j in extra) or len(set(extra)) != len(extra):
             raise ValueError(f"extra_joints must be distinct joint indices in [0, {N}), got {extra}")
-        if plant.output_jet_kernel is None or plant.config_jet_kernel is None:
-            raise ValueError("the plant has no compiled kernels (build it from numba functions "
-                             "or with EulerLagrangeSystem.from_lagrangian)")
+        plant.record  # noqa: B018 - raises if the plant has no compiled kernels
         self.curve = curve
         self.plant = plant
         self.extra_joints = extra
         self.n = N
         self.p = p
-        self.linearize = _build_kernel(curve, plant, extra, tracked, window)
+        self.extra = np.array(extra, dtype=np.int64)
+        self.window = curve.default_window if window is None else float(window)
         self.length = curve.length
 
     def _linearize(self, x, lam_hint: float):
         N = self.n
         z, zd, D, drift, info = (np.empty(N), np.empty(N), np.empty((N, N)), np.empty(N),
                                  np.empty(2))
-        self.linearize(np.asarray(x, dtype=float), float(lam_hint), z, zd, D, drift, info)
+        linearize(self.curve.record, self.plant.record, self.extra,
+                  np.ascontiguousarray(x, dtype=float), float(lam_hint), self.window, z, zd, D,
+                  drift, info)
         return z, zd, D, drift, info
 
     def output_names(self) -> list[str]:
@@ -110,59 +109,49 @@ class EulerLagrangeNormalForm:
         return D, drift
 
 
-def _build_kernel(curve: Curve, plant: EulerLagrangeSystem, extra: tuple[int, ...],
-                  tracked: bool, window: float | None):
-    project = make_projector(curve, tracked=tracked, window=window)
-    jet = curve._jet_kernel
-    out_jet = plant.output_jet_kernel
-    cfg_jet = plant.config_jet_kernel
-    params = plant.params_array.copy()
-    N = plant.n_dof
-    p = plant.n_outputs
-    ex = np.array(extra, dtype=np.int64)
-    nw = len(extra)
+@njit(cache=True)
+def linearize(C, P, ex, x, lam_hint, window, z, zd, D, drift, info):
+    """z = (eta, xi.., w..) (N,), zd, D (N, N), drift (N,) with z_dd = D tau + drift.
 
-    @njit
-    def linearize(x, lam_hint, z, zd, D, drift, info):
-        """z = (eta, xi.., w..) (N,), zd, D (N, N), drift (N,): z_dd = D tau + drift.
-
-        info = (lam, dist).
-        """
-        y = np.empty(p)
-        yd = np.empty(p)
-        ay = np.empty(p)
-        by = np.empty((p, N))
-        out_jet(x, params, y, yd, ay, by)
-        lam, dist = project(y, lam_hint)
-        A = np.empty((p, p))
-        c = np.empty(p)
-        zp = np.empty(p)
-        zdp = np.empty(p)
-        jet(y, yd, lam, zp, zdp, A, c)
-        for i in range(p):
-            z[i] = zp[i]
-            zd[i] = zdp[i]
-            f = c[i]
+    C is the curve record, P the plant record, ex the extra joints; info = (lam, dist).
+    """
+    nx = P[0]
+    N = nx // 2
+    p = P[2]
+    y = np.empty(p)
+    yd = np.empty(p)
+    ay = np.empty(p)
+    by = np.empty((p, N))
+    call_p6(P[4], x.ctypes, P[3].ctypes, y.ctypes, yd.ctypes, ay.ctypes, by.ctypes)
+    lam, dist = gk.project(C, y, lam_hint, window)
+    A = np.empty((p, p))
+    c = np.empty(p)
+    zp = np.empty(p)
+    zdp = np.empty(p)
+    gk.path_jet(C, y, yd, lam, zp, zdp, A, c)
+    for i in range(p):
+        z[i] = zp[i]
+        zd[i] = zdp[i]
+        f = c[i]
+        for k in range(p):
+            f += A[i, k] * ay[k]
+        drift[i] = f
+        for j in range(N):
+            s = 0.0
             for k in range(p):
-                f += A[i, k] * ay[k]
-            drift[i] = f
+                s += A[i, k] * by[k, j]
+            D[i, j] = s
+    nw = ex.shape[0]
+    if nw > 0:
+        aq = np.empty(N)
+        bq = np.empty((N, N))
+        call_p4(P[5], x.ctypes, P[3].ctypes, aq.ctypes, bq.ctypes)
+        for r in range(nw):
+            jj = ex[r]
+            z[p + r] = x[jj]
+            zd[p + r] = x[N + jj]
+            drift[p + r] = aq[jj]
             for j in range(N):
-                s = 0.0
-                for k in range(p):
-                    s += A[i, k] * by[k, j]
-                D[i, j] = s
-        if nw > 0:
-            aq = np.empty(N)
-            bq = np.empty((N, N))
-            cfg_jet(x, params, aq, bq)
-            for r in range(nw):
-                jj = ex[r]
-                z[p + r] = x[jj]
-                zd[p + r] = x[N + jj]
-                drift[p + r] = aq[jj]
-                for j in range(N):
-                    D[p + r, j] = bq[jj, j]
-        info[0] = lam
-        info[1] = dist
-
-    return linearize
+                D[p + r, j] = bq[jj, j]
+    info[0] = lam
+    info[1] = dist

@@ -23,7 +23,8 @@ from numba import njit
 
 from ..geometry.curves import Curve
 from ..plants.unicycle import Unicycle
-from .projection import make_projector
+from ..geometry import kernels as gk
+from ..kernel_types import call_p6
 
 __all__ = ["INFO_FIELDS", "UnicycleNormalForm", "UnicycleState"]
 
@@ -42,8 +43,56 @@ class UnicycleState:
     xi1_dot: float
     l: float
     theta_tilde: float
-    det_D: float
+    det_D: float  # noqa: N815 (the thesis's D)
     dist: float
+
+
+@njit(cache=True)
+def linearize(C, P, x, lam_hint, window, z, zd, D, drift, info):
+    """Regular-chart normal form and singular-chart variables of unicycle state x.
+
+    C is the curve record, P the plant record. Fills z = (eta, xi1), zd, D (2, 2) and
+    drift (2,) with [eta_dd; xi1_dd] = D u + drift, and info = (lam, l, theta_tilde,
+    kappa, dist).
+    """
+    y = np.empty(2)
+    ydot = np.empty(2)
+    a = np.empty(2)
+    b = np.empty((2, 2))
+    call_p6(P[4], x.ctypes, P[3].ctypes, y.ctypes, ydot.ctypes, a.ctypes, b.ctypes)
+    lam, dist = gk.project(C, y, lam_hint, window)
+    A = np.empty((2, 2))
+    c = np.empty(2)
+    gk.path_jet(C, y, ydot, lam, z, zd, A, c)
+    for i in range(2):
+        drift[i] = c[i] + A[i, 0] * a[0] + A[i, 1] * a[1]
+        for j in range(2):
+            D[i, j] = A[i, 0] * b[0, j] + A[i, 1] * b[1, j]
+    S = np.empty((3, 2))
+    gk.derivs(C, lam, S)
+    n = math.sqrt(S[1, 0] * S[1, 0] + S[1, 1] * S[1, 1])
+    tx = S[1, 0] / n
+    ty = S[1, 1] / n
+    th = x[2] - math.atan2(S[1, 1], S[1, 0])
+    info[0] = lam
+    info[1] = -ty * (y[0] - S[0, 0]) + tx * (y[1] - S[0, 1])
+    info[2] = math.atan2(math.sin(th), math.cos(th))
+    info[3] = (S[1, 0] * S[2, 1] - S[1, 1] * S[2, 0]) / (n * n * n)
+    info[4] = dist
+
+
+@njit(cache=True)
+def feedback(chart, v_par, v2, zd, D, drift, info, u):
+    """u for chart 0 (v2 = v_perp) or chart 1 (v2 = u0, so that theta_tilde_dot = u0)."""
+    if chart == 0:
+        r0 = v_par - drift[0]
+        r1 = v2 - drift[1]
+        det = D[0, 0] * D[1, 1] - D[0, 1] * D[1, 0]
+        u[0] = (D[1, 1] * r0 - D[0, 1] * r1) / det
+        u[1] = (-D[1, 0] * r0 + D[0, 0] * r1) / det
+    else:
+        u[1] = v2 + info[3] * zd[0]
+        u[0] = (v_par - drift[0] - D[0, 1] * u[1]) / D[0, 0]
 
 
 class UnicycleNormalForm:
@@ -55,33 +104,31 @@ class UnicycleNormalForm:
         Planar closed curve (p = 2).
     plant : Unicycle, optional
         The vehicle model (default ``Unicycle()``).
-    tracked : bool
-        Use the tracked projection (required on self-intersecting curves).
     window : float, optional
-        Tracking window in the curve parameter.
+        Tracking window of the projection in the curve parameter (default P/16).
 
     Notes
     -----
-    Two compiled kernels serve controllers: ``linearize(x, lam_hint, z, zd, D, drift,
-    info)`` (coordinates, decoupling matrix and drift of the regular chart, and the
-    singular chart's variables in ``info``, fields :data:`INFO_FIELDS`) and
-    ``feedback_kernel(chart, v_par, v2, zd, D, drift, info, u)``: chart 0 (regular; ``v2``
-    is ``v_perp``) or chart 1 (singular; ``v2`` is ``u0``, the heading-error rate).
+    The compiled kernels of this module serve controllers: :func:`linearize` (coordinates,
+    decoupling matrix and drift of the regular chart, and the singular chart's variables in
+    ``info``, fields :data:`INFO_FIELDS`) and :func:`feedback`: chart 0 (regular; ``v2`` is
+    ``v_perp``) or chart 1 (singular; ``v2`` is ``u0``, the heading-error rate).
     """
 
-    def __init__(self, curve: Curve, plant: Unicycle | None = None, *, tracked: bool = True,
+    def __init__(self, curve: Curve, plant: Unicycle | None = None, *,
                  window: float | None = None) -> None:
         if curve.p != 2:
             raise ValueError(f"the unicycle follows planar curves, got a curve in R^{curve.p}")
         self.curve = curve
         self.plant = plant or Unicycle()
-        self.linearize, self.feedback_kernel = _build_kernels(curve, self.plant, tracked, window)
+        self.window = curve.default_window if window is None else float(window)
         self.length = curve.length
 
     def _linearize(self, x, lam_hint: float):
         z, zd, D, drift, info = (np.empty(2), np.empty(2), np.empty((2, 2)), np.empty(2),
                                  np.empty(5))
-        self.linearize(np.asarray(x, dtype=float), float(lam_hint), z, zd, D, drift, info)
+        linearize(self.curve.record, self.plant.record, np.ascontiguousarray(x, dtype=float),
+                  float(lam_hint), self.window, z, zd, D, drift, info)
         return z, zd, D, drift, info
 
     def state(self, x, lam_hint: float = math.nan) -> UnicycleState:
@@ -95,67 +142,12 @@ class UnicycleNormalForm:
                  lam_hint: float = math.nan) -> np.ndarray:
         """Input u = (u1, u2) that imposes ``eta_dd = v_par`` and, in chart 0,
         ``xi1_dd = v2`` (in chart 1, ``theta_tilde_dot = v2``)."""
-        z, zd, D, drift, info = self._linearize(x, lam_hint)
+        _, zd, D, drift, info = self._linearize(x, lam_hint)
         u = np.empty(2)
-        self.feedback_kernel(int(chart), float(v_par), float(v2), zd, D, drift, info, u)
+        feedback(int(chart), float(v_par), float(v2), zd, D, drift, info, u)
         return u
 
     def decoupling_matrix(self, x, lam_hint: float = math.nan) -> tuple[np.ndarray, np.ndarray]:
         """(D, drift) of the regular chart: ``[eta_dd; xi_dd] = D u + drift``."""
         _, _, D, drift, _ = self._linearize(x, lam_hint)
         return D, drift
-
-
-def _build_kernels(curve: Curve, plant: Unicycle, tracked: bool, window: float | None):
-    project = make_projector(curve, tracked=tracked, window=window)
-    jet = curve._jet_kernel
-    derivs = curve._derivs
-    out_jet = plant.output_jet_kernel
-    params = plant.params_array.copy()
-
-    @njit
-    def linearize(x, lam_hint, z, zd, D, drift, info):
-        """Regular-chart normal form and singular-chart variables of state x.
-
-        Fills z = (eta, xi1), zd, D (2, 2), drift (2,) with [eta_dd; xi1_dd] = D u + drift,
-        and info = (lam, l, theta_tilde, kappa, dist).
-        """
-        y = np.empty(2)
-        ydot = np.empty(2)
-        a = np.empty(2)
-        b = np.empty((2, 2))
-        out_jet(x, params, y, ydot, a, b)
-        lam, dist = project(y, lam_hint)
-        A = np.empty((2, 2))
-        c = np.empty(2)
-        jet(y, ydot, lam, z, zd, A, c)
-        for i in range(2):
-            drift[i] = c[i] + A[i, 0] * a[0] + A[i, 1] * a[1]
-            for j in range(2):
-                D[i, j] = A[i, 0] * b[0, j] + A[i, 1] * b[1, j]
-        S = np.empty((3, 2))
-        derivs(lam, S)
-        n = math.sqrt(S[1, 0] * S[1, 0] + S[1, 1] * S[1, 1])
-        tx = S[1, 0] / n
-        ty = S[1, 1] / n
-        th = x[2] - math.atan2(S[1, 1], S[1, 0])
-        info[0] = lam
-        info[1] = -ty * (y[0] - S[0, 0]) + tx * (y[1] - S[0, 1])
-        info[2] = math.atan2(math.sin(th), math.cos(th))
-        info[3] = (S[1, 0] * S[2, 1] - S[1, 1] * S[2, 0]) / (n * n * n)
-        info[4] = dist
-
-    @njit
-    def feedback(chart, v_par, v2, zd, D, drift, info, u):
-        """u for chart 0 (v2 = v_perp) or chart 1 (v2 = u0, theta_tilde_dot = u0)."""
-        if chart == 0:
-            r0 = v_par - drift[0]
-            r1 = v2 - drift[1]
-            det = D[0, 0] * D[1, 1] - D[0, 1] * D[1, 0]
-            u[0] = (D[1, 1] * r0 - D[0, 1] * r1) / det
-            u[1] = (-D[1, 0] * r0 + D[0, 0] * r1) / det
-        else:
-            u[1] = v2 + info[3] * zd[0]
-            u[0] = (v_par - drift[0] - D[0, 1] * u[1]) / D[0, 0]
-
-    return linearize, feedback

@@ -314,9 +314,35 @@ def fill_out(x, p, h, J, Jdq):
 """
 
 
-def _sized(source: str, n_dof: int, n_inputs: int, n_outputs: int, cache: bool) -> str:
+_CALLBACK_SOURCE = '''
+from numba import carray, cfunc
+from syncpath.kernel_types import PLANT_CFGJET_SIG, PLANT_DYN_SIG, PLANT_OUTJET_SIG
+
+
+@cfunc(PLANT_OUTJET_SIG, cache=CACHE)
+def output_jet_cb(xp, pp, yp, ydp, ap, bp):
+    output_jet(carray(xp, (2 * NDOF,)), carray(pp, (NPAR,)), carray(yp, (NOUT,)),
+               carray(ydp, (NOUT,)), carray(ap, (NOUT,)), carray(bp, (NOUT, NIN)))
+
+
+@cfunc(PLANT_CFGJET_SIG, cache=CACHE)
+def config_jet_cb(xp, pp, ap, bp):
+    config_jet(carray(xp, (2 * NDOF,)), carray(pp, (NPAR,)), carray(ap, (NDOF,)),
+               carray(bp, (NDOF, NIN)))
+
+
+@cfunc(PLANT_DYN_SIG, cache=CACHE)
+def dynamics_cb(xp, up, pp, xdp):
+    dynamics(carray(xp, (2 * NDOF,)), carray(up, (NIN,)), carray(pp, (NPAR,)),
+             carray(xdp, (2 * NDOF,)))
+'''
+
+
+def _sized(source: str, n_dof: int, n_inputs: int, n_outputs: int, cache: bool,
+           n_params: int = 0) -> str:
     return (
-        source.replace("NDOF", str(n_dof))
+        source.replace("NPAR", str(n_params))
+        .replace("NDOF", str(n_dof))
         .replace("NIN", str(n_inputs))
         .replace("NOUT", str(n_outputs))
         .replace("CACHE", "True" if cache else "False")
@@ -334,6 +360,7 @@ class _Kernels:
     config_jet: Callable[..., None] | None
     dynamics: Callable[..., None] | None
     output: Callable[..., None] | None
+    callbacks: tuple[Any, Any, Any] | None = None  # cfuncs (output_jet, config_jet, dynamics)
     fill_terms: Callable[..., None] | None = None  # (x, p, M, C, G, B, h, J, Jd)
     fill_mdot: Callable[..., None] | None = None  # (x, p, Mdot)
     energy: Callable[..., None] | None = None  # (x, p, e) with e = (T, V)
@@ -402,7 +429,8 @@ class EulerLagrangeSystem:
         self._potential = potential
         kernels = _Kernels(None, None, None, None)
         if all(is_jitted(fn) for fn in self._callables.values()):
-            kernels = _kernels_from_callables(self._callables, n_dof, n_inputs, n_outputs)
+            kernels = _kernels_from_callables(self._callables, n_dof, n_inputs, n_outputs,
+                                              len(params or {}))
         self._setup(
             kernels,
             n_dof=n_dof,
@@ -562,6 +590,18 @@ class EulerLagrangeSystem:
     def has_kernels(self) -> bool:
         """Whether numba kernels are available."""
         return self.output_jet_kernel is not None
+
+    @property
+    def record(self) -> tuple:
+        """Plant record for the generic compiled kernels:
+        ``(n_x, n_u, p, params, output_jet, config_jet, dynamics)`` (callback addresses)."""
+        cbs = self._kernels.callbacks
+        if cbs is None:
+            raise ValueError("this system has no compiled kernels (build it from numba "
+                             "functions or with EulerLagrangeSystem.from_lagrangian)")
+        return (np.int64(2 * self.n_dof), np.int64(self.n_inputs), np.int64(self.n_outputs),
+                self.params_array, np.int64(cbs[0].address), np.int64(cbs[1].address),
+                np.int64(cbs[2].address))
 
     @cached_property
     def symbolic(self) -> LagrangianTerms:
@@ -742,16 +782,22 @@ class EulerLagrangeSystem:
 
 
 def _kernels_from_callables(
-    callables: Mapping[str, Callable[..., Any]], n_dof: int, n_inputs: int, n_outputs: int
+    callables: Mapping[str, Callable[..., Any]], n_dof: int, n_inputs: int, n_outputs: int,
+    n_params: int = 0,
 ) -> _Kernels:
     namespace: dict[str, Any] = {"np": np, "math": math, "njit": njit}
     namespace.update({f"user_{k}": v for k, v in callables.items()})
     source = "\n".join(
-        _sized(s, n_dof, n_inputs, n_outputs, cache=False)
-        for s in (_CALLABLE_FILL_SOURCE, _CHOLESKY_SOURCE, _WRAPPER_SOURCE)
+        _sized(s, n_dof, n_inputs, n_outputs, cache=False, n_params=n_params)
+        for s in (_CALLABLE_FILL_SOURCE, _CHOLESKY_SOURCE, _WRAPPER_SOURCE, _CALLBACK_SOURCE)
     )
-    exec(compile(source, "<syncpath.plants.euler_lagrange callable kernels>", "exec"), namespace)
+    # safe: the source is this module's template text; user code enters only as the
+    # already-compiled callables placed in the namespace
+    code = compile(source, "<syncpath.plants.euler_lagrange callable kernels>", "exec")
+    exec(code, namespace)  # safe: template text, no user strings
     return _Kernels(
+        callbacks=(namespace["output_jet_cb"], namespace["config_jet_cb"],
+                   namespace["dynamics_cb"]),
         output_jet=namespace["output_jet"],
         config_jet=namespace["config_jet"],
         dynamics=namespace["dynamics"],
@@ -984,8 +1030,9 @@ def _generate_module_source(
         ),
         _CHOLESKY_SOURCE,
         _WRAPPER_SOURCE,
+        _CALLBACK_SOURCE,
     ]
-    return _sized("\n\n".join(parts), N, m, P, cache)
+    return _sized("\n\n".join(parts), N, m, P, cache, n_params=len(psyms))
 
 
 @dataclass(frozen=True)
@@ -1084,9 +1131,11 @@ def _compile_lagrangian(
         derived = derived or terms()
         source = _generate_module_source(derived, param_symbols, cache=False)
         ns: dict[str, Any] = {}
-        exec(compile(source, f"<syncpath generated {key}>", "exec"), ns)
+        code = compile(source, f"<syncpath generated {key}>", "exec")
+        exec(code, ns)  # safe: generated from SymPy expressions, no user strings
         namespace = SimpleNamespace(**ns)
     kernels = _Kernels(
+        callbacks=(namespace.output_jet_cb, namespace.config_jet_cb, namespace.dynamics_cb),
         output_jet=namespace.output_jet,
         config_jet=namespace.config_jet,
         dynamics=namespace.dynamics,

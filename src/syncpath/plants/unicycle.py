@@ -21,7 +21,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import carray, cfunc, njit
+
+from ..kernel_types import PLANT_CFGJET_SIG, PLANT_DYN_SIG, PLANT_OUTJET_SIG
 
 from .euler_lagrange import OutputJet, _as_vector, resolve_params
 
@@ -93,6 +95,24 @@ def unicycle_output_kernel(x: FloatArray, params: FloatArray, y: FloatArray) -> 
     """Output ``y = (x1, x2)`` (2,)."""
     y[0] = x[0]
     y[1] = x[1]
+
+
+# Callbacks by address for the generic compiled kernels (see syncpath.kernel_types).
+@cfunc(PLANT_OUTJET_SIG, cache=True)
+def _outjet_cb(xp, pp, yp, ydp, ap, bp):  # pragma: no cover - called from compiled code
+    unicycle_output_jet_kernel(carray(xp, (4,)), carray(pp, (2,)), carray(yp, (2,)),
+                               carray(ydp, (2,)), carray(ap, (2,)), carray(bp, (2, 2)))
+
+
+@cfunc(PLANT_DYN_SIG, cache=True)
+def _dyn_cb(xp, up, pp, xdp):  # pragma: no cover - called from compiled code
+    unicycle_dynamics_kernel(carray(xp, (4,)), carray(up, (2,)), carray(pp, (2,)),
+                             carray(xdp, (4,)))
+
+
+@cfunc(PLANT_CFGJET_SIG, cache=True)
+def _no_cfgjet_cb(xp, pp, ap, bp):  # pragma: no cover - placeholder, never called
+    return
 
 
 @dataclass(frozen=True)
@@ -167,6 +187,14 @@ class Unicycle:
         self.dynamics_kernel = unicycle_dynamics_kernel
         #: numba kernel ``(x, params, y) -> None``.
         self.output_kernel = unicycle_output_kernel
+
+    @property
+    def record(self) -> tuple:
+        """Plant record for the generic compiled kernels:
+        ``(n_x, n_u, p, params, output_jet, config_jet, dynamics)`` (callback addresses)."""
+        return (np.int64(4), np.int64(2), np.int64(2), self.params_array,
+                np.int64(_outjet_cb.address), np.int64(_no_cfgjet_cb.address),
+                np.int64(_dyn_cb.address))
 
     @property
     def params(self) -> dict[str, float]:

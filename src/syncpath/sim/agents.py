@@ -1,19 +1,22 @@
 """Agents: a plant, its assigned curve, its normal form and its path-following law.
 
-An agent owns a small float64 parameter vector ``par`` that its compiled functions read
-and update: the tangential input held by the synchronization law, the speed-regulation
-law used when no synchronization law drives it, its projection hint (the closest
-parameter at the last evaluation, so that the projection is tracked), and, for the
-unicycle, the active chart. The compiled functions are
-
-* ``control(x, par, u, z, zd, info)``: input and normal-form coordinates;
-* ``rhs(t, x, par, xdot)``: the closed loop;
-* ``event(x, par)`` / ``on_event(x, par)``: chart switching (unicycle);
-* ``integrate(t0, t1, x, par, rtol, atol, h, stats)``: see :mod:`.integrate`.
+An agent owns a small float64 parameter vector ``par`` that the compiled kernels read and
+update: the tangential input held by a synchronization law, the speed-regulation law used
+when no synchronization law drives it, its projection hint (the closest parameter at the
+last evaluation, so that the projection is tracked), and, for the unicycle, the active
+chart. The generic kernels of :mod:`.kernels` (``agent_control``, ``agent_rhs``, the chart
+events) take the agent's *record* :attr:`Agent.record` (curve record, plant record, extra
+joints, tracking window, sizes), and :func:`.integrate.integrate` advances it.
 
 The tangential input is ``v_par = v_held - k_speed (eta_dot - speed)``: with a
 synchronization law ``k_speed = 0`` and ``v_held`` is what the law sends; alone, an agent
 regulates its speed along the curve (``v_held = 0``).
+
+Parameter layouts
+-----------------
+* unicycle: ``v_held, k_speed, speed, lam_hint, chart, K1, K2, a, b, delta, hysteresis``;
+* Euler-Lagrange: ``v_held, k_speed, speed, lam_hint``, then ``(K1, K2)`` per transversal
+  channel, then ``(setpoint, Kw1, Kw2)`` per extra joint.
 """
 
 from __future__ import annotations
@@ -23,7 +26,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from ..control.transversal import SingularChartLaw, TransversalPD
 from ..geometry.curves import Curve
@@ -31,12 +33,14 @@ from ..normal_form.euler_lagrange import EulerLagrangeNormalForm
 from ..normal_form.unicycle import UnicycleNormalForm
 from ..plants.euler_lagrange import EulerLagrangeSystem
 from ..plants.unicycle import Unicycle
-from .integrate import make_integrator
+from . import kernels as sk
+from .integrate import integrate as _integrate
 
-__all__ = ["Agent", "EulerLagrangeAgent", "UnicycleAgent"]
+__all__ = ["NO_LAW", "Agent", "EulerLagrangeAgent", "UnicycleAgent"]
 
-# common par layout
-V_HELD, K_SPEED, SPEED, LAM_HINT = 0, 1, 2, 3
+#: The law record of "no synchronization law".
+NO_LAW = (np.int64(0), np.zeros(2), np.int64(0))
+_NO_EXTRA = np.zeros(0, dtype=np.int64)
 
 
 @dataclass
@@ -49,21 +53,56 @@ class Agent:
     par0: np.ndarray = field(init=False)
     n_channels: int = field(init=False)
 
+    state_names: tuple[str, ...] = field(init=False)
+    input_names: tuple[str, ...] = field(init=False)
+    n_inputs: int = field(init=False)
+    n_z: int = field(init=False)
+    n_info: int = field(init=False)
+    record: tuple = field(init=False, repr=False)
+
     @property
     def length(self) -> float:
+        """Length of the assigned curve (m)."""
         return self.curve.length
 
     def initial_par(self) -> np.ndarray:
         """A fresh copy of the parameter vector for a new run."""
         return self.par0.copy()
 
-    def coordinates(self, x: np.ndarray, par: np.ndarray) -> dict[str, float]:
-        """Input and path coordinates at state x (par is updated: projection hint)."""
+    @property
+    def system_record(self) -> tuple:
+        """System record advancing this agent's closed loop alone (mode 0)."""
+        A = self.record
+        return (np.int64(0), A, A, NO_LAW, np.int64(len(self.state_names)),
+                np.int64(len(self.par0)), np.int64(0))
+
+    @property
+    def held_record(self) -> tuple:
+        """System record advancing this agent's plant under a held input (mode 2)."""
+        A = self.record
+        return (np.int64(2), A, A, NO_LAW, np.int64(len(self.state_names)),
+                np.int64(self.n_inputs), np.int64(0))
+
+    def integrate(self, t0: float, t1: float, x: np.ndarray, par: np.ndarray,
+                  rtol: float = 1e-10, atol: float = 1e-12, h: float = 0.0,
+                  stats: np.ndarray | None = None) -> float:
+        """Advance state x (in place) from t0 to t1; returns the next step size to try."""
+        st = np.zeros(3, dtype=np.int64) if stats is None else stats
+        return _integrate(self.system_record, float(t0), float(t1), x, par, float(rtol),
+                          float(atol), float(h), st)
+
+    def control(self, x: np.ndarray, par: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(u, z, zd, info) at state x; updates the projection hint in par."""
         u = np.empty(self.n_inputs)
         z = np.empty(self.n_z)
         zd = np.empty(self.n_z)
         info = np.empty(self.n_info)
-        self.control(np.asarray(x, dtype=float), par, u, z, zd, info)
+        sk.agent_control(self.record, np.ascontiguousarray(x, dtype=float), par, u, z, zd, info)
+        return u, z, zd, info
+
+    def coordinates(self, x: np.ndarray, par: np.ndarray) -> dict[str, float]:
+        """Input and path coordinates at state x (par is updated: projection hint)."""
+        u, z, zd, info = self.control(x, par)
         out = {"eta": float(z[0] % self.length), "eta_unwrapped": float(z[0]),
                "eta_dot": float(zd[0])}
         for k in range(1, self.n_channels + 1):
@@ -74,6 +113,10 @@ class Agent:
         for name, val in zip(self.input_names, u, strict=True):
             out[name] = float(val)
         return out
+
+    def chart(self, par: np.ndarray) -> int:  # noqa: ARG002
+        """Active chart (0 regular, 1 singular)."""
+        return 0
 
 
 @dataclass
@@ -94,81 +137,37 @@ class UnicycleAgent(Agent):
     speed, speed_gain : float
         Speed regulation v_par = -speed_gain (eta_dot - speed) when not synchronized.
     plant : Unicycle, optional
+    window : float, optional
+        Tracking window of the projection (default P/16).
     tracked : bool
-        Tracked projection (needed on self-intersecting curves).
+        Continue the projection from the previous evaluation (default; required on
+        self-intersecting curves); False projects globally at every evaluation.
     """
 
-    transversal: TransversalPD = field(default_factory=lambda: TransversalPD(np.array([[-1.0, -1.0]])))
+    transversal: TransversalPD = field(
+        default_factory=lambda: TransversalPD(np.array([[-1.0, -1.0]])))
     singular: SingularChartLaw = field(default_factory=SingularChartLaw)
     speed: float = 0.2
     speed_gain: float = 1.0
     plant: Unicycle = field(default_factory=Unicycle)
+    window: float | None = None
     tracked: bool = True
 
-    state_names = ("x1", "x2", "x3", "x4")
-    input_names = ("u1", "u2")
-    n_inputs = 2
-    n_z = 2
-    n_info = 5
-
-    # par layout beyond the common part
-    CHART, K1, K2, A_S, B_S, DELTA, HYST = 4, 5, 6, 7, 8, 9, 10
+    CHART, DELTA = 4, 9
 
     def __post_init__(self) -> None:
         self.x0 = np.asarray(self.x0, dtype=float)
-        self.n_channels = 1
-        self.nf = UnicycleNormalForm(self.curve, self.plant, tracked=self.tracked)
+        self.state_names = ("x1", "x2", "x3", "x4")
+        self.input_names = ("u1", "u2")
+        self.n_inputs, self.n_z, self.n_info, self.n_channels = 2, 2, 5, 1
+        self.nf = UnicycleNormalForm(self.curve, self.plant, window=self.window)
         K1, K2 = self.transversal.gains[0]
         s = self.singular
         chart = 1.0 if abs(self.x0[3]) <= s.band else 0.0
-        self.par0 = np.array([0.0, self.speed_gain, self.speed, math.nan, chart, K1, K2, s.a, s.b,
-                              s.band, s.hysteresis])
-        self._compile()
-
-    def _compile(self) -> None:
-        linearize = self.nf.linearize
-        feedback = self.nf.feedback_kernel
-        dyn = self.plant.dynamics_kernel
-        pp = self.plant.params_array.copy()
-
-        @njit
-        def control(x, par, u, z, zd, info):
-            D = np.empty((2, 2))
-            drift = np.empty(2)
-            linearize(x, par[3], z, zd, D, drift, info)
-            par[3] = info[0]
-            v_par = par[0] - par[1] * (zd[0] - par[2])
-            chart = int(par[4])
-            if chart == 0:
-                v2 = par[5] * z[1] + par[6] * zd[1]
-            else:
-                v2 = -par[7] * x[3] * info[1] - par[8] * info[2]
-            feedback(chart, v_par, v2, zd, D, drift, info, u)
-
-        @njit
-        def rhs(t, x, par, xdot):
-            u = np.empty(2)
-            z = np.empty(2)
-            zd = np.empty(2)
-            info = np.empty(5)
-            control(x, par, u, z, zd, info)
-            dyn(x, u, pp, xdot)
-
-        @njit
-        def event(x, par):
-            if par[4] == 0.0:
-                return abs(x[3]) - par[9]
-            return par[9] * par[10] - abs(x[3])
-
-        @njit
-        def on_event(x, par):
-            par[4] = 1.0 - par[4]
-
-        self.control = control
-        self.rhs = rhs
-        self.event = event
-        self.on_event = on_event
-        self.integrate = make_integrator(rhs, event, on_event)
+        self.par0 = np.array([0.0, self.speed_gain, self.speed, math.nan, chart, K1, K2, s.a,
+                              s.b, s.band, s.hysteresis])
+        self.record = (np.int64(0), self.curve.record, self.plant.record, _NO_EXTRA,
+                       float(self.nf.window) if self.tracked else 0.0, np.int64(2), np.int64(5))
 
     def chart(self, par: np.ndarray) -> int:
         return int(par[self.CHART])
@@ -192,6 +191,10 @@ class EulerLagrangeAgent(Agent):
         by v = -Kw1 (q_j - q_ref) - Kw2 dq_j with ``extra_gains`` (Kw1, Kw2 > 0).
     speed, speed_gain : float
         Speed regulation when not synchronized.
+    window : float, optional
+        Tracking window of the projection (default P/16).
+    tracked : bool
+        Continue the projection from the previous evaluation (default).
     """
 
     plant: EulerLagrangeSystem = None  # type: ignore[assignment]
@@ -201,6 +204,7 @@ class EulerLagrangeAgent(Agent):
     extra_gains: Sequence[float] = (1.0, 1.0)
     speed: float = 0.1
     speed_gain: float = 1.0
+    window: float | None = None
     tracked: bool = True
 
     def __post_init__(self) -> None:
@@ -212,12 +216,10 @@ class EulerLagrangeAgent(Agent):
         if self.transversal is None:
             self.transversal = TransversalPD(np.tile([-1.0, -1.0], (p - 1, 1)))
         self.nf = EulerLagrangeNormalForm(self.curve, self.plant, self.extra_joints,
-                                          tracked=self.tracked)
+                                          window=self.window)
         self.state_names = tuple(self.plant.state_names)
         self.input_names = tuple(self.plant.input_names)
-        self.n_inputs = N
-        self.n_z = N
-        self.n_info = 2
+        self.n_inputs, self.n_z, self.n_info = N, N, 2
         sp_ = list(self.extra_setpoints) or [0.0] * len(self.extra_joints)
         if len(sp_) != len(self.extra_joints):
             raise ValueError("one setpoint per extra joint is needed")
@@ -227,50 +229,5 @@ class EulerLagrangeAgent(Agent):
         for ref in sp_:
             par += [float(ref), float(wg[0]), float(wg[1])]
         self.par0 = np.array(par)
-        self._compile()
-
-    def _compile(self) -> None:
-        linearize = self.nf.linearize
-        dyn = self.plant.dynamics_kernel
-        pp = self.plant.params_array.copy()
-        N = self.plant.n_dof
-        p = self.plant.n_outputs
-        nw = len(self.extra_joints)
-
-        @njit
-        def control(x, par, u, z, zd, info):
-            D = np.empty((N, N))
-            drift = np.empty(N)
-            linearize(x, par[3], z, zd, D, drift, info)
-            par[3] = info[0]
-            v = np.empty(N)
-            v[0] = par[0] - par[1] * (zd[0] - par[2])
-            for k in range(1, p):
-                v[k] = par[4 + 2 * (k - 1)] * z[k] + par[5 + 2 * (k - 1)] * zd[k]
-            base = 4 + 2 * (p - 1)
-            for r in range(nw):
-                ref = par[base + 3 * r]
-                v[p + r] = -par[base + 3 * r + 1] * (z[p + r] - ref) - par[base + 3 * r + 2] * zd[p + r]
-            for i in range(N):
-                v[i] -= drift[i]
-            sol = np.linalg.solve(D, v)
-            for i in range(N):
-                u[i] = sol[i]
-
-        @njit
-        def rhs(t, x, par, xdot):
-            u = np.empty(N)
-            z = np.empty(N)
-            zd = np.empty(N)
-            info = np.empty(2)
-            control(x, par, u, z, zd, info)
-            dyn(x, u, pp, xdot)
-
-        self.control = control
-        self.rhs = rhs
-        self.event = None
-        self.on_event = None
-        self.integrate = make_integrator(rhs)
-
-    def chart(self, par: np.ndarray) -> int:
-        return 0
+        self.record = (np.int64(1), self.curve.record, self.plant.record, self.nf.extra,
+                       float(self.nf.window) if self.tracked else 0.0, np.int64(N), np.int64(2))

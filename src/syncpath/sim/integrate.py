@@ -2,11 +2,12 @@
 
 The closed loops are integrated over many short intervals (between output instants, or
 between the samples of a synchronization law), so calling back into Python for every
-right-hand-side evaluation would dominate the run time. :func:`make_integrator` compiles
-the Dormand-Prince 5(4) pair (the method of MATLAB's ode45 and scipy's RK45) closed over a
-compiled right-hand side, with the usual error control (mixed absolute/relative
-tolerances, RMS norm, step factor 0.9 err^(-1/5) clipped to [0.2, 5]) and with location of
-state events by bisection on the step, used for the unicycle's chart switching.
+right-hand side evaluation would dominate the run time. :func:`integrate` is the
+Dormand-Prince 5(4) pair (the method of MATLAB's ode45 and scipy's RK45) with the usual
+error control (mixed absolute/relative tolerances, RMS norm, step factor
+0.9 err^(-1/5) clipped to [0.2, 5]), FSAL within a call, and location of state events
+(the unicycle's chart switching) by bisection on the step. It advances a *system record*
+(:mod:`.kernels`) and is compiled once for all systems.
 """
 
 from __future__ import annotations
@@ -16,7 +17,9 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["make_integrator"]
+from .kernels import system_event, system_on_event, system_rhs
+
+__all__ = ["integrate"]
 
 # Dormand-Prince 5(4) tableau.
 C2, C3, C4, C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
@@ -30,131 +33,106 @@ E1, E3, E4, E5, E6, E7 = (71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200, 2
                           -1 / 40)
 
 
-def make_integrator(rhs, event=None, on_event=None):
-    """Compile ``integrate(t0, t1, x, par, rtol, atol, h, stats) -> h_next``.
+@njit(cache=True)
+def _dp_step(S, t, x, h, par, K, xt, xn):
+    """One Dormand-Prince step; K (7, n) holds the stages (K[0] given)."""
+    n = x.shape[0]
+    for i in range(n):
+        xt[i] = x[i] + h * A21 * K[0, i]
+    system_rhs(S, t + C2 * h, xt, par, K[1])
+    for i in range(n):
+        xt[i] = x[i] + h * (A31 * K[0, i] + A32 * K[1, i])
+    system_rhs(S, t + C3 * h, xt, par, K[2])
+    for i in range(n):
+        xt[i] = x[i] + h * (A41 * K[0, i] + A42 * K[1, i] + A43 * K[2, i])
+    system_rhs(S, t + C4 * h, xt, par, K[3])
+    for i in range(n):
+        xt[i] = x[i] + h * (A51 * K[0, i] + A52 * K[1, i] + A53 * K[2, i] + A54 * K[3, i])
+    system_rhs(S, t + C5 * h, xt, par, K[4])
+    for i in range(n):
+        xt[i] = x[i] + h * (A61 * K[0, i] + A62 * K[1, i] + A63 * K[2, i] + A64 * K[3, i]
+                            + A65 * K[4, i])
+    system_rhs(S, t + h, xt, par, K[5])
+    for i in range(n):
+        xn[i] = x[i] + h * (B1 * K[0, i] + B3 * K[2, i] + B4 * K[3, i] + B5 * K[4, i]
+                            + B6 * K[5, i])
+    system_rhs(S, t + h, xn, par, K[6])
 
-    Parameters
-    ----------
-    rhs : numba dispatcher
-        ``rhs(t, x, par, xdot)``: writes dx/dt into ``xdot``; may update ``par`` in place
-        (controllers keep their projection hint there).
-    event : numba dispatcher, optional
-        ``event(x, par) -> float``; an event occurs when it becomes <= 0.
-    on_event : numba dispatcher, optional
-        ``on_event(x, par)``, called at the located event time (e.g. switch the chart).
 
-    Returns
-    -------
-    numba dispatcher
-        ``integrate`` advances ``x`` (modified in place) from t0 to exactly t1 and returns
-        the step size to try next. ``stats`` (int64 array of 3) accumulates accepted steps,
-        rejected steps and events.
+@njit(cache=True)
+def _err_norm(x, xn, h, K, rtol, atol):
+    s = 0.0
+    n = x.shape[0]
+    for i in range(n):
+        e = h * (E1 * K[0, i] + E3 * K[2, i] + E4 * K[3, i] + E5 * K[4, i] + E6 * K[5, i]
+                 + E7 * K[6, i])
+        sc = atol + rtol * max(abs(x[i]), abs(xn[i]))
+        s += (e / sc) ** 2
+    return math.sqrt(s / n)
+
+
+@njit(cache=True)
+def integrate(S, t0, t1, x, par, rtol, atol, h, stats):
+    """Advance ``x`` (in place) from t0 to exactly t1; returns the next step to try.
+
+    ``stats`` (int64, 3) accumulates accepted steps, rejected steps and events.
     """
-    has_event = event is not None
-    if event is None:
-        @njit
-        def event(x, par):
-            return 1.0
-
-        @njit
-        def on_event(x, par):
-            return None
-
-    @njit
-    def dp_step(t, x, h, par, k1, k2, k3, k4, k5, k6, k7, xt, xn):
-        n = x.shape[0]
-        for i in range(n):
-            xt[i] = x[i] + h * A21 * k1[i]
-        rhs(t + C2 * h, xt, par, k2)
-        for i in range(n):
-            xt[i] = x[i] + h * (A31 * k1[i] + A32 * k2[i])
-        rhs(t + C3 * h, xt, par, k3)
-        for i in range(n):
-            xt[i] = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        rhs(t + C4 * h, xt, par, k4)
-        for i in range(n):
-            xt[i] = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        rhs(t + C5 * h, xt, par, k5)
-        for i in range(n):
-            xt[i] = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]
-                                + A65 * k5[i])
-        rhs(t + h, xt, par, k6)
-        for i in range(n):
-            xn[i] = x[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-        rhs(t + h, xn, par, k7)
-
-    @njit
-    def err_norm(x, xn, h, k1, k3, k4, k5, k6, k7, rtol, atol):
-        s = 0.0
-        n = x.shape[0]
-        for i in range(n):
-            e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
-                     + E7 * k7[i])
-            sc = atol + rtol * max(abs(x[i]), abs(xn[i]))
-            s += (e / sc) ** 2
-        return math.sqrt(s / n)
-
-    @njit
-    def integrate(t0, t1, x, par, rtol, atol, h, stats):
-        n = x.shape[0]
-        k1 = np.empty(n)
-        k2 = np.empty(n)
-        k3 = np.empty(n)
-        k4 = np.empty(n)
-        k5 = np.empty(n)
-        k6 = np.empty(n)
-        k7 = np.empty(n)
-        xt = np.empty(n)
-        xn = np.empty(n)
-        t = t0
-        span = t1 - t0
-        if span <= 0.0:
-            return h
-        if h <= 0.0 or not math.isfinite(h):
-            h = span
-        rhs(t, x, par, k1)
-        while t < t1:
-            remaining = t1 - t
-            if remaining <= 1e-13 * max(1.0, abs(t1)):
-                break
-            final = h >= remaining
-            hs = remaining if final else h
-            dp_step(t, x, hs, par, k1, k2, k3, k4, k5, k6, k7, xt, xn)
-            err = err_norm(x, xn, hs, k1, k3, k4, k5, k6, k7, rtol, atol)
-            if err <= 1.0 or hs < 1e-14 * max(1.0, abs(t)):
-                if has_event and event(xn, par) <= 0.0 and event(x, par) > 0.0:
-                    # locate the event by bisection on the step length
-                    lo = 0.0
-                    hi = hs
-                    for _ in range(60):
-                        mid = 0.5 * (lo + hi)
-                        dp_step(t, x, mid, par, k1, k2, k3, k4, k5, k6, k7, xt, xn)
-                        if event(xn, par) <= 0.0:
-                            hi = mid
-                        else:
-                            lo = mid
-                        if hi - lo <= 1e-13 * max(1.0, abs(t)):
-                            break
-                    dp_step(t, x, hi, par, k1, k2, k3, k4, k5, k6, k7, xt, xn)
-                    t += hi
-                    for i in range(n):
-                        x[i] = xn[i]
-                    on_event(x, par)
-                    stats[2] += 1
-                    rhs(t, x, par, k1)
-                    stats[0] += 1
-                    continue
-                t = t1 if final else t + hs
+    n = x.shape[0]
+    K = np.empty((7, n))
+    xt = np.empty(n)
+    xn = np.empty(n)
+    t = t0
+    span = t1 - t0
+    if span <= 0.0:
+        return h
+    if h <= 0.0 or not math.isfinite(h):
+        h = span
+    system_rhs(S, t, x, par, K[0])
+    while t < t1:
+        remaining = t1 - t
+        if remaining <= 1e-13 * max(1.0, abs(t1)):
+            break
+        final = h >= remaining
+        hs = remaining if final else h
+        _dp_step(S, t, x, hs, par, K, xt, xn)
+        err = _err_norm(x, xn, hs, K, rtol, atol)
+        if not math.isfinite(err):
+            err = 1e10  # e.g. a singular feedback at a trial stage: shrink the step
+            if hs < 1e-12 * max(1.0, abs(t)):
+                for i in range(n):
+                    x[i] = np.nan
+                return h
+        if err <= 1.0 or hs < 1e-14 * max(1.0, abs(t)):
+            if system_event(S, xn, par) <= 0.0 and system_event(S, x, par) > 0.0:
+                lo = 0.0
+                hi = hs
+                for _ in range(60):  # locate the event by bisection on the step length
+                    mid = 0.5 * (lo + hi)
+                    _dp_step(S, t, x, mid, par, K, xt, xn)
+                    if system_event(S, xn, par) <= 0.0:
+                        hi = mid
+                    else:
+                        lo = mid
+                    if hi - lo <= 1e-13 * max(1.0, abs(t)):
+                        break
+                _dp_step(S, t, x, hi, par, K, xt, xn)
+                t += hi
                 for i in range(n):
                     x[i] = xn[i]
-                    k1[i] = k7[i]
+                system_on_event(S, x, par)
+                stats[2] += 1
                 stats[0] += 1
-                fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
-                if hs >= h or fac < 1.0:  # a shortened final step keeps the proposal
-                    h = hs * fac
-            else:
-                stats[1] += 1
-                h = hs * max(0.2, 0.9 * err ** -0.2)
-        return h
-
-    return integrate
+                system_rhs(S, t, x, par, K[0])
+                continue
+            t = t1 if final else t + hs
+            for i in range(n):
+                x[i] = xn[i]
+                K[0, i] = K[6, i]
+            stats[0] += 1
+            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
+            if hs >= h or fac < 1.0:  # a shortened final step keeps the proposal
+                h = hs * fac
+        else:
+            stats[1] += 1
+            h = hs * max(0.2, 0.9 * err ** -0.2)
+    return h

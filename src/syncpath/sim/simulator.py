@@ -23,13 +23,19 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from ..control.sync import PositionSync, VelocitySync
+from ..control.sync import PositionSync, VelocitySync, evaluate_law
+from ..errors import SyncpathError
 from .agents import Agent, UnicycleAgent
-from .integrate import make_integrator
+from .integrate import integrate
+from .kernels import record_row, tangential
+from .loops import pair_loop, single_loop
 
-__all__ = ["SimulationResult", "System", "simulate_system"]
+__all__ = ["SimulationError", "SimulationResult", "System", "simulate_system"]
+
+
+class SimulationError(SyncpathError):
+    """The simulation could not be completed (the message says when and why)."""
 
 
 @dataclass
@@ -101,203 +107,6 @@ class SimulationResult:
         ax.set_xlabel("t (s)")
         ax.legend()
         return lines
-
-
-# --------------------------------------------------------------------------- compiled parts
-
-
-class _Compiled:
-    """Per-agent compiled helpers: advance over an interval and record a row."""
-
-    def __init__(self, agent: Agent) -> None:
-        self.agent = agent
-        control = agent.control
-        n_in, n_z, n_info = agent.n_inputs, agent.n_z, agent.n_info
-        n_x = len(agent.state_names)
-        dyn = agent.plant.dynamics_kernel
-        pp = agent.plant.params_array.copy()
-        integ = agent.integrate
-        event = agent.event
-        on_event = agent.on_event
-        has_event = event is not None
-        if not has_event:
-            @njit
-            def event(x, par):  # noqa: ARG001
-                return 1.0
-
-            @njit
-            def on_event(x, par):  # noqa: ARG001
-                return None
-
-        @njit
-        def held_rhs(t, x, paru, xdot):
-            dyn(x, paru, pp, xdot)
-
-        held_integ = make_integrator(held_rhs)
-        self.width = n_x + n_in + 2 * n_z + n_info + 1
-        chart_index = 4 if isinstance(agent, UnicycleAgent) else -1
-
-        @njit
-        def advance(t0, t1, x, par, paru, zoh, rtol, atol, h, stats):
-            if zoh:
-                u = np.empty(n_in)
-                z = np.empty(n_z)
-                zd = np.empty(n_z)
-                info = np.empty(n_info)
-                if has_event and event(x, par) <= 0.0:
-                    on_event(x, par)
-                    stats[2] += 1
-                control(x, par, u, z, zd, info)
-                for i in range(n_in):
-                    paru[i] = u[i]
-                return held_integ(t0, t1, x, paru, rtol, atol, h, stats)
-            return integ(t0, t1, x, par, rtol, atol, h, stats)
-
-        @njit
-        def record(x, par, row):
-            u = np.empty(n_in)
-            z = np.empty(n_z)
-            zd = np.empty(n_z)
-            info = np.empty(n_info)
-            hint = par[3]
-            control(x, par, u, z, zd, info)
-            par[3] = hint  # recording must not move the projection hint
-            k = 0
-            for i in range(n_x):
-                row[k] = x[i]
-                k += 1
-            for i in range(n_in):
-                row[k] = u[i]
-                k += 1
-            for i in range(n_z):
-                row[k] = z[i]
-                k += 1
-            for i in range(n_z):
-                row[k] = zd[i]
-                k += 1
-            for i in range(n_info):
-                row[k] = info[i]
-                k += 1
-            row[k] = par[chart_index] if chart_index >= 0 else 0.0
-
-        @njit
-        def tangential(x, par):
-            u = np.empty(n_in)
-            z = np.empty(n_z)
-            zd = np.empty(n_z)
-            info = np.empty(n_info)
-            control(x, par, u, z, zd, info)
-            return z[0], zd[0]
-
-        self.advance = advance
-        self.record = record
-        self.tangential = tangential
-
-
-def _single_loop(c: _Compiled):
-    advance, record = c.advance, c.record
-
-    @njit
-    def loop(x, par, paru, n_ticks, dt, per_out, zoh, rtol, atol, rec, stats):
-        h = 0.0
-        record(x, par, rec[0])
-        for k in range(n_ticks):
-            t0 = k * dt
-            h = advance(t0, t0 + dt, x, par, paru, zoh, rtol, atol, h, stats)
-            if (k + 1) % per_out == 0:
-                record(x, par, rec[(k + 1) // per_out])
-
-    return loop
-
-
-def _pair_loop(c1: _Compiled, c2: _Compiled, law):
-    adv1, adv2, rec1f, rec2f = c1.advance, c2.advance, c1.record, c2.record
-    tan1, tan2 = c1.tangential, c2.tangential
-
-    @njit
-    def loop(x1, par1, paru1, x2, par2, paru2, prm, n_ticks, dt, per_sync, per_out, zoh, rtol,
-             atol, rec1, rec2, rec_err, stats1, stats2):
-        h1 = 0.0
-        h2 = 0.0
-        v = np.zeros(2)
-        err = np.zeros(2)
-        for k in range(n_ticks):
-            if k % per_sync == 0:
-                e1, ed1 = tan1(x1, par1)
-                e2, ed2 = tan2(x2, par2)
-                law(e1, ed1, e2, ed2, prm, v, err)
-                par1[0] = v[0]
-                par2[0] = v[1]
-            if k % per_out == 0:
-                j = k // per_out
-                rec1f(x1, par1, rec1[j])
-                rec2f(x2, par2, rec2[j])
-                rec_err[j] = err[0]
-            t0 = k * dt
-            h1 = adv1(t0, t0 + dt, x1, par1, paru1, zoh, rtol, atol, h1, stats1)
-            h2 = adv2(t0, t0 + dt, x2, par2, paru2, zoh, rtol, atol, h2, stats2)
-        # final sample
-        e1, ed1 = tan1(x1, par1)
-        e2, ed2 = tan2(x2, par2)
-        law(e1, ed1, e2, ed2, prm, v, err)
-        j = n_ticks // per_out
-        rec1f(x1, par1, rec1[j])
-        rec2f(x2, par2, rec2[j])
-        rec_err[j] = err[0]
-
-    return loop
-
-
-def _joint_integrator(c1: _Compiled, c2: _Compiled, law):
-    a1, a2 = c1.agent, c2.agent
-    rhs1, rhs2 = a1.rhs, a2.rhs
-    tan1, tan2 = c1.tangential, c2.tangential
-    n1 = len(a1.state_names)
-    m1 = len(a1.par0)
-    m2 = len(a2.par0)
-    ev1 = a1.event
-    ev2 = a2.event
-    has1 = ev1 is not None
-    has2 = ev2 is not None
-    on1 = a1.on_event
-    on2 = a2.on_event
-    if not has1:
-        ev1 = njit(lambda x, p: 1.0)
-        on1 = njit(lambda x, p: None)
-    if not has2:
-        ev2 = njit(lambda x, p: 1.0)
-        on2 = njit(lambda x, p: None)
-
-    @njit
-    def rhs(t, X, P, Xdot):
-        x1 = X[:n1]
-        x2 = X[n1:]
-        par1 = P[:m1]
-        par2 = P[m1:m1 + m2]
-        prm = P[m1 + m2:]
-        e1, ed1 = tan1(x1, par1)
-        e2, ed2 = tan2(x2, par2)
-        v = np.empty(2)
-        err = np.empty(2)
-        law(e1, ed1, e2, ed2, prm, v, err)
-        par1[0] = v[0]
-        par2[0] = v[1]
-        rhs1(t, x1, par1, Xdot[:n1])
-        rhs2(t, x2, par2, Xdot[n1:])
-
-    @njit
-    def event(X, P):
-        return min(ev1(X[:n1], P[:m1]), ev2(X[n1:], P[m1:m1 + m2]))
-
-    @njit
-    def on_event(X, P):
-        if ev1(X[:n1], P[:m1]) <= 0.0:
-            on1(X[:n1], P[:m1])
-        if ev2(X[n1:], P[m1:m1 + m2]) <= 0.0:
-            on2(X[n1:], P[m1:m1 + m2])
-
-    return make_integrator(rhs, event if (has1 or has2) else None,
-                           on_event if (has1 or has2) else None)
 
 
 # --------------------------------------------------------------------------- driver
@@ -382,8 +191,8 @@ def simulate_system(system: System, t_final: float, *, output_dt: float = 0.01,
     dt, n_ticks, per_out = _ticks(t_final, output_dt, rates)
     n_out = n_ticks // per_out + 1
     t = np.arange(n_out) * (per_out * dt)
-    compiled = [_Compiled(a) for a in agents]
-    recs = [np.zeros((n_out, c.width)) for c in compiled]
+    widths = [len(a.state_names) + a.n_inputs + 2 * a.n_z + a.n_info + 1 for a in agents]
+    recs = [np.zeros((n_out, w)) for w in widths]
     pars = [a.initial_par() for a in agents]
     xs = [np.array(a.x0, dtype=float) for a in agents]
     parus = [np.zeros(a.n_inputs) for a in agents]
@@ -395,46 +204,55 @@ def simulate_system(system: System, t_final: float, *, output_dt: float = 0.01,
     coupled = set(pair) if pair is not None else set()
     if pair is not None:
         i, j = pair
+        ai, aj = agents[i], agents[j]
         for k in (i, j):
             pars[k][1] = 0.0  # the law drives the tangential input
         sync_err = np.zeros(n_out)
+        L = sync.record
         if sync_rate is not None:
             per_sync = round((1.0 / sync_rate) / dt)
             if per_sync < 1 or abs(per_sync * dt * sync_rate - 1.0) > 1e-9:
                 raise ValueError(f"the synchronization period 1/{sync_rate} s must be a multiple "
                                  f"of the control period {dt} s")
-            loop = _pair_loop(compiled[i], compiled[j], sync.evaluate)
-            loop(xs[i], pars[i], parus[i], xs[j], pars[j], parus[j], sync.params, n_ticks, dt,
-                 per_sync, per_out, zoh, rtol, atol, recs[i], recs[j], sync_err, stats[i],
-                 stats[j])
+            pair_loop(ai.system_record, ai.held_record, aj.system_record, aj.held_record, L,
+                      xs[i], pars[i], parus[i], xs[j], pars[j], parus[j], n_ticks, dt, per_sync,
+                      per_out, zoh, rtol, atol, recs[i], recs[j], sync_err, stats[i], stats[j])
         else:
-            integ = _joint_integrator(compiled[i], compiled[j], sync.evaluate)
-            X = np.concatenate([xs[i], xs[j]])
-            P = np.concatenate([pars[i], pars[j], sync.params])
             n1, m1, m2 = len(xs[i]), len(pars[i]), len(pars[j])
+            S = (np.int64(1), ai.record, aj.record, L, np.int64(n1), np.int64(m1), np.int64(m2))
+            X = np.concatenate([xs[i], xs[j]])
+            P = np.concatenate([pars[i], pars[j]])
             st = np.zeros(3, dtype=np.int64)
             h = 0.0
             v = np.zeros(2)
             err = np.zeros(2)
             for k in range(n_out):
                 if k > 0:
-                    h = integ(t[k - 1], t[k], X, P, rtol, atol, h, st)
+                    h = integrate(S, float(t[k - 1]), float(t[k]), X, P, rtol, atol, h, st)
                 x1, x2 = X[:n1], X[n1:]
                 p1, p2 = P[:m1], P[m1:m1 + m2]
-                e1, ed1 = compiled[i].tangential(x1, p1)
-                e2, ed2 = compiled[j].tangential(x2, p2)
-                sync.evaluate(e1, ed1, e2, ed2, sync.params, v, err)
+                e1, ed1 = tangential(ai.record, x1, p1)
+                e2, ed2 = tangential(aj.record, x2, p2)
+                evaluate_law(L, e1, ed1, e2, ed2, v, err)
                 p1[0], p2[0] = v
-                compiled[i].record(x1, p1, recs[i][k])
-                compiled[j].record(x2, p2, recs[j][k])
+                record_row(ai.record, x1, p1, recs[i][k])
+                record_row(aj.record, x2, p2, recs[j][k])
                 sync_err[k] = err[0]
             stats[i] = st
             stats[j] = st
-    for k, c in enumerate(compiled):
+    for k, a in enumerate(agents):
         if k in coupled:
             continue
-        loop = _single_loop(c)
-        loop(xs[k], pars[k], parus[k], n_ticks, dt, per_out, zoh, rtol, atol, recs[k], stats[k])
+        single_loop(a.system_record, a.held_record, xs[k], pars[k], parus[k], n_ticks, dt,
+                    per_out, zoh, rtol, atol, recs[k], stats[k])
+    for a, rec in zip(agents, recs, strict=True):
+        bad = ~np.all(np.isfinite(rec), axis=1)
+        if np.any(bad):
+            t_bad = float(t[int(np.argmax(bad))])
+            raise SimulationError(
+                f"the closed loop of agent {a.name!r} broke down near t = {t_bad:.4g} s "
+                "(non-finite state; e.g. a unicycle stopping with no singular chart, or an arm "
+                "reaching a singular configuration)")
     signals: dict[str, np.ndarray] = {}
     for a, rec in zip(agents, recs, strict=True):
         for name, col in _columns(a, rec).items():
