@@ -41,7 +41,7 @@ __all__ = ["Constraint", "PositionSync", "VelocitySync", "evaluate_law", "finite
 _S = sp.Symbol("s", real=True)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wrap_centered(e, period):
     """Wrap e into (-period/2, period/2]."""
     w = e - period * math.floor(e / period + 0.5)
@@ -50,11 +50,13 @@ def wrap_centered(e, period):
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def finite_time_input(e1, e2, alpha, period):
     """u_e of (5.13): continuous, finite-time stable at every e1 = n L, e2 = 0."""
     a2 = 2.0 - alpha
-    phi = e1 + math.copysign(abs(e2) ** a2, e2) / a2
+    # reduce phi to (-L/2, L/2] first: sin(2 pi phi / L) at phi = n L must be exactly 0,
+    # since the fractional power below turns a rounding error of 1e-16 into 1e-3
+    phi = wrap_centered(e1 + math.copysign(abs(e2) ** a2, e2) / a2, period)
     s = math.sin(2.0 * math.pi * phi / period)
     return -math.copysign(abs(e2) ** alpha, e2) - math.copysign(abs(s) ** (alpha / a2), s)
 
@@ -288,7 +290,15 @@ class PositionSync:
 
     def _check_feasible(self) -> None:
         f = self.constraint
+        if not (math.isfinite(self.pacer_coupling) and self.pacer_coupling >= 0.0):
+            raise SpecError(f"expected a non-negative number, got {self.pacer_coupling!r}",
+                            "sync.pacer_coupling")
         if self.communication == "none":
+            if self.pacer != 0:
+                raise SpecError(
+                    "with communication 'none' the constrained (second) agent holds its "
+                    "position and only the first agent can pace; make the first agent the "
+                    "pacer", "sync.pacer")
             if not (f.linear and abs(f.slope_min) <= 1e-12 and abs(f.slope_max) <= 1e-12):
                 raise SpecError(
                     "communication 'none' is feasible only for a constant constraint "

@@ -60,7 +60,7 @@ def no_implicit(x, y, out):  # pragma: no cover - placeholder callback, never ca
 # --------------------------------------------------------------------------- evaluation
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wrap(lam, period):
     w = lam - period * math.floor(lam / period)
     if w >= period:  # rounding at the top of the interval
@@ -68,7 +68,7 @@ def _wrap(lam, period):
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dot(a, b):
     s = 0.0
     for i in range(a.shape[0]):
@@ -76,7 +76,7 @@ def _dot(a, b):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _ellipse_derivs(prm, lam, out):
     a = prm[0]
     b = prm[1]
@@ -112,7 +112,7 @@ def _ellipse_derivs(prm, lam, out):
     out[0, 1] += prm[3]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _ppoly_derivs(breaks, coefs, period, lam, out):
     deg = coefs.shape[0] - 1
     nseg = coefs.shape[1]
@@ -137,16 +137,21 @@ def _ppoly_derivs(breaks, coefs, period, lam, out):
             out[k, c] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def derivs_raw(kind, fn, prm, breaks, coefs, period, lam, out):
+    """:func:`derivs` on the unpacked fields of a curve record (for hot loops)."""
+    if kind == 0:
+        _ellipse_derivs(prm, lam, out)
+    elif kind == 1:
+        _ppoly_derivs(breaks, coefs, period, lam, out)
+    else:
+        call_derivs(fn, lam, out.ctypes, out.shape[0], out.shape[1])
+
+
+@njit(cache=True, inline="always")
 def derivs(C, lam, out):
     """Rows 0..k of ``out`` (k+1, p) <- sigma(lam), ..., sigma^(k)(lam)."""
-    kind = C[0]
-    if kind == 0:
-        _ellipse_derivs(C[5], lam, out)
-    elif kind == 1:
-        _ppoly_derivs(C[6], C[7], C[3], lam, out)
-    else:
-        call_derivs(C[1], lam, out.ctypes, out.shape[0], out.shape[1])
+    derivs_raw(C[0], C[1], C[5], C[6], C[7], C[3], lam, out)
 
 
 @njit(cache=True)
@@ -174,7 +179,7 @@ def speeds(C, lams, out):
 # --------------------------------------------------------------------------- arc length
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def hermite5(h, t, p0, d0, dd0, p1, d1, dd1):
     """Quintic Hermite interpolant on [0, h] at local coordinate t."""
     u = t / h
@@ -192,7 +197,7 @@ def hermite5(h, t, p0, d0, dd0, p1, d1, dd1):
             + h01 * p1 + h11 * h * d1 + h21 * h * h * dd1)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def arc_length_table(period, length, cum, spd, dspd, lam):
     """p(lam) from the quintic Hermite table, for any real (unwrapped) lam."""
     m = cum.shape[0] - 1
@@ -207,7 +212,7 @@ def arc_length_table(period, length, cum, spd, dspd, lam):
     return turns * length + s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def arc_length(C, lam):
     """Arc length p(lam) (m), unwrapped."""
     return arc_length_table(C[3], C[4], C[10], C[11], C[12], lam)
@@ -250,7 +255,7 @@ def arc_inverse_many(C, ss, out):
 # --------------------------------------------------------------------------- projection
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def refine(C, y, lo, hi, lam0):
     """:func:`refine_into` with its own scratch buffer."""
     return refine_into(C, y, lo, hi, lam0, np.empty((3, C[2])))
@@ -271,22 +276,27 @@ def refine_into(C, y, lo, hi, lam0, D):
     """
     p = C[2]
     period = C[3]
+    kind = C[0]
+    fn = C[1]
+    prm = C[5]
+    br = C[6]
+    co = C[7]
     lam = lam0
     bracketed = False
     if hi > lo:
         glo = 0.0
         ghi = 0.0
-        derivs(C, lo, D)
+        derivs_raw(kind, fn, prm, br, co, period, lo, D)
         for c in range(p):
             glo += D[1, c] * (y[c] - D[0, c])
-        derivs(C, hi, D)
+        derivs_raw(kind, fn, prm, br, co, period, hi, D)
         for c in range(p):
             ghi += D[1, c] * (y[c] - D[0, c])
         bracketed = glo > 0.0 and ghi < 0.0  # g = -dphi/dlam decreases through the root
     d2 = 0.0
     m = 0.0
     for _ in range(NEWTON_MAXITER):
-        derivs(C, lam, D)
+        derivs_raw(kind, fn, prm, br, co, period, lam, D)
         g = 0.0
         m = 0.0
         d2 = 0.0
@@ -504,7 +514,7 @@ def track(C, y, lam_prev, window):
     return lam, math.sqrt(d2), ok
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def project(C, y, lam_hint, window):
     """Tracked projection from lam_hint when it is finite and window > 0; else (or if
     tracking is lost) the global projection."""

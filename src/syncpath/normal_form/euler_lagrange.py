@@ -108,6 +108,51 @@ class EulerLagrangeNormalForm:
         _, _, D, drift, _ = self._linearize(x, lam_hint)
         return D, drift
 
+    def check_along(self, configuration, n: int = 400, cond_max: float = 1e8
+                    ) -> list[tuple[float, float, float]]:
+        """Where along the curve the decoupling matrix is singular (Lemma 3.2.2).
+
+        Parameters
+        ----------
+        configuration : callable
+            ``configuration(y) -> q`` (N,): the configuration used at the curve point y
+            (e.g. the arm's inverse kinematics with its wrist at the set point).
+        n : int
+            Number of samples along the curve.
+        cond_max : float
+            Largest acceptable condition number of D.
+
+        Returns
+        -------
+        list of (s_start, s_end, worst_cond)
+            Arc-length intervals (m) where cond(D) exceeds ``cond_max`` (or D is not
+            finite), with the worst condition number found there; empty when the
+            relative-degree conditions hold along the whole curve.
+        """
+        c = self.curve
+        lam = np.linspace(0.0, c.period, n, endpoint=False)
+        s = c.arc_length(lam)
+        pts = c(lam)
+        conds = np.empty(n)
+        for i in range(n):
+            q = np.asarray(configuration(pts[i]), dtype=float)
+            x = np.concatenate([q, np.zeros(self.n)])
+            D, _ = self.decoupling(x, lam_hint=float(lam[i]))
+            conds[i] = np.linalg.cond(D) if np.all(np.isfinite(D)) else np.inf
+        bad = ~(conds <= cond_max)
+        out: list[tuple[float, float, float]] = []
+        i = 0
+        while i < n:
+            if bad[i]:
+                j = i
+                while j + 1 < n and bad[j + 1]:
+                    j += 1
+                out.append((float(s[i]), float(s[j]), float(np.max(conds[i:j + 1]))))
+                i = j + 1
+            else:
+                i += 1
+        return out
+
 
 @njit(cache=True)
 def linearize(C, P, ex, x, lam_hint, window, z, zd, D, drift, info):
