@@ -51,7 +51,10 @@ CURVE_4D = {
     "components": ["cos(t)", "0.8*sin(t)", "0.3*cos(2*t)", "0.25*sin(2*t) + 0.1*sin(t)"],
 }
 #: the thesis limacon of the linear-constraint vehicle (self-intersecting)
-LIMACON = {"type": "expression", "components": ["(0.2 + 0.3*cos(t))*cos(t)", "(0.2 + 0.3*cos(t))*sin(t)"]}
+LIMACON = {
+    "type": "expression",
+    "components": ["(0.2 + 0.3*cos(t))*cos(t)", "(0.2 + 0.3*cos(t))*sin(t)"],
+}
 #: a spatial waypoint curve inside the 4-DOF arm's workspace, away from its base axis
 ARM_WAYPOINTS = {
     "type": "waypoints",

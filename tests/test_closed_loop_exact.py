@@ -13,8 +13,16 @@ import math
 
 import numpy as np
 import pytest
-from curves_fixtures import ARM_LIMACON, ARM_TILTED, ARM_WAYPOINTS, ELLIPSE, LIMACON, TREFOIL, WAYPOINTS_2D
 
+from curves_fixtures import (
+    ARM_LIMACON,
+    ARM_TILTED,
+    ARM_WAYPOINTS,
+    ELLIPSE,
+    LIMACON,
+    TREFOIL,
+    WAYPOINTS_2D,
+)
 from syncpath.control import SingularChartLaw, TransversalPD, linear_response
 from syncpath.geometry import curve
 from syncpath.plants.arm4 import Arm4
@@ -51,16 +59,26 @@ def test_unicycle_transversal_dynamics_are_exactly_linear(case):
     spec, lam0, off, dth, v0, gains = case
     c = curve(spec)
     x0 = off_path_unicycle_state(c, lam0, off, dth, v0)
-    agent = UnicycleAgent("v", c, x0, transversal=TransversalPD.from_gains(gains, 1),
-                          singular=SingularChartLaw(band=0.01), speed=0.2, speed_gain=0.8,
-                          tracked=True)
+    agent = UnicycleAgent(
+        "v",
+        c,
+        x0,
+        transversal=TransversalPD.from_gains(gains, 1),
+        singular=SingularChartLaw(band=0.01),
+        speed=0.2,
+        speed_gain=0.8,
+        tracked=True,
+    )
     run = simulate_agent(agent, 30.0, 0.05, rtol=1e-12, atol=1e-12)
     assert run.stats["events"] == 0  # the speed stays away from the singular band
-    assert np.max(run["dist"]) < 0.9 * c.check(allow_self_intersection=True).reach or spec is LIMACON
+    assert (
+        np.max(run["dist"]) < 0.9 * c.check(allow_self_intersection=True).reach or spec is LIMACON
+    )
     xi_ref = linear_response(gains[0], gains[1], run["xi1"][0], run["xi1_dot"][0], run["t"])
     assert np.max(np.abs(run["xi1"] - xi_ref)) <= TOL
-    eta_ref, etad_ref = eta_speed_regulation(run["eta_unwrapped"][0], run["eta_dot"][0], 0.2, 0.8,
-                                             run["t"])
+    eta_ref, etad_ref = eta_speed_regulation(
+        run["eta_unwrapped"][0], run["eta_dot"][0], 0.2, 0.8, run["t"]
+    )
     assert np.max(np.abs(run["eta_unwrapped"] - eta_ref)) <= TOL
     assert np.max(np.abs(run["eta_dot"] - etad_ref)) <= TOL
     # it did converge to the path
@@ -110,16 +128,26 @@ def test_arm_transversal_dynamics_are_exactly_linear(case):
     c = curve(spec)
     arm = Arm4()
     x0 = arm_state_near_curve(arm, c, lam0, off, rate, q4=0.1)
-    agent = EulerLagrangeAgent("arm", c, x0, plant=arm,
-                               transversal=TransversalPD.from_gains(gains, 2),
-                               extra_joints=[3], extra_setpoints=[0.0], extra_gains=(1.5, 2.0),
-                               speed=0.1, speed_gain=1.2)
+    agent = EulerLagrangeAgent(
+        "arm",
+        c,
+        x0,
+        plant=arm,
+        transversal=TransversalPD.from_gains(gains, 2),
+        extra_joints=[3],
+        extra_setpoints=[0.0],
+        extra_gains=(1.5, 2.0),
+        speed=0.1,
+        speed_gain=1.2,
+    )
     run = simulate_agent(agent, 30.0, 0.05, rtol=1e-12, atol=1e-12)
     t = run["t"]
     for k in (1, 2):
         ref = linear_response(gains[0], gains[1], run[f"xi{k}"][0], run[f"xi{k}_dot"][0], t)
         assert np.max(np.abs(run[f"xi{k}"] - ref)) <= TOL, f"xi{k}"
-    eta_ref, etad_ref = eta_speed_regulation(run["eta_unwrapped"][0], run["eta_dot"][0], 0.1, 1.2, t)
+    eta_ref, etad_ref = eta_speed_regulation(
+        run["eta_unwrapped"][0], run["eta_dot"][0], 0.1, 1.2, t
+    )
     assert np.max(np.abs(run["eta_unwrapped"] - eta_ref)) <= TOL
     assert np.max(np.abs(run["eta_dot"] - etad_ref)) <= TOL
     # the wrist follows q4'' = -1.5 (q4 - 0) - 2.0 q4'
@@ -133,8 +161,9 @@ def test_unicycle_stays_on_path_through_stops_reversals_and_chart_switches():
     # starts at rest (in the singular chart); x4 = 0.2 sin(0.6 t) stops it 11 times
     x0 = off_path_unicycle_state(c, 0.3, 0.0, 0.0, 0.0)
     agent = UnicycleAgent("v", c, x0, singular=SingularChartLaw(band=0.01))
-    run = simulate_agent(agent, 60.0, 0.01, rtol=1e-12, atol=1e-12,
-                         v_held=lambda t, row: 0.12 * math.cos(0.6 * t))
+    run = simulate_agent(
+        agent, 60.0, 0.01, rtol=1e-12, atol=1e-12, v_held=lambda t, row: 0.12 * math.cos(0.6 * t)
+    )
     assert np.max(run["dist"]) < 1e-9
     assert np.max(np.abs(run["xi1"])) < 1e-9
     assert run.stats["events"] >= 8  # every stop enters and leaves the singular chart

@@ -103,8 +103,9 @@ def test_frames_orthonormal_and_positively_oriented(spec):
     else:  # span(v1, v2) = span(sigma', sigma''), <sigma'', v2> > 0 (Frenet)
         d2 = c.derivatives(lam, 2)[2]
         assert np.all(np.einsum("ij,ij->i", d2, F[:, :, 1]) > 0)
-        resid = d2 - np.einsum("ij,ijk->ik", np.einsum("ij,ijk->ik", d2, F[:, :, :2]),
-                               F[:, :, :2].transpose(0, 2, 1))
+        resid = d2 - np.einsum(
+            "ij,ijk->ik", np.einsum("ij,ijk->ik", d2, F[:, :, :2]), F[:, :, :2].transpose(0, 2, 1)
+        )
         assert np.max(np.abs(resid)) <= 1e-12 * (1 + np.max(np.abs(d2)))
 
 

@@ -101,7 +101,10 @@ def test_unknown_name_lists_allowed_variables():
         ({"type": "circle", "radius": float("nan")}, "curve.radius: expected a finite number"),
         ({"type": "circle", "radius": True}, "curve.radius: expected a number"),
         ({"type": "circle", "radius": 1.0, "centre": [0, 0]}, "unknown key 'centre'"),
-        ({"type": "ellipse", "a": 1.0, "b": 0.5, "center": [0.0]}, "curve.center: expected a list of 2"),
+        (
+            {"type": "ellipse", "a": 1.0, "b": 0.5, "center": [0.0]},
+            "curve.center: expected a list of 2",
+        ),
         ({"type": "ellipse", "a": 1.0}, "missing required key 'b'"),
         ({"type": "expression"}, "missing required key 'components'"),
         ({"type": "expression", "components": ["cos(t)"]}, "at least 2"),
@@ -111,7 +114,10 @@ def test_unknown_name_lists_allowed_variables():
         ({"type": "waypoints", "points": [[0, 0], [1, 0], [1, 1]]}, "at least 4 points"),
         ({"type": "waypoints", "points": [[0, 0], [1, "a"], [1, 1], [0, 1]]}, "points"),
         ({"type": "waypoints", "points": [[0, 0], [1, 0], [1, 0], [0, 1]]}, "coincide"),
-        ({"type": "circle", "radius": 1.0, "implicit": 3}, "curve.implicit: expected an expression"),
+        (
+            {"type": "circle", "radius": 1.0, "implicit": 3},
+            "curve.implicit: expected an expression",
+        ),
         ({"type": "circle", "radius": 1.0, "implicit": "x^2 + y^2 - 4"}, "not zero on the curve"),
         ({"type": "circle", "radius": 1.0, "implicit": "(x^2 + y^2 - 1)^2"}, "gradient"),
     ],

@@ -44,9 +44,9 @@ def brute_force(c, Y, n_dense=4096):
     P = c(lam_d)
     best = np.empty(len(Y), dtype=int)
     for i0 in range(0, len(Y), 1000):
-        blk = Y[i0:i0 + 1000]
+        blk = Y[i0 : i0 + 1000]
         d2 = ((blk[:, None, :] - P[None, :, :]) ** 2).sum(-1)
-        best[i0:i0 + 1000] = np.argmin(d2, axis=1)
+        best[i0 : i0 + 1000] = np.argmin(d2, axis=1)
     h = c.period / n_dense
     lo = lam_d[best] - h
     hi = lam_d[best] + h
@@ -95,8 +95,11 @@ def test_closest_point_global_matches_brute_force(spec):
     assert isinstance(s1, float) and abs(s1 - s[0]) <= 1e-15 * c.length and d1 == dist[0]
 
 
-@pytest.mark.parametrize("spec", [ELLIPSE, TREFOIL, ARM_LIMACON, WAYPOINTS_3D],
-                         ids=["ellipse", "trefoil", "arm-limacon", "wp3"])
+@pytest.mark.parametrize(
+    "spec",
+    [ELLIPSE, TREFOIL, ARM_LIMACON, WAYPOINTS_3D],
+    ids=["ellipse", "trefoil", "arm-limacon", "wp3"],
+)
 def test_tracked_projection_agrees_with_global(spec):
     c = curve(spec)
     rng = np.random.default_rng(5)
@@ -182,13 +185,14 @@ def test_jet_matches_finite_differences_off_path(spec):
             assert np.max(np.abs(got - ref)) <= 1e-6 * (1.0 + np.max(np.abs(ref)))
 
 
-@pytest.mark.parametrize("spec", [CIRCLE, ELLIPSE, TREFOIL, WAYPOINTS_2D],
-                         ids=["circle", "ellipse", "trefoil", "wp2"])
+@pytest.mark.parametrize(
+    "spec", [CIRCLE, ELLIPSE, TREFOIL, WAYPOINTS_2D], ids=["circle", "ellipse", "trefoil", "wp2"]
+)
 def test_planar_jet_closed_forms(spec):
     """eta_dot = <T, ydot> / (1 - kappa l), xi = l, xi_dot = <N, ydot> (MATH_NOTES.md 1)."""
     c = curve(spec)
     rng = np.random.default_rng(8)
-    Y, lam, radius, _ = tube_points(c, 30, 0.8, rng)
+    Y, _, _, _ = tube_points(c, 30, 0.8, rng)
     for y in Y:
         ydot = rng.normal(size=2)
         j = c.jet(y, ydot)

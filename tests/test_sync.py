@@ -12,9 +12,8 @@ import math
 
 import numpy as np
 import pytest
-from curves_fixtures import ARM_ELLIPSE, ARM_TILTED, ELLIPSE
-from test_closed_loop_exact import arm_state_near_curve, off_path_unicycle_state
 
+from curves_fixtures import ARM_ELLIPSE, ARM_TILTED, ELLIPSE
 from syncpath.control.sync import (
     Constraint,
     PositionSync,
@@ -27,18 +26,22 @@ from syncpath.geometry import curve
 from syncpath.plants.arm4 import Arm4
 from syncpath.sim.agents import EulerLagrangeAgent, UnicycleAgent
 from syncpath.sim.simulator import System, simulate_system
+from test_closed_loop_exact import arm_state_near_curve, off_path_unicycle_state
 
 ARM = Arm4()
 
 
-def agents(off_path=True, arm_spec=ARM_TILTED, q4=0.0, lam_v=0.4, lam_a=2.0, rate_a=0.05,
-           speed_v=0.15):
+def agents(
+    off_path=True, arm_spec=ARM_TILTED, q4=0.0, lam_v=0.4, lam_a=2.0, rate_a=0.05, speed_v=0.15
+):
     cv = curve(ELLIPSE)
     ca = curve(arm_spec)
-    xv = off_path_unicycle_state(cv, lam_v, 0.05 if off_path else 0.0, 0.3 if off_path else 0.0,
-                                 speed_v)
-    xa = arm_state_near_curve(ARM, ca, lam_a, (0.02, -0.015) if off_path else (0.0, 0.0),
-                              rate_a, q4=q4)
+    xv = off_path_unicycle_state(
+        cv, lam_v, 0.05 if off_path else 0.0, 0.3 if off_path else 0.0, speed_v
+    )
+    xa = arm_state_near_curve(
+        ARM, ca, lam_a, (0.02, -0.015) if off_path else (0.0, 0.0), rate_a, q4=q4
+    )
     if not off_path:
         q = xa[:4]
         J = ARM.jacobian(q)
@@ -53,8 +56,9 @@ def agents(off_path=True, arm_spec=ARM_TILTED, q4=0.0, lam_v=0.4, lam_a=2.0, rat
 def test_velocity_synchronization_error_is_exponential():
     veh, arm = agents(arm_spec=ARM_ELLIPSE, q4=1.2)
     law = VelocitySync((-1.0, -0.7))
-    res = simulate_system(System([veh, arm], law, (0, 1)), 15.0, output_dt=0.01, rtol=1e-12,
-                          atol=1e-12)
+    res = simulate_system(
+        System([veh, arm], law, (0, 1)), 15.0, output_dt=0.01, rtol=1e-12, atol=1e-12
+    )
     ev = res["vehicle.eta_dot"] - res["arm.eta_dot"]
     ref = ev[0] * np.exp(-1.7 * res.t)
     assert abs(ev[0]) > 0.01
@@ -71,8 +75,14 @@ def test_position_synchronization_from_unsynchronized_off_path_starts(constraint
     veh, arm = agents()
     f = Constraint(constraint, veh.length, arm.length)
     assert f.is_circle_map
-    law = PositionSync(f, controller=controller, alpha=0.5, pacer=1, pacer_speed=0.1,
-                       rate=None if controller == "linear" else 1000.0)
+    law = PositionSync(
+        f,
+        controller=controller,
+        alpha=0.5,
+        pacer=1,
+        pacer_speed=0.1,
+        rate=None if controller == "linear" else 1000.0,
+    )
     res = simulate_system(System([veh, arm], law, (0, 1)), 60.0, output_dt=0.01)
     s = res.summary
     assert abs(res["sync.error"][0]) > 0.1  # really unsynchronized at the start
@@ -121,8 +131,14 @@ def test_started_synchronized_on_the_manifolds_stays_synchronized(controller):
     etad1 = 0.15
     lam_a = arm.curve.parameter_at(float(f(eta1)[0]))
     veh, arm = agents(off_path=False, lam_a=lam_a, rate_a=f(eta1)[1] * etad1, speed_v=etad1)
-    law = PositionSync(f, controller=controller, alpha=0.5, pacer=1, pacer_speed=0.1,
-                       rate=None if controller == "linear" else 1000.0)
+    law = PositionSync(
+        f,
+        controller=controller,
+        alpha=0.5,
+        pacer=1,
+        pacer_speed=0.1,
+        rate=None if controller == "linear" else 1000.0,
+    )
     res = simulate_system(System([veh, arm], law, (0, 1)), 30.0, output_dt=0.01)
     assert np.max(np.abs(res["sync.error"])) <= 1e-9
     assert np.max(res["vehicle.dist"]) <= 1e-9 and np.max(res["arm.dist"]) <= 1e-9
@@ -161,17 +177,16 @@ def test_pacer_second_agent_requires_nonvanishing_slope():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         f = Constraint("L2/L1^2*s^2", 2.0, 1.5)
-    with pytest.raises(SpecError, match="make the first agent the pacer"):
+    with pytest.raises(SpecError, match=r"make the first agent the pacer"):
         PositionSync(f, pacer=1)
     PositionSync(f, pacer=0)  # the thesis's choice for this constraint is feasible
     g = Constraint("L2/L1*s", 2.0, 1.5)
-    with pytest.raises(SpecError, match="Prop. 5.3.6 \\(ii\\)"):
-        PositionSync(Constraint("L2/L1*s + 0.1*sin(2*pi*s/L1)", 2.0, 1.5),
-                     communication="input")
+    with pytest.raises(SpecError, match=r"Prop\. 5\.3\.6 \(ii\)"):
+        PositionSync(Constraint("L2/L1*s + 0.1*sin(2*pi*s/L1)", 2.0, 1.5), communication="input")
     PositionSync(g, communication="input")
 
 
 def test_velocity_gains_must_be_negative():
-    with pytest.raises(SpecError, match="sync.gains"):
+    with pytest.raises(SpecError, match=r"sync\.gains"):
         VelocitySync((-1.0, 0.5))
     assert math.isclose(VelocitySync((-1.0, -2.0)).params.sum(), -3.0)

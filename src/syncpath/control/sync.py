@@ -33,8 +33,8 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from ..codegen import load_generated
 from ..errors import SpecError
-from ..kernel_types import CONSTRAINT_SIG, call_constraint
 from ..geometry.expressions import parse_expression
+from ..kernel_types import CONSTRAINT_SIG, call_constraint
 
 __all__ = ["Constraint", "PositionSync", "VelocitySync", "evaluate_law", "finite_time_input"]
 
@@ -130,15 +130,29 @@ def _constraint_source(exprs: list[sp.Expr]) -> str:
     subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"))
     pre = [f"    {printer.doprint(a)} = {printer.doprint(b)}" for a, b in subs]
     vals = [printer.doprint(sp.Float(e) if e.is_number else e) for e in reduced]
-    return "\n".join([
-        "import math", "from numba import carray, cfunc, njit",
-        "from syncpath.kernel_types import CONSTRAINT_SIG", "", "",
-        "@njit(cache=CACHE)", "def constraint_values(s):", *pre,
-        "    return (" + ", ".join(vals) + ",)", "", "",
-        "@cfunc(CONSTRAINT_SIG, cache=CACHE)", "def constraint(s, outp):",
-        "    out = carray(outp, (3,))", "    v = constraint_values(s)",
-        "    out[0] = v[0]", "    out[1] = v[1]", "    out[2] = v[2]", "",
-    ])
+    return "\n".join(
+        [
+            "import math",
+            "from numba import carray, cfunc, njit",
+            "from syncpath.kernel_types import CONSTRAINT_SIG",
+            "",
+            "",
+            "@njit(cache=CACHE)",
+            "def constraint_values(s):",
+            *pre,
+            "    return (" + ", ".join(vals) + ",)",
+            "",
+            "",
+            "@cfunc(CONSTRAINT_SIG, cache=CACHE)",
+            "def constraint(s, outp):",
+            "    out = carray(outp, (3,))",
+            "    v = constraint_values(s)",
+            "    out[0] = v[0]",
+            "    out[1] = v[1]",
+            "    out[2] = v[2]",
+            "",
+        ]
+    )
 
 
 @dataclass
@@ -178,14 +192,16 @@ class Constraint:
         s = np.linspace(0.0, self.L1, 1001)
         vals = np.array([self._f(x) for x in s])
         if not np.all(np.isfinite(vals)):
-            raise SpecError(f"{self.text!r} is not finite on [0, L1] = [0, {self.L1:.6g}]",
-                            self.key)
+            raise SpecError(
+                f"{self.text!r} is not finite on [0, L1] = [0, {self.L1:.6g}]", self.key
+            )
         f0, fL = vals[0, 0], vals[-1, 0]
         k = (fL - f0) / self.L2
         self.winding = round(k)
         periodic_value = abs(k - self.winding) <= 1e-9
-        periodic_slope = (abs(vals[-1, 1] - vals[0, 1]) <= 1e-9 * (1 + abs(vals[0, 1]))
-                          and abs(vals[-1, 2] - vals[0, 2]) <= 1e-9 * (1 + abs(vals[0, 2])))
+        periodic_slope = abs(vals[-1, 1] - vals[0, 1]) <= 1e-9 * (1 + abs(vals[0, 1])) and abs(
+            vals[-1, 2] - vals[0, 2]
+        ) <= 1e-9 * (1 + abs(vals[0, 2]))
         self.is_circle_map = periodic_value and periodic_slope
         self.slope_min = float(np.min(vals[:, 1]))
         self.slope_max = float(np.max(vals[:, 1]))
@@ -194,7 +210,9 @@ class Constraint:
                 f"{self.key}: {self.text!r} is not a smooth circle map (f(s + L1) = f(s) + k L2 "
                 f"with L1-periodic f', f'' fails: f(L1) - f(0) = {fL - f0:.6g}, "
                 f"f'(0) = {vals[0, 1]:.6g}, f'(L1) = {vals[-1, 1]:.6g}); the velocity error e2 "
-                "jumps whenever eta_1 wraps (MATH_NOTES.md 6)", stacklevel=2)
+                "jumps whenever eta_1 wraps (MATH_NOTES.md 6)",
+                stacklevel=2,
+            )
 
     def __call__(self, s: float) -> tuple[float, float, float]:
         """(f, f', f'') at s."""
@@ -260,12 +278,14 @@ class PositionSync:
     def __post_init__(self) -> None:
         f = self.constraint
         if self.controller not in ("linear", "finite-time"):
-            raise SpecError(f"expected 'linear' or 'finite-time', got {self.controller!r}",
-                            "sync.controller")
+            raise SpecError(
+                f"expected 'linear' or 'finite-time', got {self.controller!r}", "sync.controller"
+            )
         k1, k2 = (float(g) for g in self.error_gains)
         if self.controller == "linear" and not (k1 < 0 and k2 < 0):
-            raise SpecError(f"expected two negative gains, got {list(self.error_gains)!r}",
-                            "sync.error_gains")
+            raise SpecError(
+                f"expected two negative gains, got {list(self.error_gains)!r}", "sync.error_gains"
+            )
         if self.controller == "finite-time":
             if not (0.0 < self.alpha < 1.0):
                 raise SpecError(f"expected a number in (0, 1), got {self.alpha!r}", "sync.alpha")
@@ -274,14 +294,27 @@ class PositionSync:
         if self.pacer not in (0, 1):
             raise SpecError("the pacer must be one of the two synchronized agents", "sync.pacer")
         if self.communication not in ("full", "input", "none"):
-            raise SpecError(f"expected 'full', 'input' or 'none', got {self.communication!r}",
-                            "sync.communication")
+            raise SpecError(
+                f"expected 'full', 'input' or 'none', got {self.communication!r}",
+                "sync.communication",
+            )
         self._check_feasible()
         mode = {"full": 0, "input": 1, "none": 2}[self.communication]
         law = 0 if self.controller == "linear" else 1
-        self.params = np.array([k1, k2, float(self.alpha), f.L1, f.L2, float(self.pacer),
-                                float(self.pacer_speed), float(self.pacer_coupling), float(mode),
-                                float(law)])
+        self.params = np.array(
+            [
+                k1,
+                k2,
+                float(self.alpha),
+                f.L1,
+                f.L2,
+                float(self.pacer),
+                float(self.pacer_speed),
+                float(self.pacer_coupling),
+                float(mode),
+                float(law),
+            ]
+        )
 
     @property
     def record(self) -> tuple:
@@ -291,29 +324,38 @@ class PositionSync:
     def _check_feasible(self) -> None:
         f = self.constraint
         if not (math.isfinite(self.pacer_coupling) and self.pacer_coupling >= 0.0):
-            raise SpecError(f"expected a non-negative number, got {self.pacer_coupling!r}",
-                            "sync.pacer_coupling")
+            raise SpecError(
+                f"expected a non-negative number, got {self.pacer_coupling!r}",
+                "sync.pacer_coupling",
+            )
         if self.communication == "none":
             if self.pacer != 0:
                 raise SpecError(
                     "with communication 'none' the constrained (second) agent holds its "
                     "position and only the first agent can pace; make the first agent the "
-                    "pacer", "sync.pacer")
+                    "pacer",
+                    "sync.pacer",
+                )
             if not (f.linear and abs(f.slope_min) <= 1e-12 and abs(f.slope_max) <= 1e-12):
                 raise SpecError(
                     "communication 'none' is feasible only for a constant constraint "
                     f"(f' = 0, Prop. 5.3.6 (i)); {f.text!r} has f' in "
-                    f"[{f.slope_min:.4g}, {f.slope_max:.4g}]", "sync.communication")
+                    f"[{f.slope_min:.4g}, {f.slope_max:.4g}]",
+                    "sync.communication",
+                )
         elif self.communication == "input":
             if not (f.linear and abs(f.slope_min) > 1e-12):
                 raise SpecError(
                     "communication 'input' is feasible only when f' is a non-zero constant "
                     f"(Prop. 5.3.6 (ii)); {f.text!r} is not linear with non-zero slope",
-                    "sync.communication")
+                    "sync.communication",
+                )
         if self.pacer == 1 and self.communication != "none":
             # the first agent enforces the constraint: v_1 = (v_2 - f'' eta_1'^2 - u_e) / f'
             if f.slope_min <= 0.0 <= f.slope_max:
                 raise SpecError(
                     f"with the second agent as pacer the first divides by f'(s), but f' of "
                     f"{f.text!r} vanishes on [0, L1] (f' in [{f.slope_min:.4g}, "
-                    f"{f.slope_max:.4g}]); make the first agent the pacer", "sync.pacer")
+                    f"{f.slope_max:.4g}]); make the first agent the pacer",
+                    "sync.pacer",
+                )

@@ -48,16 +48,23 @@ class TransversalPD:
     gains: np.ndarray
 
     @classmethod
-    def from_gains(cls, gains: Sequence[float] | Sequence[Sequence[float]], n_channels: int,
-                   key: str = "transversal_gains") -> TransversalPD:
+    def from_gains(
+        cls,
+        gains: Sequence[float] | Sequence[Sequence[float]],
+        n_channels: int,
+        key: str = "transversal_gains",
+    ) -> TransversalPD:
         g = np.asarray(gains, dtype=float)
         if g.shape == (2,):
             g = np.tile(g, (n_channels, 1))
         if g.shape != (n_channels, 2):
             raise SpecError(f"expected [K1, K2] or {n_channels} pairs, got {gains!r}", key)
         if not np.all(np.isfinite(g)) or np.any(g >= 0):
-            raise SpecError(f"expected negative gains (K1, K2 < 0 make xi'' = K2 xi' + K1 xi "
-                            f"stable), got {gains!r}", key)
+            raise SpecError(
+                f"expected negative gains (K1, K2 < 0 make xi'' = K2 xi' + K1 xi "
+                f"stable), got {gains!r}",
+                key,
+            )
         return cls(g)
 
     @classmethod

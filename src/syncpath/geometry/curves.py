@@ -77,8 +77,14 @@ class PathJet:
 # --------------------------------------------------------------------------- helpers
 
 
-def _number(spec: Mapping[str, Any], key: str, where: str, *, positive: bool = False,
-            default: float | None = None) -> float:
+def _number(
+    spec: Mapping[str, Any],
+    key: str,
+    where: str,
+    *,
+    positive: bool = False,
+    default: float | None = None,
+) -> float:
     if key not in spec:
         if default is not None:
             return float(default)
@@ -94,8 +100,9 @@ def _number(spec: Mapping[str, Any], key: str, where: str, *, positive: bool = F
     return v
 
 
-def _vector(spec: Mapping[str, Any], key: str, where: str, n: int,
-            default: Sequence[float] | None = None) -> np.ndarray:
+def _vector(
+    spec: Mapping[str, Any], key: str, where: str, n: int, default: Sequence[float] | None = None
+) -> np.ndarray:
     if key not in spec:
         if default is None:
             raise SpecError(f"missing required key {key!r}", where)
@@ -242,8 +249,12 @@ class Curve:
             sp_m = np.empty(glm.shape[0])
             _k.speeds(base, glm, sp_m)
             exact = cum[:-1] + 0.5 * h * (sp_m.reshape(M, -1) @ _k.GL_W)
-            herm = np.array([_k.arc_length_table(self.period, cum[-1], cum, spd, dspd, x)
-                             for x in mid[:: max(1, M // 512)]])
+            herm = np.array(
+                [
+                    _k.arc_length_table(self.period, cum[-1], cum, spd, dspd, x)
+                    for x in mid[:: max(1, M // 512)]
+                ]
+            )
             err = np.max(np.abs(herm - exact[:: max(1, M // 512)]))
             if err <= 1e-14 * cum[-1] or M >= 2**17:
                 return cum, spd, dspd
@@ -391,7 +402,8 @@ class Curve:
         if not ok:
             raise CurveError(
                 f"tracked projection lost the curve near lam = {lam_prev:.6g} "
-                f"(no local minimum of the distance within +-{w:.3g})", self.where
+                f"(no local minimum of the distance within +-{w:.3g})",
+                self.where,
             )
         return lam, d
 
@@ -419,10 +431,13 @@ class Curve:
 
     def _setup_implicit(self, text: str) -> None:
         if self.p != 2:
-            raise SpecError(f"an implicit form is supported for planar curves only (p = {self.p})",
-                            f"{self.where}.implicit")
-        F = parse_expression(text, ["x", "y"], where=f"{self.where}.implicit",
-                             symbols={"x": _X, "y": _Y})
+            raise SpecError(
+                f"an implicit form is supported for planar curves only (p = {self.p})",
+                f"{self.where}.implicit",
+            )
+        F = parse_expression(
+            text, ["x", "y"], where=f"{self.where}.implicit", symbols={"x": _X, "y": _Y}
+        )
         Fx, Fy = sp.diff(F, _X), sp.diff(F, _Y)
         exprs = [F, Fx, Fy, sp.diff(Fx, _X), sp.diff(Fx, _Y), sp.diff(Fy, _Y)]
         mod = load_generated("implicit", _implicit_source(exprs))
@@ -432,18 +447,23 @@ class Curve:
         vals = np.array([mod.implicit_values(x, y) for x, y in pts])
         scale = max(1.0, float(np.max(np.abs(pts))))
         if not np.all(np.isfinite(vals)):
-            raise CurveError(f"implicit function {text!r} is not finite on the curve",
-                             f"{self.where}.implicit")
+            raise CurveError(
+                f"implicit function {text!r} is not finite on the curve", f"{self.where}.implicit"
+            )
         if np.max(np.abs(vals[:, 0])) > 1e-9 * scale:
             i = int(np.argmax(np.abs(vals[:, 0])))
             raise CurveError(
                 f"implicit function {text!r} is not zero on the curve: "
-                f"{vals[i, 0]:.3g} at lam = {lam[i]:.4g}", f"{self.where}.implicit")
+                f"{vals[i, 0]:.3g} at lam = {lam[i]:.4g}",
+                f"{self.where}.implicit",
+            )
         gn = np.hypot(vals[:, 1], vals[:, 2])
         if np.min(gn) < 1e-9:
             i = int(np.argmin(gn))
-            raise CurveError(f"the gradient of {text!r} vanishes on the curve at lam = "
-                             f"{lam[i]:.4g}", f"{self.where}.implicit")
+            raise CurveError(
+                f"the gradient of {text!r} vanishes on the curve at lam = {lam[i]:.4g}",
+                f"{self.where}.implicit",
+            )
         self._implicit = mod.implicit
 
     def jet(self, y: Any, ydot: Any, lam: float | None = None) -> PathJet:
@@ -494,16 +514,27 @@ class Curve:
 class Ellipse(Curve):
     """Axis-aligned ellipse ``c + (a cos lam, b sin lam)``, counter-clockwise, period 2 pi."""
 
-    def __init__(self, a: float, b: float, center: Sequence[float] = (0.0, 0.0),
-                 *, spec: dict[str, Any] | None = None, where: str = "curve") -> None:
+    def __init__(
+        self,
+        a: float,
+        b: float,
+        center: Sequence[float] = (0.0, 0.0),
+        *,
+        spec: dict[str, Any] | None = None,
+        where: str = "curve",
+    ) -> None:
         self.where = where
         self.a, self.b = float(a), float(b)
         self.center = np.asarray(center, dtype=float)
         self.p = 2
         self.period = TWO_PI
         self.kmax = 8
-        self.spec = spec or {"type": "ellipse", "a": self.a, "b": self.b,
-                             "center": self.center.tolist()}
+        self.spec = spec or {
+            "type": "ellipse",
+            "a": self.a,
+            "b": self.b,
+            "center": self.center.tolist(),
+        }
         self._kind = 0
         self._fn = _k.no_derivs
         self._prm = np.array([self.a, self.b, float(self.center[0]), float(self.center[1])])
@@ -514,11 +545,20 @@ class Ellipse(Curve):
 class Circle(Ellipse):
     """Circle ``c + R (cos lam, sin lam)``, counter-clockwise, period 2 pi."""
 
-    def __init__(self, radius: float, center: Sequence[float] = (0.0, 0.0),
-                 *, spec: dict[str, Any] | None = None, where: str = "curve") -> None:
+    def __init__(
+        self,
+        radius: float,
+        center: Sequence[float] = (0.0, 0.0),
+        *,
+        spec: dict[str, Any] | None = None,
+        where: str = "curve",
+    ) -> None:
         self.radius = float(radius)
-        spec = spec or {"type": "circle", "radius": self.radius,
-                        "center": [float(c) for c in center]}
+        spec = spec or {
+            "type": "circle",
+            "radius": self.radius,
+            "center": [float(c) for c in center],
+        }
         super().__init__(radius, radius, center, spec=spec, where=where)
 
 
@@ -528,20 +568,33 @@ class ExpressionCurve(Curve):
     Derivatives of every order are taken symbolically (SymPy) and compiled (numba).
     """
 
-    def __init__(self, components: Sequence[str], period: float = TWO_PI,
-                 *, spec: dict[str, Any] | None = None, where: str = "curve") -> None:
+    def __init__(
+        self,
+        components: Sequence[str],
+        period: float = TWO_PI,
+        *,
+        spec: dict[str, Any] | None = None,
+        where: str = "curve",
+    ) -> None:
         self.where = where
         if not isinstance(components, list | tuple) or len(components) < 2:
-            raise SpecError(f"expected a list of at least 2 expression strings, got "
-                            f"{components!r}", f"{where}.components")
-        exprs = [parse_expression(c, ["t"], where=f"{where}.components[{i}]",
-                                  symbols={"t": _T}) for i, c in enumerate(components)]
+            raise SpecError(
+                f"expected a list of at least 2 expression strings, got {components!r}",
+                f"{where}.components",
+            )
+        exprs = [
+            parse_expression(c, ["t"], where=f"{where}.components[{i}]", symbols={"t": _T})
+            for i, c in enumerate(components)
+        ]
         self.p = len(exprs)
         self.period = float(period)
         self.kmax = max(3, self.p + 1) + 1
         self.expressions = exprs
-        self.spec = spec or {"type": "expression", "components": list(components),
-                             "period": self.period}
+        self.spec = spec or {
+            "type": "expression",
+            "components": list(components),
+            "period": self.period,
+        }
         self._kind = 2
         self._fn = load_generated("curve", _derivs_source(exprs, self.kmax)).derivs
         self._prm = np.zeros(4)
@@ -559,11 +612,14 @@ class ExpressionCurve(Curve):
             raise CurveError(
                 f"the curve is not closed: sigma(t + period) != sigma(t) (gap "
                 f"{np.max(np.abs(d1[0] - d0[0])):.3g} m with period = {self.period:.12g})",
-                self.where)
+                self.where,
+            )
         if np.max(gap) > 1e-9:
             raise CurveError(
                 "the curve is closed but not smooth at the period: its derivatives are not "
-                f"{self.period:.12g}-periodic", self.where)
+                f"{self.period:.12g}-periodic",
+                self.where,
+            )
 
 
 def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:
@@ -582,16 +638,26 @@ def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:
         lines = [f"{indent}{printer.doprint(sym)} = {printer.doprint(val)}" for sym, val in subs]
         for ((k, c), _), e in zip(items, reduced, strict=True):
             guard = f"if nrows > {k}: " if k else ""
-            lines.append(f"{indent}{guard}out[{k}, {c}] = {printer.doprint(sp.Float(e) if e.is_number else e)}")
+            value = printer.doprint(sp.Float(e) if e.is_number else e)
+            lines.append(f"{indent}{guard}out[{k}, {c}] = {value}")
         return lines
 
     body = ["    out = carray(outp, (nrows, p))", "    if nrows <= 3:"]
     body += block(2, "        ")
-    body += ["    else:"] + block(kmax, "        ")
-    return "\n".join([
-        "import math", "from numba import carray, cfunc", "from syncpath.kernel_types import DERIVS_SIG",
-        "", "", "@cfunc(DERIVS_SIG, cache=CACHE)", "def derivs(t, outp, nrows, p):", *body, "",
-    ])
+    body += ["    else:", *block(kmax, "        ")]
+    return "\n".join(
+        [
+            "import math",
+            "from numba import carray, cfunc",
+            "from syncpath.kernel_types import DERIVS_SIG",
+            "",
+            "",
+            "@cfunc(DERIVS_SIG, cache=CACHE)",
+            "def derivs(t, outp, nrows, p):",
+            *body,
+            "",
+        ]
+    )
 
 
 def _implicit_source(exprs: list[sp.Expr]) -> str:
@@ -600,15 +666,27 @@ def _implicit_source(exprs: list[sp.Expr]) -> str:
     subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"))
     pre = [f"    {printer.doprint(a)} = {printer.doprint(b)}" for a, b in subs]
     vals = [printer.doprint(sp.Float(e) if e.is_number else e) for e in reduced]
-    return "\n".join([
-        "import math", "from numba import carray, cfunc, njit",
-        "from syncpath.kernel_types import IMPLICIT_SIG", "", "",
-        "@njit(cache=CACHE)", "def implicit_values(x, y):", *pre,
-        "    return (" + ", ".join(vals) + ",)", "", "",
-        "@cfunc(IMPLICIT_SIG, cache=CACHE)", "def implicit(x, y, outp):",
-        "    out = carray(outp, (6,))", "    v = implicit_values(x, y)",
-        *[f"    out[{i}] = v[{i}]" for i in range(6)], "",
-    ])
+    return "\n".join(
+        [
+            "import math",
+            "from numba import carray, cfunc, njit",
+            "from syncpath.kernel_types import IMPLICIT_SIG",
+            "",
+            "",
+            "@njit(cache=CACHE)",
+            "def implicit_values(x, y):",
+            *pre,
+            "    return (" + ", ".join(vals) + ",)",
+            "",
+            "",
+            "@cfunc(IMPLICIT_SIG, cache=CACHE)",
+            "def implicit(x, y, outp):",
+            "    out = carray(outp, (6,))",
+            "    v = implicit_values(x, y)",
+            *[f"    out[{i}] = v[{i}]" for i in range(6)],
+            "",
+        ]
+    )
 
 
 class WaypointCurve(Curve):
@@ -621,19 +699,27 @@ class WaypointCurve(Curve):
 
     DEGREE = 5
 
-    def __init__(self, points: Sequence[Sequence[float]], *, spec: dict[str, Any] | None = None,
-                 where: str = "curve") -> None:
+    def __init__(
+        self,
+        points: Sequence[Sequence[float]],
+        *,
+        spec: dict[str, Any] | None = None,
+        where: str = "curve",
+    ) -> None:
         from scipy.interpolate import PPoly, make_interp_spline
 
         self.where = where
         try:
             P = np.asarray(points, dtype=float)
         except (TypeError, ValueError):
-            raise SpecError(f"expected a list of points (lists of numbers), got {points!r}",
-                            f"{where}.points") from None
+            raise SpecError(
+                f"expected a list of points (lists of numbers), got {points!r}", f"{where}.points"
+            ) from None
         if P.ndim != 2 or P.shape[1] < 2 or P.shape[0] < 4:
-            raise SpecError("expected at least 4 points of equal dimension >= 2, got shape "
-                            f"{P.shape}", f"{where}.points")
+            raise SpecError(
+                f"expected at least 4 points of equal dimension >= 2, got shape {P.shape}",
+                f"{where}.points",
+            )
         if not np.all(np.isfinite(P)):
             raise SpecError("points must be finite numbers", f"{where}.points")
         if np.linalg.norm(P[0] - P[-1]) == 0.0:
@@ -641,8 +727,9 @@ class WaypointCurve(Curve):
         chords = np.linalg.norm(np.diff(np.vstack([P, P[:1]]), axis=0), axis=1)
         if np.min(chords) <= 0.0:
             i = int(np.argmin(chords))
-            raise CurveError(f"consecutive waypoints {i} and {(i + 1) % len(P)} coincide",
-                             f"{where}.points")
+            raise CurveError(
+                f"consecutive waypoints {i} and {(i + 1) % len(P)} coincide", f"{where}.points"
+            )
         x = np.concatenate([[0.0], np.cumsum(chords)])
         self.p = P.shape[1]
         self.period = float(x[-1])
@@ -704,8 +791,9 @@ def curve(spec: Mapping[str, Any] | Curve, *, where: str = "curve") -> Curve:
     if kind is None:
         raise SpecError(f"missing required key 'type' (one of {', '.join(_TYPES)})", where)
     if kind not in _TYPES:
-        raise SpecError(f"unknown curve type {kind!r}; expected one of {', '.join(_TYPES)}",
-                        f"{where}.type")
+        raise SpecError(
+            f"unknown curve type {kind!r}; expected one of {', '.join(_TYPES)}", f"{where}.type"
+        )
     key = repr(sorted((k, repr(v)) for k, v in spec.items()))
     cached = _CACHE.get(key)
     if cached is not None:
@@ -713,23 +801,37 @@ def curve(spec: Mapping[str, Any] | Curve, *, where: str = "curve") -> Curve:
     imp = {"implicit"}
     sp_ = dict(spec)
     if "implicit" in sp_ and not isinstance(sp_["implicit"], str):
-        raise SpecError(f"expected an expression string in x and y, got {sp_['implicit']!r}",
-                        f"{where}.implicit")
+        raise SpecError(
+            f"expected an expression string in x and y, got {sp_['implicit']!r}",
+            f"{where}.implicit",
+        )
     if kind == "circle":
         _check_keys(spec, {"type", "radius", "center"} | imp, where)
-        c: Curve = Circle(_number(spec, "radius", where, positive=True),
-                          _vector(spec, "center", where, 2, (0.0, 0.0)), spec=sp_, where=where)
+        c: Curve = Circle(
+            _number(spec, "radius", where, positive=True),
+            _vector(spec, "center", where, 2, (0.0, 0.0)),
+            spec=sp_,
+            where=where,
+        )
     elif kind == "ellipse":
         _check_keys(spec, {"type", "a", "b", "center"} | imp, where)
-        c = Ellipse(_number(spec, "a", where, positive=True), _number(spec, "b", where, positive=True),
-                    _vector(spec, "center", where, 2, (0.0, 0.0)), spec=sp_, where=where)
+        c = Ellipse(
+            _number(spec, "a", where, positive=True),
+            _number(spec, "b", where, positive=True),
+            _vector(spec, "center", where, 2, (0.0, 0.0)),
+            spec=sp_,
+            where=where,
+        )
     elif kind == "expression":
         _check_keys(spec, {"type", "components", "period"} | imp, where)
         if "components" not in spec:
             raise SpecError("missing required key 'components'", where)
-        c = ExpressionCurve(spec["components"],
-                            _number(spec, "period", where, positive=True, default=TWO_PI),
-                            spec=sp_, where=where)
+        c = ExpressionCurve(
+            spec["components"],
+            _number(spec, "period", where, positive=True, default=TWO_PI),
+            spec=sp_,
+            where=where,
+        )
     else:
         _check_keys(spec, {"type", "points"} | imp, where)
         if "points" not in spec:

@@ -138,7 +138,9 @@ def parse_expression(
             if node.id in CONSTANTS:
                 return CONSTANTS[node.id]
             if node.id in FUNCTIONS:
-                raise ExpressionError(f"{where}: function {node.id!r} must be called, e.g. {node.id}(...)")
+                raise ExpressionError(
+                    f"{where}: function {node.id!r} must be called, e.g. {node.id}(...)"
+                )
             names = ", ".join(allowed) or "none"
             raise ExpressionError(
                 f"{where}: unknown name {node.id!r} in {text!r}; allowed variables: {names}; "
@@ -179,9 +181,8 @@ def parse_expression(
                     f"{where}: {node.func.id}() takes exactly one argument, got {_describe(node)}"
                 )
             return FUNCTIONS[node.func.id](build(node.args[0]))
-        raise ExpressionError(
-            f"{where}: {type(node).__name__.lower()} not allowed in an expression: {_describe(node)}"
-        )
+        kind = type(node).__name__.lower()
+        raise ExpressionError(f"{where}: {kind} not allowed in an expression: {_describe(node)}")
 
     try:
         expr = build(tree.body)

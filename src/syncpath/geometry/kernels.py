@@ -193,8 +193,7 @@ def hermite5(h, t, p0, d0, dd0, p1, d1, dd1):
     h01 = 10 * u3 - 15 * u4 + 6 * u5
     h11 = -4 * u3 + 7 * u4 - 3 * u5
     h21 = 0.5 * (u3 - 2 * u4 + u5)
-    return (h00 * p0 + h10 * h * d0 + h20 * h * h * dd0
-            + h01 * p1 + h11 * h * d1 + h21 * h * h * dd1)
+    return h00 * p0 + h10 * h * d0 + h20 * h * h * dd0 + h01 * p1 + h11 * h * d1 + h21 * h * h * dd1
 
 
 @njit(cache=True, inline="always")
@@ -547,8 +546,7 @@ def frame_gs_jet(D, p, V):
         for i in range(k):
             f0 = _dot(D[k + 1], V[0, i])
             f1 = _dot(D[k + 2], V[0, i]) + _dot(D[k + 1], V[1, i])
-            f2 = (_dot(D[k + 3], V[0, i]) + 2.0 * _dot(D[k + 2], V[1, i])
-                  + _dot(D[k + 1], V[2, i]))
+            f2 = _dot(D[k + 3], V[0, i]) + 2.0 * _dot(D[k + 2], V[1, i]) + _dot(D[k + 1], V[2, i])
             for c in range(p):
                 w[0, c] -= f0 * V[0, i, c]
                 w[1, c] -= f1 * V[0, i, c] + f0 * V[1, i, c]
@@ -685,8 +683,7 @@ def path_jet(C, y, ydot, lam, z, zd, A, c):
         zd[k] = ld * v1r + _dot(v0, ydot)
         for j in range(p):
             A[k, j] = v0[j] + v1r * D[1, j] / m
-        c[k] = (v1r * c_lam + ld * ld * (_dot(v2, r) - _dot(v1, D[1]))
-                + 2.0 * ld * _dot(v1, ydot))
+        c[k] = v1r * c_lam + ld * ld * (_dot(v2, r) - _dot(v1, D[1])) + 2.0 * ld * _dot(v1, ydot)
     if C[13] == 1:
         f = np.empty(6)
         call_implicit(C[14], y[0], y[1], f.ctypes)

@@ -22,10 +22,10 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from ..geometry.curves import Curve
-from ..plants.euler_lagrange import EulerLagrangeSystem
 from ..geometry import kernels as gk
+from ..geometry.curves import Curve
 from ..kernel_types import call_p4, call_p6
+from ..plants.euler_lagrange import EulerLagrangeSystem
 
 __all__ = ["EulerLagrangeNormalForm"]
 
@@ -51,19 +51,28 @@ class EulerLagrangeNormalForm:
     with ``z_dd = D tau + drift``, and ``info = (lam, dist)``.
     """
 
-    def __init__(self, curve: Curve, plant: EulerLagrangeSystem,
-                 extra_joints: Sequence[int] = (), *, window: float | None = None) -> None:
+    def __init__(
+        self,
+        curve: Curve,
+        plant: EulerLagrangeSystem,
+        extra_joints: Sequence[int] = (),
+        *,
+        window: float | None = None,
+    ) -> None:
         N, m, p = plant.n_dof, plant.n_inputs, plant.n_outputs
         if m != N:
-            raise ValueError(f"the normal form needs a fully actuated system (m = N), got m = {m}, "
-                             f"N = {N}")
+            raise ValueError(
+                f"the normal form needs a fully actuated system (m = N), got m = {m}, N = {N}"
+            )
         if curve.p != p:
             raise ValueError(f"the curve is in R^{curve.p} but the plant's output is in R^{p}")
         extra = tuple(int(j) for j in extra_joints)
         if len(extra) != N - p:
             raise ValueError(f"expected {N - p} extra virtual outputs (N - p), got {len(extra)}")
         if any(not 0 <= j < N for j in extra) or len(set(extra)) != len(extra):
-            raise ValueError(f"extra_joints must be distinct joint indices in [0, {N}), got {extra}")
+            raise ValueError(
+                f"extra_joints must be distinct joint indices in [0, {N}), got {extra}"
+            )
         plant.record  # noqa: B018 - raises if the plant has no compiled kernels
         self.curve = curve
         self.plant = plant
@@ -76,17 +85,35 @@ class EulerLagrangeNormalForm:
 
     def _linearize(self, x, lam_hint: float):
         N = self.n
-        z, zd, D, drift, info = (np.empty(N), np.empty(N), np.empty((N, N)), np.empty(N),
-                                 np.empty(2))
-        linearize(self.curve.record, self.plant.record, self.extra,
-                  np.ascontiguousarray(x, dtype=float), float(lam_hint), self.window, z, zd, D,
-                  drift, info)
+        z, zd, D, drift, info = (
+            np.empty(N),
+            np.empty(N),
+            np.empty((N, N)),
+            np.empty(N),
+            np.empty(2),
+        )
+        linearize(
+            self.curve.record,
+            self.plant.record,
+            self.extra,
+            np.ascontiguousarray(x, dtype=float),
+            float(lam_hint),
+            self.window,
+            z,
+            zd,
+            D,
+            drift,
+            info,
+        )
         return z, zd, D, drift, info
 
     def output_names(self) -> list[str]:
         """Names of the entries of z: eta, xi1.., and the extra joints (q<j+1>)."""
-        return (["eta"] + [f"xi{k}" for k in range(1, self.p)]
-                + [self.plant.state_names[j] for j in self.extra_joints])
+        return (
+            ["eta"]
+            + [f"xi{k}" for k in range(1, self.p)]
+            + [self.plant.state_names[j] for j in self.extra_joints]
+        )
 
     def coordinates(self, x, lam_hint: float = math.nan) -> dict[str, float]:
         """Normal-form coordinates of ``x``: ``{name: value, name_dot: rate}``, lam, dist."""
@@ -108,8 +135,9 @@ class EulerLagrangeNormalForm:
         _, _, D, drift, _ = self._linearize(x, lam_hint)
         return D, drift
 
-    def check_along(self, configuration, n: int = 400, cond_max: float = 1e8
-                    ) -> list[tuple[float, float, float]]:
+    def check_along(
+        self, configuration, n: int = 400, cond_max: float = 1e8
+    ) -> list[tuple[float, float, float]]:
         """Where along the curve the decoupling matrix is singular (Lemma 3.2.2).
 
         Parameters
@@ -147,7 +175,7 @@ class EulerLagrangeNormalForm:
                 j = i
                 while j + 1 < n and bad[j + 1]:
                     j += 1
-                out.append((float(s[i]), float(s[j]), float(np.max(conds[i:j + 1]))))
+                out.append((float(s[i]), float(s[j]), float(np.max(conds[i : j + 1]))))
                 i = j + 1
             else:
                 i += 1

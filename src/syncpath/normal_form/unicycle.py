@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..geometry.curves import Curve
-from ..plants.unicycle import Unicycle
 from ..geometry import kernels as gk
+from ..geometry.curves import Curve
 from ..kernel_types import call_p6
+from ..plants.unicycle import Unicycle
 
 __all__ = ["INFO_FIELDS", "UnicycleNormalForm", "UnicycleState"]
 
@@ -115,8 +115,9 @@ class UnicycleNormalForm:
     ``v_perp``) or chart 1 (singular; ``v2`` is ``u0``, the heading-error rate).
     """
 
-    def __init__(self, curve: Curve, plant: Unicycle | None = None, *,
-                 window: float | None = None) -> None:
+    def __init__(
+        self, curve: Curve, plant: Unicycle | None = None, *, window: float | None = None
+    ) -> None:
         if curve.p != 2:
             raise ValueError(f"the unicycle follows planar curves, got a curve in R^{curve.p}")
         self.curve = curve
@@ -125,21 +126,45 @@ class UnicycleNormalForm:
         self.length = curve.length
 
     def _linearize(self, x, lam_hint: float):
-        z, zd, D, drift, info = (np.empty(2), np.empty(2), np.empty((2, 2)), np.empty(2),
-                                 np.empty(5))
-        linearize(self.curve.record, self.plant.record, np.ascontiguousarray(x, dtype=float),
-                  float(lam_hint), self.window, z, zd, D, drift, info)
+        z, zd, D, drift, info = (
+            np.empty(2),
+            np.empty(2),
+            np.empty((2, 2)),
+            np.empty(2),
+            np.empty(5),
+        )
+        linearize(
+            self.curve.record,
+            self.plant.record,
+            np.ascontiguousarray(x, dtype=float),
+            float(lam_hint),
+            self.window,
+            z,
+            zd,
+            D,
+            drift,
+            info,
+        )
         return z, zd, D, drift, info
 
     def state(self, x, lam_hint: float = math.nan) -> UnicycleState:
         """Path coordinates of state ``x`` (shape (4,)) in both charts."""
         z, zd, D, _, info = self._linearize(x, lam_hint)
-        return UnicycleState(lam=info[0], eta=z[0] % self.length, eta_dot=zd[0], xi1=z[1],
-                             xi1_dot=zd[1], l=info[1], theta_tilde=info[2],
-                             det_D=D[0, 0] * D[1, 1] - D[0, 1] * D[1, 0], dist=info[4])
+        return UnicycleState(
+            lam=info[0],
+            eta=z[0] % self.length,
+            eta_dot=zd[0],
+            xi1=z[1],
+            xi1_dot=zd[1],
+            l=info[1],
+            theta_tilde=info[2],
+            det_D=D[0, 0] * D[1, 1] - D[0, 1] * D[1, 0],
+            dist=info[4],
+        )
 
-    def feedback(self, x, v_par: float, v2: float, chart: int = 0,
-                 lam_hint: float = math.nan) -> np.ndarray:
+    def feedback(
+        self, x, v_par: float, v2: float, chart: int = 0, lam_hint: float = math.nan
+    ) -> np.ndarray:
         """Input u = (u1, u2) that imposes ``eta_dd = v_par`` and, in chart 0,
         ``xi1_dd = v2`` (in chart 1, ``theta_tilde_dot = v2``)."""
         _, zd, D, drift, info = self._linearize(x, lam_hint)

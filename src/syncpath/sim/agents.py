@@ -73,23 +73,46 @@ class Agent:
     def system_record(self) -> tuple:
         """System record advancing this agent's closed loop alone (mode 0)."""
         A = self.record
-        return (np.int64(0), A, A, NO_LAW, np.int64(len(self.state_names)),
-                np.int64(len(self.par0)), np.int64(0))
+        return (
+            np.int64(0),
+            A,
+            A,
+            NO_LAW,
+            np.int64(len(self.state_names)),
+            np.int64(len(self.par0)),
+            np.int64(0),
+        )
 
     @property
     def held_record(self) -> tuple:
         """System record advancing this agent's plant under a held input (mode 2)."""
         A = self.record
-        return (np.int64(2), A, A, NO_LAW, np.int64(len(self.state_names)),
-                np.int64(self.n_inputs), np.int64(0))
+        return (
+            np.int64(2),
+            A,
+            A,
+            NO_LAW,
+            np.int64(len(self.state_names)),
+            np.int64(self.n_inputs),
+            np.int64(0),
+        )
 
-    def integrate(self, t0: float, t1: float, x: np.ndarray, par: np.ndarray,
-                  rtol: float = 1e-10, atol: float = 1e-12, h: float = 0.0,
-                  stats: np.ndarray | None = None) -> float:
+    def integrate(
+        self,
+        t0: float,
+        t1: float,
+        x: np.ndarray,
+        par: np.ndarray,
+        rtol: float = 1e-10,
+        atol: float = 1e-12,
+        h: float = 0.0,
+        stats: np.ndarray | None = None,
+    ) -> float:
         """Advance state x (in place) from t0 to t1; returns the next step size to try."""
         st = np.zeros(3, dtype=np.int64) if stats is None else stats
-        return _integrate(self.system_record, float(t0), float(t1), x, par, float(rtol),
-                          float(atol), float(h), st)
+        return _integrate(
+            self.system_record, float(t0), float(t1), x, par, float(rtol), float(atol), float(h), st
+        )
 
     def control(self, x: np.ndarray, par: np.ndarray) -> tuple[np.ndarray, ...]:
         """(u, z, zd, info) at state x; updates the projection hint in par."""
@@ -103,8 +126,11 @@ class Agent:
     def coordinates(self, x: np.ndarray, par: np.ndarray) -> dict[str, float]:
         """Input and path coordinates at state x (par is updated: projection hint)."""
         u, z, zd, info = self.control(x, par)
-        out = {"eta": float(z[0] % self.length), "eta_unwrapped": float(z[0]),
-               "eta_dot": float(zd[0])}
+        out = {
+            "eta": float(z[0] % self.length),
+            "eta_unwrapped": float(z[0]),
+            "eta_dot": float(zd[0]),
+        }
         for k in range(1, self.n_channels + 1):
             out[f"xi{k}"] = float(z[k])
             out[f"xi{k}_dot"] = float(zd[k])
@@ -114,7 +140,7 @@ class Agent:
             out[name] = float(val)
         return out
 
-    def chart(self, par: np.ndarray) -> int:  # noqa: ARG002
+    def chart(self, par: np.ndarray) -> int:
         """Active chart (0 regular, 1 singular)."""
         return 0
 
@@ -145,7 +171,8 @@ class UnicycleAgent(Agent):
     """
 
     transversal: TransversalPD = field(
-        default_factory=lambda: TransversalPD(np.array([[-1.0, -1.0]])))
+        default_factory=lambda: TransversalPD(np.array([[-1.0, -1.0]]))
+    )
     singular: SingularChartLaw = field(default_factory=SingularChartLaw)
     speed: float = 0.2
     speed_gain: float = 1.0
@@ -164,10 +191,30 @@ class UnicycleAgent(Agent):
         K1, K2 = self.transversal.gains[0]
         s = self.singular
         chart = 1.0 if abs(self.x0[3]) <= s.band else 0.0
-        self.par0 = np.array([0.0, self.speed_gain, self.speed, math.nan, chart, K1, K2, s.a,
-                              s.b, s.band, s.hysteresis])
-        self.record = (np.int64(0), self.curve.record, self.plant.record, _NO_EXTRA,
-                       float(self.nf.window) if self.tracked else 0.0, np.int64(2), np.int64(5))
+        self.par0 = np.array(
+            [
+                0.0,
+                self.speed_gain,
+                self.speed,
+                math.nan,
+                chart,
+                K1,
+                K2,
+                s.a,
+                s.b,
+                s.band,
+                s.hysteresis,
+            ]
+        )
+        self.record = (
+            np.int64(0),
+            self.curve.record,
+            self.plant.record,
+            _NO_EXTRA,
+            float(self.nf.window) if self.tracked else 0.0,
+            np.int64(2),
+            np.int64(5),
+        )
 
     def chart(self, par: np.ndarray) -> int:
         return int(par[self.CHART])
@@ -215,8 +262,9 @@ class EulerLagrangeAgent(Agent):
         self.n_channels = p - 1
         if self.transversal is None:
             self.transversal = TransversalPD(np.tile([-1.0, -1.0], (p - 1, 1)))
-        self.nf = EulerLagrangeNormalForm(self.curve, self.plant, self.extra_joints,
-                                          window=self.window)
+        self.nf = EulerLagrangeNormalForm(
+            self.curve, self.plant, self.extra_joints, window=self.window
+        )
         self.state_names = tuple(self.plant.state_names)
         self.input_names = tuple(self.plant.input_names)
         self.n_inputs, self.n_z, self.n_info = N, N, 2
@@ -229,5 +277,12 @@ class EulerLagrangeAgent(Agent):
         for ref in sp_:
             par += [float(ref), float(wg[0]), float(wg[1])]
         self.par0 = np.array(par)
-        self.record = (np.int64(1), self.curve.record, self.plant.record, self.nf.extra,
-                       float(self.nf.window) if self.tracked else 0.0, np.int64(N), np.int64(2))
+        self.record = (
+            np.int64(1),
+            self.curve.record,
+            self.plant.record,
+            self.nf.extra,
+            float(self.nf.window) if self.tracked else 0.0,
+            np.int64(N),
+            np.int64(2),
+        )

@@ -43,10 +43,16 @@ def _record(agent: Agent, x: np.ndarray, par: np.ndarray) -> dict[str, float]:
     return row
 
 
-def simulate_agent(agent: Agent, t_final: float, output_dt: float = 0.01, *,
-                   rtol: float = 1e-10, atol: float = 1e-12,
-                   v_held: Callable[[float, dict[str, float]], float] | None = None,
-                   x0: np.ndarray | None = None) -> AgentRun:
+def simulate_agent(
+    agent: Agent,
+    t_final: float,
+    output_dt: float = 0.01,
+    *,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    v_held: Callable[[float, dict[str, float]], float] | None = None,
+    x0: np.ndarray | None = None,
+) -> AgentRun:
     """Integrate one agent's closed loop.
 
     Parameters
@@ -68,7 +74,7 @@ def simulate_agent(agent: Agent, t_final: float, output_dt: float = 0.01, *,
     -------
     AgentRun
     """
-    n = int(round(t_final / output_dt))
+    n = round(t_final / output_dt)
     ts = np.linspace(0.0, n * output_dt, n + 1)
     x = np.array(agent.x0 if x0 is None else x0, dtype=float)
     par = agent.initial_par()

@@ -29,8 +29,7 @@ A41, A42, A43 = 44 / 45, -56 / 15, 32 / 9
 A51, A52, A53, A54 = 19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729
 A61, A62, A63, A64, A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656
 B1, B3, B4, B5, B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
-E1, E3, E4, E5, E6, E7 = (71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525,
-                          -1 / 40)
+E1, E3, E4, E5, E6, E7 = (71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40)
 
 
 @njit(cache=True)
@@ -50,12 +49,14 @@ def _dp_step(S, t, x, h, par, K, xt, xn):
         xt[i] = x[i] + h * (A51 * K[0, i] + A52 * K[1, i] + A53 * K[2, i] + A54 * K[3, i])
     system_rhs(S, t + C5 * h, xt, par, K[4])
     for i in range(n):
-        xt[i] = x[i] + h * (A61 * K[0, i] + A62 * K[1, i] + A63 * K[2, i] + A64 * K[3, i]
-                            + A65 * K[4, i])
+        xt[i] = x[i] + h * (
+            A61 * K[0, i] + A62 * K[1, i] + A63 * K[2, i] + A64 * K[3, i] + A65 * K[4, i]
+        )
     system_rhs(S, t + h, xt, par, K[5])
     for i in range(n):
-        xn[i] = x[i] + h * (B1 * K[0, i] + B3 * K[2, i] + B4 * K[3, i] + B5 * K[4, i]
-                            + B6 * K[5, i])
+        xn[i] = x[i] + h * (
+            B1 * K[0, i] + B3 * K[2, i] + B4 * K[3, i] + B5 * K[4, i] + B6 * K[5, i]
+        )
     system_rhs(S, t + h, xn, par, K[6])
 
 
@@ -64,8 +65,9 @@ def _err_norm(x, xn, h, K, rtol, atol):
     s = 0.0
     n = x.shape[0]
     for i in range(n):
-        e = h * (E1 * K[0, i] + E3 * K[2, i] + E4 * K[3, i] + E5 * K[4, i] + E6 * K[5, i]
-                 + E7 * K[6, i])
+        e = h * (
+            E1 * K[0, i] + E3 * K[2, i] + E4 * K[3, i] + E5 * K[4, i] + E6 * K[5, i] + E7 * K[6, i]
+        )
         sc = atol + rtol * max(abs(x[i]), abs(xn[i]))
         s += (e / sc) ** 2
     return math.sqrt(s / n)
@@ -129,10 +131,10 @@ def integrate(S, t0, t1, x, par, rtol, atol, h, stats):
                 x[i] = xn[i]
                 K[0, i] = K[6, i]
             stats[0] += 1
-            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
+            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
             if hs >= h or fac < 1.0:  # a shortened final step keeps the proposal
                 h = hs * fac
         else:
             stats[1] += 1
-            h = hs * max(0.2, 0.9 * err ** -0.2)
+            h = hs * max(0.2, 0.9 * err**-0.2)
     return h

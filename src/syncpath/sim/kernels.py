@@ -85,8 +85,7 @@ def agent_control(A, x, par, u, z, zd, info):
         base = 4 + 2 * (p - 1)
         for r in range(nw):
             ref = par[base + 3 * r]
-            v[p + r] = (-par[base + 3 * r + 1] * (z[p + r] - ref)
-                        - par[base + 3 * r + 2] * zd[p + r])
+            v[p + r] = -par[base + 3 * r + 1] * (z[p + r] - ref) - par[base + 3 * r + 2] * zd[p + r]
         for i in range(N):
             v[i] -= drift[i]
         solve_into(D, v, u)
@@ -184,7 +183,7 @@ def system_rhs(S, t, x, par, xdot):
         x1 = x[:n1]
         x2 = x[n1:]
         p1 = par[:m1]
-        p2 = par[m1:m1 + m2]
+        p2 = par[m1 : m1 + m2]
         e1, ed1 = tangential(S[1], x1, p1)
         e2, ed2 = tangential(S[2], x2, p2)
         v = np.empty(2)
@@ -206,8 +205,7 @@ def system_event(S, x, par):
     n1 = S[4]
     m1 = S[5]
     m2 = S[6]
-    return min(agent_event(S[1], x[:n1], par[:m1]),
-               agent_event(S[2], x[n1:], par[m1:m1 + m2]))
+    return min(agent_event(S[1], x[:n1], par[:m1]), agent_event(S[2], x[n1:], par[m1 : m1 + m2]))
 
 
 @njit(cache=True)
@@ -221,6 +219,5 @@ def system_on_event(S, x, par):
         m2 = S[6]
         if agent_event(S[1], x[:n1], par[:m1]) <= 0.0:
             agent_on_event(S[1], x[:n1], par[:m1])
-        if agent_event(S[2], x[n1:], par[m1:m1 + m2]) <= 0.0:
-            agent_on_event(S[2], x[n1:], par[m1:m1 + m2])
-
+        if agent_event(S[2], x[n1:], par[m1 : m1 + m2]) <= 0.0:
+            agent_on_event(S[2], x[n1:], par[m1 : m1 + m2])

@@ -49,8 +49,31 @@ def single_loop(S, Sh, x, par, paru, n_ticks, dt, per_out, zoh, rtol, atol, rec,
 
 
 @njit(cache=True)
-def pair_loop(S1, S1h, S2, S2h, L, x1, par1, paru1, x2, par2, paru2, n_ticks, dt, per_sync,
-              per_out, zoh, rtol, atol, rec1, rec2, rec_err, stats1, stats2):
+def pair_loop(
+    S1,
+    S1h,
+    S2,
+    S2h,
+    L,
+    x1,
+    par1,
+    paru1,
+    x2,
+    par2,
+    paru2,
+    n_ticks,
+    dt,
+    per_sync,
+    per_out,
+    zoh,
+    rtol,
+    atol,
+    rec1,
+    rec2,
+    rec_err,
+    stats1,
+    stats2,
+):
     """Two agents coupled by the law L sampled every per_sync ticks and held."""
     A1 = S1[1]
     A2 = S2[1]

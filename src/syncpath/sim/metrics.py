@@ -39,8 +39,9 @@ def _tail(t: np.ndarray) -> np.ndarray:
     return t >= t[-1] - TAIL_FRACTION * (t[-1] - t[0])
 
 
-def summarize(system: Any, t: np.ndarray, signals: dict[str, np.ndarray], *, t_final: float,
-              wall_time: float) -> dict[str, Any]:
+def summarize(
+    system: Any, t: np.ndarray, signals: dict[str, np.ndarray], *, t_final: float, wall_time: float
+) -> dict[str, Any]:
     """summary.json as a dict (see CONTRACT.md)."""
     tail = _tail(t)
     agents: dict[str, Any] = {}
@@ -57,13 +58,20 @@ def summarize(system: Any, t: np.ndarray, signals: dict[str, np.ndarray], *, t_f
         if f"{n}.chart" in signals:
             entry["chart_switches"] = int(np.count_nonzero(np.diff(signals[f"{n}.chart"])))
         agents[n] = entry
-    out: dict[str, Any] = {"name": system.name, "t_final": float(t_final),
-                           "wall_time_s": float(wall_time), "agents": agents}
+    out: dict[str, Any] = {
+        "name": system.name,
+        "t_final": float(t_final),
+        "wall_time_s": float(wall_time),
+        "agents": agents,
+    }
     if "sync.error" in signals:
         e = signals["sync.error"]
-        out["sync"] = {"type": system.sync.kind, "error_final": float(e[-1]),
-                       "error_max_tail": float(np.max(np.abs(e[tail]))),
-                       "settling_time": settling_time(t, e)}
+        out["sync"] = {
+            "type": system.sync.kind,
+            "error_final": float(e[-1]),
+            "error_max_tail": float(np.max(np.abs(e[tail]))),
+            "settling_time": settling_time(t, e),
+        }
     else:
         out["sync"] = {"type": "none"}
     return out

@@ -118,8 +118,9 @@ def _ticks(t_final: float, output_dt: float, rates: list[float]) -> tuple[float,
         dt = 1.0 / max(rates)
         per_out = round(output_dt / dt)
         if per_out < 1 or abs(per_out * dt - output_dt) > 1e-9 * output_dt:
-            raise ValueError(f"output_dt = {output_dt} s must be a multiple of the sampling "
-                             f"period {dt} s")
+            raise ValueError(
+                f"output_dt = {output_dt} s must be a multiple of the sampling period {dt} s"
+            )
     else:
         dt = output_dt
         per_out = 1
@@ -147,6 +148,9 @@ def _columns(agent: Agent, rec: np.ndarray) -> dict[str, np.ndarray]:
     cols["dist"] = rec[:, info0 + agent.n_info - 1]
     if isinstance(agent, UnicycleAgent):
         cols["chart"] = rec[:, -1]
+        # the singular chart's coordinates (thesis (2.9)): signed offset and heading error
+        cols["l"] = rec[:, info0 + 1]
+        cols["theta_tilde"] = rec[:, info0 + 2]
     for i, name in enumerate(agent.input_names):
         cols[name] = rec[:, n_x + i]
     cols["_eta_unwrapped"] = eta
@@ -154,9 +158,15 @@ def _columns(agent: Agent, rec: np.ndarray) -> dict[str, np.ndarray]:
     return cols
 
 
-def simulate_system(system: System, t_final: float, *, output_dt: float = 0.01,
-                    rtol: float = 1e-10, atol: float = 1e-12,
-                    control_rate: float | None = None) -> SimulationResult:
+def simulate_system(
+    system: System,
+    t_final: float,
+    *,
+    output_dt: float = 0.01,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    control_rate: float | None = None,
+) -> SimulationResult:
     """Simulate the agents of ``system`` for ``t_final`` seconds.
 
     Parameters
@@ -212,11 +222,35 @@ def simulate_system(system: System, t_final: float, *, output_dt: float = 0.01,
         if sync_rate is not None:
             per_sync = round((1.0 / sync_rate) / dt)
             if per_sync < 1 or abs(per_sync * dt * sync_rate - 1.0) > 1e-9:
-                raise ValueError(f"the synchronization period 1/{sync_rate} s must be a multiple "
-                                 f"of the control period {dt} s")
-            pair_loop(ai.system_record, ai.held_record, aj.system_record, aj.held_record, L,
-                      xs[i], pars[i], parus[i], xs[j], pars[j], parus[j], n_ticks, dt, per_sync,
-                      per_out, zoh, rtol, atol, recs[i], recs[j], sync_err, stats[i], stats[j])
+                raise ValueError(
+                    f"the synchronization period 1/{sync_rate} s must be a multiple "
+                    f"of the control period {dt} s"
+                )
+            pair_loop(
+                ai.system_record,
+                ai.held_record,
+                aj.system_record,
+                aj.held_record,
+                L,
+                xs[i],
+                pars[i],
+                parus[i],
+                xs[j],
+                pars[j],
+                parus[j],
+                n_ticks,
+                dt,
+                per_sync,
+                per_out,
+                zoh,
+                rtol,
+                atol,
+                recs[i],
+                recs[j],
+                sync_err,
+                stats[i],
+                stats[j],
+            )
         else:
             n1, m1, m2 = len(xs[i]), len(pars[i]), len(pars[j])
             S = (np.int64(1), ai.record, aj.record, L, np.int64(n1), np.int64(m1), np.int64(m2))
@@ -230,7 +264,7 @@ def simulate_system(system: System, t_final: float, *, output_dt: float = 0.01,
                 if k > 0:
                     h = integrate(S, float(t[k - 1]), float(t[k]), X, P, rtol, atol, h, st)
                 x1, x2 = X[:n1], X[n1:]
-                p1, p2 = P[:m1], P[m1:m1 + m2]
+                p1, p2 = P[:m1], P[m1 : m1 + m2]
                 e1, ed1 = tangential(ai.record, x1, p1)
                 e2, ed2 = tangential(aj.record, x2, p2)
                 evaluate_law(L, e1, ed1, e2, ed2, v, err)
@@ -243,8 +277,21 @@ def simulate_system(system: System, t_final: float, *, output_dt: float = 0.01,
     for k, a in enumerate(agents):
         if k in coupled:
             continue
-        single_loop(a.system_record, a.held_record, xs[k], pars[k], parus[k], n_ticks, dt,
-                    per_out, zoh, rtol, atol, recs[k], stats[k])
+        single_loop(
+            a.system_record,
+            a.held_record,
+            xs[k],
+            pars[k],
+            parus[k],
+            n_ticks,
+            dt,
+            per_out,
+            zoh,
+            rtol,
+            atol,
+            recs[k],
+            stats[k],
+        )
     for a, rec in zip(agents, recs, strict=True):
         bad = ~np.all(np.isfinite(rec), axis=1)
         if np.any(bad):
@@ -252,7 +299,8 @@ def simulate_system(system: System, t_final: float, *, output_dt: float = 0.01,
             raise SimulationError(
                 f"the closed loop of agent {a.name!r} broke down near t = {t_bad:.4g} s "
                 "(non-finite state; e.g. a unicycle stopping with no singular chart, or an arm "
-                "reaching a singular configuration)")
+                "reaching a singular configuration)"
+            )
     signals: dict[str, np.ndarray] = {}
     for a, rec in zip(agents, recs, strict=True):
         for name, col in _columns(a, rec).items():
@@ -264,10 +312,15 @@ def simulate_system(system: System, t_final: float, *, output_dt: float = 0.01,
 
     summary = summarize(system, t, signals, t_final=float(t[-1]), wall_time=wall)
     public = {k: v for k, v in signals.items() if not k.split(".")[-1].startswith("_")}
-    res = SimulationResult(t, public, summary, {a.name: {"steps": int(s[0]), "rejected": int(s[1]),
-                                                         "events": int(s[2])}
-                                                for a, s in zip(agents, stats, strict=True)},
-                           system)
+    res = SimulationResult(
+        t,
+        public,
+        summary,
+        {
+            a.name: {"steps": int(s[0]), "rejected": int(s[1]), "events": int(s[2])}
+            for a, s in zip(agents, stats, strict=True)
+        },
+        system,
+    )
     res.private = {k: v for k, v in signals.items() if k not in public}
     return res
-

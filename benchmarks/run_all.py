@@ -1,0 +1,200 @@
+"""Benchmarks of the public calls (``make bench``).
+
+Measures, through the public Python API, after compilation (numba's cache is warmed by a
+first call whose time is reported separately):
+
+* ``Curve.closest`` for 100,000 points in the tube of the ellipse (a, b) = (0.6, 0.3), and
+  for one point; the same for an expression curve and a waypoint curve;
+* one full control evaluation (projection, path jet, feedback transform, laws) of the
+  unicycle and of the 4-DOF arm (``Agent.control``), and of the normal forms'
+  ``feedback``;
+* the default scenario: 60 s simulated, rtol 1e-10, synchronization law sampled at 1 kHz.
+
+Each figure is the minimum over repeats of the mean over a batch (the minimum is the
+least disturbed by other load on the machine); the median is printed as well. Results go
+to stdout as a table and to ``out/bench.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def machine() -> dict[str, str]:
+    info = {
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "cores": str(os.cpu_count()),
+    }
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                info["cpu"] = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+
+    info["numba"] = numba.__version__
+    info["numpy"] = np.__version__
+    return info
+
+
+def timed(fn, *, batch: int, repeats: int = 7) -> tuple[float, float]:
+    """(min, median) seconds per call over ``repeats`` batches of ``batch`` calls."""
+    per = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(batch):
+            fn()
+        per.append((time.perf_counter() - t0) / batch)
+    return min(per), statistics.median(per)
+
+
+def tube_points(c, n: int, fraction: float, rng) -> np.ndarray:
+    reach = c.check(allow_self_intersection=True).reach
+    lam = rng.uniform(0.0, c.period, n)
+    F = c.frame(lam)
+    d = rng.normal(size=(n, c.p - 1))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    r = fraction * reach * rng.uniform(0.0, 1.0, n) ** (1.0 / (c.p - 1))
+    return c(lam) + np.einsum("nck,nk->nc", F[:, :, 1:], d * r[:, None])
+
+
+def bench_closest(results: dict) -> None:
+    import syncpath
+
+    rng = np.random.default_rng(0)
+    specs = {
+        "ellipse": {"type": "ellipse", "a": 0.6, "b": 0.3},
+        "expression (3D limacon)": {
+            "type": "expression",
+            "components": [
+                "(0.2 + 0.05*cos(t))*cos(t)",
+                "(0.2 + 0.05*cos(t))*sin(t) + 0.6",
+                "(0.25 + 0.1*cos(t))*cos(t)",
+            ],
+        },
+        "waypoints (2D, 6 points)": {
+            "type": "waypoints",
+            "points": [
+                [1.0, 0.0],
+                [0.4, 0.9],
+                [-0.6, 0.7],
+                [-0.9, -0.3],
+                [-0.1, -0.8],
+                [0.7, -0.6],
+            ],
+        },
+    }
+    for name, spec in specs.items():
+        t0 = time.perf_counter()
+        c = syncpath.curve(spec)
+        Y = tube_points(c, 100_000, 0.9, rng)
+        c.closest(Y[:10])
+        c.closest(Y[0])
+        warm = time.perf_counter() - t0
+        many = timed(lambda c=c, Y=Y: c.closest(Y), batch=3)
+        y = Y[0].copy()
+        one = timed(lambda c=c, y=y: c.closest(y), batch=20_000)
+        results[f"closest, 100k points, {name}"] = {
+            "ms": many[0] * 1e3,
+            "median_ms": many[1] * 1e3,
+            "setup_s": warm,
+        }
+        results[f"closest, 1 point, {name}"] = {"us": one[0] * 1e6, "median_us": one[1] * 1e6}
+
+
+def bench_control(results: dict) -> None:
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+    import syncpath
+    from syncpath.plants.arm4 import Arm4
+    from syncpath.sim.agents import EulerLagrangeAgent, UnicycleAgent
+
+    cv = syncpath.curve({"type": "ellipse", "a": 0.6, "b": 0.3})
+    ca = syncpath.curve(
+        {"type": "expression", "components": ["0.4*cos(t)", "0.4*sin(t)", "0.2*cos(t) + 0.07"]}
+    )
+    veh = UnicycleAgent("vehicle", cv, np.array([0.65, 0.05, 1.7, 0.15]))
+    arm = Arm4()
+    y = ca(1.0) + np.array([0.01, 0.02, -0.01])
+    q = arm.inverse_kinematics(y, q4=0.0)
+    xa = np.concatenate([q, [0.05, -0.02, 0.03, 0.01]])
+    ag = EulerLagrangeAgent("arm", ca, xa, plant=arm, extra_joints=[3])
+    for name, agent, x in (("unicycle", veh, veh.x0.copy()), ("arm4", ag, xa)):
+        par = agent.initial_par()
+        agent.control(x, par)
+        t = timed(lambda agent=agent, x=x, par=par: agent.control(x, par), batch=20_000)
+        results[f"control evaluation, {name} (Agent.control)"] = {
+            "us": t[0] * 1e6,
+            "median_us": t[1] * 1e6,
+        }
+    nf = veh.nf
+    x = veh.x0.copy()
+    nf.feedback(x, 0.1, -0.2)
+    t = timed(lambda: nf.feedback(x, 0.1, -0.2), batch=20_000)
+    results["feedback, unicycle (UnicycleNormalForm.feedback)"] = {
+        "us": t[0] * 1e6,
+        "median_us": t[1] * 1e6,
+    }
+    nfa = ag.nf
+    v = np.array([0.1, -0.2, 0.3, 0.0])
+    nfa.feedback(xa, v)
+    t = timed(lambda: nfa.feedback(xa, v), batch=20_000)
+    results["feedback, arm4 (EulerLagrangeNormalForm.feedback)"] = {
+        "us": t[0] * 1e6,
+        "median_us": t[1] * 1e6,
+    }
+
+
+def bench_default_scenario(results: dict) -> None:
+    import syncpath
+
+    t0 = time.perf_counter()
+    sc = syncpath.load_scenario("default")
+    res = syncpath.simulate(sc, t_final=1.0)
+    warm = time.perf_counter() - t0
+    walls = []
+    for _ in range(3):
+        res = syncpath.simulate(sc)
+        walls.append(res.summary["wall_time_s"])
+    results["default scenario, 60 s simulated (simulate wall)"] = {
+        "s": min(walls),
+        "median_s": statistics.median(walls),
+        "first_call_s": warm,
+        "t_final": res.summary["t_final"],
+    }
+
+
+def main() -> int:
+    results: dict = {}
+    bench_closest(results)
+    bench_control(results)
+    try:
+        bench_default_scenario(results)
+    except Exception as exc:  # the scenario layer may be absent in a partial checkout
+        results["default scenario"] = {"error": repr(exc)}
+    out = {"machine": machine(), "results": results}
+    Path("out").mkdir(exist_ok=True)
+    Path("out/bench.json").write_text(json.dumps(out, indent=2))
+    print(f"machine: {out['machine']}")
+    for name, r in results.items():
+        figs = ", ".join(
+            f"{k} = {v:.4g}" if isinstance(v, float) and math.isfinite(v) else f"{k} = {v}"
+            for k, v in r.items()
+        )
+        print(f"{name:60s} {figs}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
