@@ -90,3 +90,34 @@ def call_p4(typingctx, addr, a, b, c, d):
 def call_p6(typingctx, addr, a, b, c, d, e, f):
     """Call a callback taking six float64 pointers (PLANT_OUTJET_SIG)."""
     return _caller([_dptr] * 6, (_p,) * 6)
+
+
+@intrinsic
+def as_fptr(typingctx, addr):
+    """The float64 pointer at integer address ``addr`` (for ``numba.carray``)."""
+    sig = types.CPointer(types.float64)(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.float64)))
+
+    return sig, codegen
+
+
+@intrinsic
+def as_iptr(typingctx, addr):
+    """The int64 pointer at integer address ``addr`` (for ``numba.carray``)."""
+    sig = types.CPointer(types.int64)(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int64)))
+
+    return sig, codegen
+
+
+def address(array) -> int:
+    """Address of a C-contiguous array's data; the caller keeps the array alive."""
+    import numpy as np
+
+    if not array.flags.c_contiguous:
+        raise ValueError("records need C-contiguous arrays")
+    return np.int64(array.ctypes.data)

@@ -28,13 +28,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
-from numba import cfunc, njit
+from numba import carray, cfunc, njit
 from sympy.printing.pycode import PythonCodePrinter
 
 from ..codegen import load_generated
 from ..errors import SpecError
 from ..geometry.expressions import parse_expression
-from ..kernel_types import CONSTRAINT_SIG, call_constraint
+from ..kernel_types import CONSTRAINT_SIG, address, as_fptr, call_constraint
 
 __all__ = ["Constraint", "PositionSync", "VelocitySync", "evaluate_law", "finite_time_input"]
 
@@ -70,12 +70,12 @@ def _no_constraint(s, out):  # pragma: no cover - placeholder, never called
 def evaluate_law(L, eta1, etad1, eta2, etad2, v, err):
     """Tangential inputs v (2,) and errors err (2,) of the law record L.
 
-    L = (kind, params, constraint address): kind 1 velocity (params K1, K2), kind 2 position
+    L = (kind, params address, n_params, constraint address): kind 1 velocity (params K1, K2), kind 2 position
     (params k_e1, k_e2, alpha, L1, L2, pacer, pacer_speed, pacer_coupling, communication
     (0 full, 1 input, 2 none), law (0 linear, 1 finite-time)). err = (e1, e2) for position
     synchronization, (e_v, 0) for velocity synchronization.
     """
-    prm = L[1]
+    prm = carray(as_fptr(L[1]), (L[2],))
     if L[0] == 1:
         v[0] = prm[0] * (etad1 - etad2)
         v[1] = prm[1] * (etad2 - etad1)
@@ -92,7 +92,7 @@ def evaluate_law(L, eta1, etad1, eta2, etad2, v, err):
     L2 = prm[4]
     s = eta1 - L1 * math.floor(eta1 / L1)
     f = np.empty(3)
-    call_constraint(L[2], s, f.ctypes)
+    call_constraint(L[3], s, f.ctypes)
     fv = f[0]
     f1 = f[1]
     f2 = f[2]
@@ -240,8 +240,10 @@ class VelocitySync:
 
     @property
     def record(self) -> tuple:
-        """Law record ``(kind, params, constraint address)`` for :func:`evaluate_law`."""
-        return (np.int64(1), self.params, np.int64(_no_constraint.address))
+        """Law record ``(kind, params address, n_params, constraint address)`` for
+        :func:`evaluate_law`; the law keeps ``params`` alive."""
+        return (np.int64(1), address(self.params), np.int64(self.params.shape[0]),
+                np.int64(_no_constraint.address))
 
 
 @dataclass
@@ -318,8 +320,10 @@ class PositionSync:
 
     @property
     def record(self) -> tuple:
-        """Law record ``(kind, params, constraint address)`` for :func:`evaluate_law`."""
-        return (np.int64(2), self.params, np.int64(self.constraint.address))
+        """Law record ``(kind, params address, n_params, constraint address)`` for
+        :func:`evaluate_law`; the law keeps ``params`` alive."""
+        return (np.int64(2), address(self.params), np.int64(self.params.shape[0]),
+                np.int64(self.constraint.address))
 
     def _check_feasible(self) -> None:
         f = self.constraint

@@ -22,6 +22,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from ..codegen import load_generated
 from ..errors import CurveError, SpecError
+from ..kernel_types import address
 from . import kernels as _k
 from .expressions import parse_expression
 
@@ -167,26 +168,29 @@ class Curve:
             self._setup_implicit(imp)
 
     def _base_record(self, cum=None, spd=None, dspd=None, coarse=None) -> tuple:
-        """The curve record of :mod:`.kernels` (tables replaced by placeholders if None)."""
+        """The curve record of :mod:`.kernels` (tables replaced by placeholders if None).
+
+        The arrays it points to are kept in ``self._record_arrays``.
+        """
         z1 = np.zeros(2)
         cl, cp = coarse if coarse is not None else (np.zeros(1), np.zeros((1, self.p)))
+        cum = z1 if cum is None else cum
+        spd = z1 if spd is None else spd
+        dspd = z1 if dspd is None else dspd
+        arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in
+                  (self._prm, self._breaks, self._coefs, cl, cp, cum, spd, dspd)]
+        prm, br, co, cl, cp, cum, spd, dspd = arrays
+        self.__dict__.setdefault("_record_arrays", []).append(arrays)
         imp = getattr(self, "_implicit", None)
+        i64 = np.int64
         return (
-            np.int64(self._kind),
-            np.int64(self._fn.address),
-            np.int64(self.p),
-            float(self.period),
-            float(cum[-1]) if cum is not None else 1.0,
-            self._prm,
-            self._breaks,
-            self._coefs,
-            cl,
-            cp,
-            cum if cum is not None else z1,
-            spd if spd is not None else z1,
-            dspd if dspd is not None else z1,
-            np.int64(0 if imp is None else 1),
-            np.int64(_k.no_implicit.address if imp is None else imp.address),
+            i64(self._kind), i64(self._fn.address), i64(self.p), float(self.period),
+            float(cum[-1]) if cum.shape[0] > 2 else 1.0,
+            address(prm), address(br), i64(br.shape[0]), address(co), i64(co.shape[0]),
+            i64(co.shape[1]), address(cl), address(cp), i64(cl.shape[0]),
+            address(cum), address(spd), address(dspd), i64(cum.shape[0]),
+            i64(0 if imp is None else 1),
+            i64(_k.no_implicit.address if imp is None else imp.address),
         )
 
     @cached_property
@@ -214,7 +218,7 @@ class Curve:
             raise ValueError(f"order must be in [0, {self.kmax}], got {order}")
         lam = np.ascontiguousarray(np.atleast_1d(np.asarray(lam, dtype=float)))
         out = np.empty((order + 1, lam.shape[0], self.p))
-        rec = self.__dict__.get("record") or self._base_record()
+        rec = self.__dict__.get("record") or self._placeholder_record
         _k.eval_many(rec, lam, order, out)
         return out
 
@@ -226,11 +230,15 @@ class Curve:
     # ---- arc length -----------------------------------------------------------------
 
     @cached_property
+    def _placeholder_record(self) -> tuple:
+        return self._base_record()
+
+    @cached_property
     def _arc_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(cum, spd, dspd) at lam_j = j P / M, refined until the quintic Hermite
         interpolant of p(lam) matches 16-point Gauss-Legendre at the panel midpoints to
         1e-14 L."""
-        base = self._base_record()
+        base = self._placeholder_record
         M = 256
         while True:
             h = self.period / M

@@ -12,17 +12,25 @@ of data, the *curve record* ``C`` built by :meth:`syncpath.geometry.Curve.record
   2   p             dimension
   3   period        parameter period P
   4   length        curve length L (m)
-  5   prm           ellipse (a, b, cx, cy)
-  6   breaks        breakpoints of the piecewise polynomial, (nseg + 1,)
-  7   coefs         its coefficients, (deg + 1, nseg, p), highest power first
-  8   coarse_lam    parameters of the coarse samples, (n,)
-  9   coarse_pts    coarse samples, (n, p)
- 10   cum           arc length at lam_j = j P / M, (M + 1,)
- 11   spd           |sigma'| there
- 12   dspd          d|sigma'|/dlam there
- 13   imp_kind      0 signed offset, 1 implicit function F(x, y) (planar)
- 14   imp_fn        address of the implicit callback (:data:`~syncpath.kernel_types.IMPLICIT_SIG`)
+  5   prm           address of the ellipse's (a, b, cx, cy)
+  6-7 breaks, nb    address and length of the breakpoints of the piecewise polynomial
+  8   coefs         address of its coefficients, (deg + 1, nseg, p), highest power first
+  9   deg + 1
+ 10   nseg
+ 11   coarse_lam    address of the parameters of the coarse samples, (n,)
+ 12   coarse_pts    address of the coarse samples, (n, p)
+ 13   n             number of coarse samples
+ 14   cum           address of the arc length at lam_j = j P / M, (M + 1,)
+ 15   spd           address of |sigma'| there
+ 16   dspd          address of d|sigma'|/dlam there
+ 17   M + 1
+ 18   imp_kind      0 signed offset, 1 implicit function F(x, y) (planar)
+ 19   imp_fn        address of the implicit callback (:data:`~syncpath.kernel_types.IMPLICIT_SIG`)
 ====  ============  ==========================================================
+
+The record holds only numbers: arrays enter by address and are viewed with
+``numba.carray`` (no reference counting), which keeps passing a record cheap. The
+:class:`~syncpath.geometry.Curve` that built the record keeps the arrays alive.
 
 Conventions (``docs/conventions.md``): ``lam`` increases along the curve; arc length
 ``s = p(lam)`` is 0 at ``lam = 0`` and wraps into ``[0, L)``; frames are orthonormal and
@@ -35,9 +43,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import cfunc, njit, prange
+from numba import carray, cfunc, njit, prange
 
-from ..kernel_types import DERIVS_SIG, IMPLICIT_SIG, call_derivs, call_implicit
+from ..kernel_types import DERIVS_SIG, IMPLICIT_SIG, as_fptr, call_derivs, call_implicit
 
 # Gauss-Legendre nodes/weights on [0, 1] used to build the arc-length table.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
@@ -55,6 +63,49 @@ def no_derivs(lam, out, nrows, p):  # pragma: no cover - placeholder callback, n
 @cfunc(IMPLICIT_SIG, cache=True)
 def no_implicit(x, y, out):  # pragma: no cover - placeholder callback, never called
     return
+
+
+# --------------------------------------------------------------------------- record fields
+
+
+@njit(cache=True, inline="always")
+def _prm(C):
+    return carray(as_fptr(C[5]), (4,))
+
+
+@njit(cache=True, inline="always")
+def _breaks(C):
+    return carray(as_fptr(C[6]), (C[7],))
+
+
+@njit(cache=True, inline="always")
+def _coefs(C):
+    return carray(as_fptr(C[8]), (C[9], C[10], C[2]))
+
+
+@njit(cache=True, inline="always")
+def _coarse_lam(C):
+    return carray(as_fptr(C[11]), (C[13],))
+
+
+@njit(cache=True, inline="always")
+def _coarse_pts(C):
+    return carray(as_fptr(C[12]), (C[13], C[2]))
+
+
+@njit(cache=True, inline="always")
+def _cum(C):
+    return carray(as_fptr(C[14]), (C[17],))
+
+
+@njit(cache=True, inline="always")
+def _spd(C):
+    return carray(as_fptr(C[15]), (C[17],))
+
+
+@njit(cache=True, inline="always")
+def _dspd(C):
+    return carray(as_fptr(C[16]), (C[17],))
 
 
 # --------------------------------------------------------------------------- evaluation
@@ -151,7 +202,7 @@ def derivs_raw(kind, fn, prm, breaks, coefs, period, lam, out):
 @njit(cache=True, inline="always")
 def derivs(C, lam, out):
     """Rows 0..k of ``out`` (k+1, p) <- sigma(lam), ..., sigma^(k)(lam)."""
-    derivs_raw(C[0], C[1], C[5], C[6], C[7], C[3], lam, out)
+    derivs_raw(C[0], C[1], _prm(C), _breaks(C), _coefs(C), C[3], lam, out)
 
 
 @njit(cache=True)
@@ -214,7 +265,7 @@ def arc_length_table(period, length, cum, spd, dspd, lam):
 @njit(cache=True, inline="always")
 def arc_length(C, lam):
     """Arc length p(lam) (m), unwrapped."""
-    return arc_length_table(C[3], C[4], C[10], C[11], C[12], lam)
+    return arc_length_table(C[3], C[4], _cum(C), _spd(C), _dspd(C), lam)
 
 
 @njit(cache=True)
@@ -228,8 +279,8 @@ def arc_inverse_many(C, ss, out):
     """out <- lam with p(lam) = s (Newton on the table, any real s)."""
     period = C[3]
     length = C[4]
-    cum = C[10]
-    spd = C[11]
+    cum = _cum(C)
+    spd = _spd(C)
     m = cum.shape[0] - 1
     h = period / m
     tmp = np.empty((2, C[2]))
@@ -277,9 +328,9 @@ def refine_into(C, y, lo, hi, lam0, D):
     period = C[3]
     kind = C[0]
     fn = C[1]
-    prm = C[5]
-    br = C[6]
-    co = C[7]
+    prm = _prm(C)
+    br = _breaks(C)
+    co = _coefs(C)
     lam = lam0
     bracketed = False
     if hi > lo:
@@ -385,7 +436,7 @@ def ellipse_guess(prm, y):
 @njit(cache=True)
 def closest(C, y):
     """Global closest point: (lam in [0, P), distance)."""
-    return closest_into(C, y, np.empty((3, C[2])), np.empty(C[9].shape[0]))
+    return closest_into(C, y, np.empty((3, C[2])), np.empty(C[13]))
 
 
 @njit(cache=True)
@@ -393,11 +444,11 @@ def closest_into(C, y, D, dist):
     """:func:`closest` with scratch buffers D (3, p) and dist (n_coarse,)."""
     period = C[3]
     if C[0] == 0:
-        lam0 = ellipse_guess(C[5], y)  # global; the Newton polish takes 1-2 steps
+        lam0 = ellipse_guess(_prm(C), y)  # global; the Newton polish takes 1-2 steps
         lam, d2, _m = refine_into(C, y, lam0, lam0, lam0, D)
         return _wrap(lam, period), math.sqrt(d2)
-    coarse_lam = C[8]
-    pts = C[9]
+    coarse_lam = _coarse_lam(C)
+    pts = _coarse_pts(C)
     p = C[2]
     n = pts.shape[0]
     h = period / n
@@ -446,7 +497,7 @@ def closest_many(C, Y, lam_out, dist_out):
     nchunk = min(n, 64)
     for k in prange(nchunk):
         D = np.empty((3, C[2]))
-        dist = np.empty(C[9].shape[0])
+        dist = np.empty(C[13])
         for i in range(k * n // nchunk, (k + 1) * n // nchunk):
             lam, d = closest_into(C, Y[i], D, dist)
             lam_out[i] = lam
@@ -470,7 +521,7 @@ def closest_arc_many(C, Y, s_out, dist_out):
     L = C[4]
     for k in prange(nchunk):
         D = np.empty((3, C[2]))
-        dist = np.empty(C[9].shape[0])
+        dist = np.empty(C[13])
         for i in range(k * n // nchunk, (k + 1) * n // nchunk):
             lam, d = closest_into(C, Y[i], D, dist)
             s = arc_length(C, lam)
@@ -684,9 +735,9 @@ def path_jet(C, y, ydot, lam, z, zd, A, c):
         for j in range(p):
             A[k, j] = v0[j] + v1r * D[1, j] / m
         c[k] = v1r * c_lam + ld * ld * (_dot(v2, r) - _dot(v1, D[1])) + 2.0 * ld * _dot(v1, ydot)
-    if C[13] == 1:
+    if C[18] == 1:
         f = np.empty(6)
-        call_implicit(C[14], y[0], y[1], f.ctypes)
+        call_implicit(C[19], y[0], y[1], f.ctypes)
         z[1] = f[0]
         zd[1] = f[1] * ydot[0] + f[2] * ydot[1]
         A[1, 0] = f[1]

@@ -24,7 +24,7 @@ from numba import njit
 
 from ..geometry import kernels as gk
 from ..geometry.curves import Curve
-from ..kernel_types import call_p4, call_p6
+from ..kernel_types import as_fptr, call_p4, call_p6
 from ..plants.euler_lagrange import EulerLagrangeSystem
 
 __all__ = ["EulerLagrangeNormalForm"]
@@ -195,7 +195,7 @@ def linearize(C, P, ex, x, lam_hint, window, z, zd, D, drift, info):
     yd = np.empty(p)
     ay = np.empty(p)
     by = np.empty((p, N))
-    call_p6(P[4], x.ctypes, P[3].ctypes, y.ctypes, yd.ctypes, ay.ctypes, by.ctypes)
+    call_p6(P[5], x.ctypes, as_fptr(P[3]), y.ctypes, yd.ctypes, ay.ctypes, by.ctypes)
     lam, dist = gk.project(C, y, lam_hint, window)
     A = np.empty((p, p))
     c = np.empty(p)
@@ -218,7 +218,7 @@ def linearize(C, P, ex, x, lam_hint, window, z, zd, D, drift, info):
     if nw > 0:
         aq = np.empty(N)
         bq = np.empty((N, N))
-        call_p4(P[5], x.ctypes, P[3].ctypes, aq.ctypes, bq.ctypes)
+        call_p4(P[6], x.ctypes, as_fptr(P[3]), aq.ctypes, bq.ctypes)
         for r in range(nw):
             jj = ex[r]
             z[p + r] = x[jj]

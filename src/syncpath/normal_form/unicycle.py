@@ -23,7 +23,7 @@ from numba import njit
 
 from ..geometry import kernels as gk
 from ..geometry.curves import Curve
-from ..kernel_types import call_p6
+from ..kernel_types import as_fptr, call_p6
 from ..plants.unicycle import Unicycle
 
 __all__ = ["INFO_FIELDS", "UnicycleNormalForm", "UnicycleState"]
@@ -59,7 +59,7 @@ def linearize(C, P, x, lam_hint, window, z, zd, D, drift, info):
     ydot = np.empty(2)
     a = np.empty(2)
     b = np.empty((2, 2))
-    call_p6(P[4], x.ctypes, P[3].ctypes, y.ctypes, ydot.ctypes, a.ctypes, b.ctypes)
+    call_p6(P[5], x.ctypes, as_fptr(P[3]), y.ctypes, ydot.ctypes, a.ctypes, b.ctypes)
     lam, dist = gk.project(C, y, lam_hint, window)
     A = np.empty((2, 2))
     c = np.empty(2)

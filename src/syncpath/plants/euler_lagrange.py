@@ -56,6 +56,8 @@ import numpy as np
 import sympy as sp
 from numba import njit
 from numba.extending import is_jitted
+
+from ..kernel_types import address
 from sympy.printing.pycode import PythonCodePrinter
 
 __all__ = [
@@ -593,15 +595,17 @@ class EulerLagrangeSystem:
 
     @property
     def record(self) -> tuple:
-        """Plant record for the generic compiled kernels:
-        ``(n_x, n_u, p, params, output_jet, config_jet, dynamics)`` (callback addresses)."""
+        """Plant record for the generic compiled kernels: ``(n_x, n_u, p, params address,
+        n_params, output_jet, config_jet, dynamics)`` (callback addresses); the system keeps
+        the parameter array alive."""
         cbs = self._kernels.callbacks
         if cbs is None:
             raise ValueError("this system has no compiled kernels (build it from numba "
                              "functions or with EulerLagrangeSystem.from_lagrangian)")
+        self._record_params = np.ascontiguousarray(self.params_array, dtype=np.float64)
         return (np.int64(2 * self.n_dof), np.int64(self.n_inputs), np.int64(self.n_outputs),
-                self.params_array, np.int64(cbs[0].address), np.int64(cbs[1].address),
-                np.int64(cbs[2].address))
+                address(self._record_params), np.int64(self._record_params.shape[0]),
+                np.int64(cbs[0].address), np.int64(cbs[1].address), np.int64(cbs[2].address))
 
     @cached_property
     def symbolic(self) -> LagrangianTerms:

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numba import carray, cfunc, njit
 
-from ..kernel_types import PLANT_CFGJET_SIG, PLANT_DYN_SIG, PLANT_OUTJET_SIG
+from ..kernel_types import PLANT_CFGJET_SIG, PLANT_DYN_SIG, PLANT_OUTJET_SIG, address
 
 from .euler_lagrange import OutputJet, _as_vector, resolve_params
 
@@ -190,11 +190,13 @@ class Unicycle:
 
     @property
     def record(self) -> tuple:
-        """Plant record for the generic compiled kernels:
-        ``(n_x, n_u, p, params, output_jet, config_jet, dynamics)`` (callback addresses)."""
-        return (np.int64(4), np.int64(2), np.int64(2), self.params_array,
-                np.int64(_outjet_cb.address), np.int64(_no_cfgjet_cb.address),
-                np.int64(_dyn_cb.address))
+        """Plant record for the generic compiled kernels: ``(n_x, n_u, p, params address,
+        n_params, output_jet, config_jet, dynamics)`` (callback addresses); the plant keeps
+        the parameter array alive."""
+        self._record_params = np.ascontiguousarray(self.params_array, dtype=np.float64)
+        return (np.int64(4), np.int64(2), np.int64(2), address(self._record_params),
+                np.int64(self._record_params.shape[0]), np.int64(_outjet_cb.address),
+                np.int64(_no_cfgjet_cb.address), np.int64(_dyn_cb.address))
 
     @property
     def params(self) -> dict[str, float]:

@@ -33,14 +33,16 @@ from ..normal_form.euler_lagrange import EulerLagrangeNormalForm
 from ..normal_form.unicycle import UnicycleNormalForm
 from ..plants.euler_lagrange import EulerLagrangeSystem
 from ..plants.unicycle import Unicycle
+from ..kernel_types import address
 from . import kernels as sk
 from .integrate import integrate as _integrate
 
 __all__ = ["NO_LAW", "Agent", "EulerLagrangeAgent", "UnicycleAgent"]
 
 #: The law record of "no synchronization law".
-NO_LAW = (np.int64(0), np.zeros(2), np.int64(0))
-_NO_EXTRA = np.zeros(0, dtype=np.int64)
+_NO_LAW_PARAMS = np.zeros(2)
+NO_LAW = (np.int64(0), address(_NO_LAW_PARAMS), np.int64(2), np.int64(0))
+_NO_EXTRA = np.zeros(1, dtype=np.int64)  # placeholder buffer (length 0 is used)
 
 
 @dataclass
@@ -210,10 +212,11 @@ class UnicycleAgent(Agent):
             np.int64(0),
             self.curve.record,
             self.plant.record,
-            _NO_EXTRA,
+            address(_NO_EXTRA),
             float(self.nf.window) if self.tracked else 0.0,
             np.int64(2),
             np.int64(5),
+            np.int64(0),
         )
 
     def chart(self, par: np.ndarray) -> int:
@@ -277,12 +280,14 @@ class EulerLagrangeAgent(Agent):
         for ref in sp_:
             par += [float(ref), float(wg[0]), float(wg[1])]
         self.par0 = np.array(par)
+        self._extra = np.ascontiguousarray(self.nf.extra, dtype=np.int64)
         self.record = (
             np.int64(1),
             self.curve.record,
             self.plant.record,
-            self.nf.extra,
+            address(self._extra),
             float(self.nf.window) if self.tracked else 0.0,
             np.int64(N),
             np.int64(2),
+            np.int64(self._extra.shape[0]),
         )

@@ -1,7 +1,7 @@
 """Compiled closed-loop kernels: agents, coupled systems, recording, sampled loops.
 
 An agent enters as its *agent record*
-``A = (kind, C, P, extra_joints, window, n_z, n_info)`` (kind 0 unicycle, 1 Euler-Lagrange;
+``A = (kind, C, P, extra_joints address, window, n_z, n_info, n_extra)`` (kind 0 unicycle, 1 Euler-Lagrange;
 C the curve record, P the plant record) and its parameter vector ``par`` (layouts in
 :mod:`.agents`). A *system record* ``S = (mode, A1, A2, L, n1, m1, m2)`` says what one
 integrator call advances: mode 0 one agent's closed loop, 1 the pair A1, A2 coupled by a
@@ -15,7 +15,9 @@ import numpy as np
 from numba import njit
 
 from ..control.sync import evaluate_law
-from ..kernel_types import call_p4
+from numba import carray
+
+from ..kernel_types import as_fptr, as_iptr, call_p4
 from ..normal_form import euler_lagrange as nf_el
 from ..normal_form import unicycle as nf_uni
 
@@ -73,10 +75,11 @@ def agent_control(A, x, par, u, z, zd, info):
     else:
         N = P[0] // 2
         p = P[2]
-        nw = A[3].shape[0]
+        ex = carray(as_iptr(A[3]), (A[7],))
+        nw = A[7]
         D = np.empty((N, N))
         drift = np.empty(N)
-        nf_el.linearize(C, P, A[3], x, par[3], A[4], z, zd, D, drift, info)
+        nf_el.linearize(C, P, ex, x, par[3], A[4], z, zd, D, drift, info)
         par[3] = info[0]
         v = np.empty(N)
         v[0] = par[0] - par[1] * (zd[0] - par[2])
@@ -91,7 +94,7 @@ def agent_control(A, x, par, u, z, zd, info):
         solve_into(D, v, u)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def agent_rhs(A, t, x, par, xdot):
     """Closed-loop state derivative of agent A."""
     P = A[2]
@@ -100,10 +103,10 @@ def agent_rhs(A, t, x, par, xdot):
     zd = np.empty(A[5])
     info = np.empty(A[6])
     agent_control(A, x, par, u, z, zd, info)
-    call_p4(P[6], x.ctypes, u.ctypes, P[3].ctypes, xdot.ctypes)
+    call_p4(P[7], x.ctypes, u.ctypes, as_fptr(P[3]), xdot.ctypes)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def agent_event(A, x, par):
     """Chart-switching guard (<= 0 means switch); 1 for agents without charts."""
     if A[0] != 0:
@@ -113,7 +116,7 @@ def agent_event(A, x, par):
     return par[9] * par[10] - abs(x[3])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def agent_on_event(A, x, par):
     if A[0] == 0:
         par[4] = 1.0 - par[4]
@@ -168,14 +171,14 @@ def record_row(A, x, par, row):
 # --------------------------------------------------------------------------- systems
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def system_rhs(S, t, x, par, xdot):
     mode = S[0]
     if mode == 0:
         agent_rhs(S[1], t, x, par, xdot)
     elif mode == 2:
         P = S[1][2]
-        call_p4(P[6], x.ctypes, par.ctypes, P[3].ctypes, xdot.ctypes)
+        call_p4(P[7], x.ctypes, par.ctypes, as_fptr(P[3]), xdot.ctypes)
     else:
         n1 = S[4]
         m1 = S[5]
@@ -195,7 +198,7 @@ def system_rhs(S, t, x, par, xdot):
         agent_rhs(S[2], t, x2, p2, xdot[n1:])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def system_event(S, x, par):
     mode = S[0]
     if mode == 0:
@@ -208,7 +211,7 @@ def system_event(S, x, par):
     return min(agent_event(S[1], x[:n1], par[:m1]), agent_event(S[2], x[n1:], par[m1 : m1 + m2]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def system_on_event(S, x, par):
     mode = S[0]
     if mode == 0:
