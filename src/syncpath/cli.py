@@ -1,0 +1,297 @@
+"""The command line: ``syncpath run | check | scenarios | reproduce`` (``python -m syncpath``).
+
+Exit status: 0 on success; 2 for invalid input of any kind (a bad or missing file, a TOML
+syntax error, a schema violation, a curve, reachability or synchronization problem, an
+unknown bundled name, a bad option), with exactly one ``error: ...`` line on stderr
+(possibly preceded by ``warning: ...`` lines) and nothing in the output directory touched;
+1 for an unexpected internal error (``error: internal error: ...``; the traceback only with
+``SYNCPATH_DEBUG=1``). See ``docs/cli.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import traceback
+import warnings
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+__all__ = ["main"]
+
+DEFAULT_OUT = "out"
+
+
+class _UsageError(Exception):
+    """A command-line usage error (reported as one line, exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser that raises instead of printing the usage and exiting."""
+
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(message)
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def _parser() -> _Parser:
+    p = _Parser(prog="syncpath",
+                description="Synchronized closed-path following: simulate, check and list "
+                            "scenarios; reproduce the thesis's experiments.")
+    p.add_argument("--version", action="version", version=f"syncpath {_version()}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    run = sub.add_parser(
+        "run", help="simulate a scenario and write summary.json, trajectory.csv and figures",
+        description="Simulate a scenario (a TOML file or a bundled name; default: the "
+                    "bundled 'default') and write DIR/summary.json, DIR/trajectory.csv and "
+                    "PNG figures.")
+    run.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
+                     help="TOML file or bundled scenario name (default: default)")
+    run.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+                     help=f"output directory (default: {DEFAULT_OUT}/)")
+    run.add_argument("--t-final", dest="t_final", default=None, metavar="T",
+                     help="horizon in seconds instead of the scenario's simulation.t_final")
+    check = sub.add_parser(
+        "check", help="validate a scenario without simulating",
+        description="Validate a scenario: schema, curves, reachability, the start in the "
+                    "tube, gains, the synchronization law and its communication pattern. "
+                    "Nothing is simulated.")
+    check.add_argument("scenario", metavar="SCENARIO", help="TOML file or bundled scenario name")
+    sub.add_parser("scenarios", help="list the bundled scenarios",
+                   description="List the bundled scenarios with a one-line description.")
+    sub.add_parser("reproduce", add_help=False,
+                   help="run every experiment of the thesis (chapters 5, 6) and write a report "
+                        "(see syncpath reproduce --help)")
+    return p
+
+
+# --------------------------------------------------------------------------- printing
+
+
+def _line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _error(text: str) -> None:
+    print(f"error: {_line(text)}", file=sys.stderr, flush=True)
+
+
+def _warn(lines: Sequence[str]) -> None:
+    for w in lines:
+        print(f"warning: {_line(w)}", file=sys.stderr, flush=True)
+
+
+def _fmt(x: Any, spec: str, none: str = "-") -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return none
+    return format(x, spec)
+
+
+def _table(rows: list[tuple[str, ...]]) -> str:
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip()
+                     for r in rows)
+
+
+def summary_table(summary: dict[str, Any]) -> str:
+    """The run summary printed by ``syncpath run`` (per agent, then the sync line)."""
+    rows = [("agent", "model", "curve length (m)", "final distance (m)", "settling time (s)")]
+    for name, a in summary["agents"].items():
+        rows.append((name, str(a.get("model", "")), _fmt(a.get("curve_length"), ".6f"),
+                     _fmt(a.get("dist_final"), ".3g"), _fmt(a.get("settling_time"), ".2f")))
+    s = summary.get("sync", {"type": "none"})
+    kind = s.get("type", "none")
+    if kind == "none":
+        sync = "sync: none"
+    else:
+        unit = "m/s" if kind == "velocity" else "m"
+        sync = (f"sync: {kind}, final error {_fmt(s.get('error_final'), '.3g')} {unit}, "
+                f"max over the last 10% {_fmt(s.get('error_max_tail'), '.3g')} {unit}, "
+                f"settling time {_fmt(s.get('settling_time'), '.2f')} s")
+    return _table(rows) + "\n" + sync
+
+
+# --------------------------------------------------------------------------- commands
+
+
+def _t_final(text: str | None) -> float | None:
+    from .scenario.schema import ScenarioError
+
+    if text is None:
+        return None
+    try:
+        t = float(text)
+    except ValueError:
+        t = math.nan
+    if not (math.isfinite(t) and t > 0):
+        raise ScenarioError(f"expected a positive number of seconds, got {text!r}", "--t-final")
+    return t
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .scenario import bundled
+    from .scenario.build import build, run
+    from .scenario.output import check_out_dir, write_outputs
+    from .scenario.schema import ScenarioError, load_scenario
+
+    t_final = _t_final(args.t_final)
+    out = check_out_dir(args.out)
+    sc = load_scenario(args.scenario or bundled.DEFAULT)
+    if t_final is not None:
+        sc = sc.with_t_final(t_final)
+    b = build(sc)
+    _warn(b.warnings)
+    n_warn = len(b.warnings)
+    print(f"running {sc.name}: {sc.simulation.t_final:g} s, {len(sc.agents)} agent(s), sync "
+          f"{sc.sync.type}", flush=True)
+    res = run(b)
+    _warn(res.warnings[n_warn:])
+    try:
+        files = write_outputs(res, out)
+    except OSError as exc:
+        raise ScenarioError(f"cannot write the outputs into {out}: {exc.strerror or exc}",
+                            "--out") from None
+    print(summary_table(res.summary))
+    n_png = sum(1 for f in files if f.suffix == ".png")
+    print(f"wrote {out}/summary.json, {out}/trajectory.csv and {n_png} figures "
+          f"(simulated in {res.summary.get('wall_time_s', math.nan):.1f} s)")
+    return 0
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from .scenario.build import build
+    from .scenario.schema import load_scenario, sampling_rates
+
+    sc = load_scenario(args.scenario)
+    b = build(sc)
+    _warn(b.warnings)
+    s = sc.sync
+    print(f"ok: {sc.name}: {len(sc.agents)} agent(s), sync {s.type}; every check passed, "
+          "nothing simulated")
+    for name, info in b.agents.items():
+        extra = ", starts in the singular chart" if info.singular_start else ""
+        extra += ", self-intersecting curve (tracked projection)" if info.self_intersecting else ""
+        print(f"  {name}: {info.model}, curve length {info.curve_length:.6f} m, start "
+              f"{info.start_distance:.4g} m from the curve (tube radius {info.tube_radius:.4g} "
+              f"m){extra}")
+    if s.type != "none":
+        assert s.agents is not None
+        _, rate = sampling_rates(sc)
+        when = f"sampled at {rate:g} Hz" if rate is not None else "continuous"
+        if s.type == "position":
+            pacer = s.pacer or s.agents[1]
+            print(f"  sync: position {s.agents[1]} = f({s.agents[0]}), f(s) = {s.constraint}, "
+                  f"{s.controller} law, pacer {pacer}, communication {s.communication}, {when}")
+        else:
+            print(f"  sync: velocity of {s.agents[0]} and {s.agents[1]}, {when}")
+    return 0
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from .scenario import bundled
+
+    items = bundled.describe()
+    width = max(len(n) for n, _ in items)
+    for name, desc in items:
+        print(f"{name.ljust(width)}  {desc}".rstrip())
+    return 0
+
+
+_COMMANDS = {"run": _cmd_run, "check": _cmd_check, "scenarios": _cmd_scenarios}
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    from .errors import SpecError
+
+    errs: list[type[BaseException]] = [SpecError]
+    if "syncpath.plants.arm4" in sys.modules:
+        from .plants.arm4 import ActuatorMapError, ReachabilityError
+
+        errs += [ReachabilityError, ActuatorMapError]
+    return tuple(errs)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status: 0 success, 2 invalid input, 1 internal error.
+    """
+    debug = os.environ.get("SYNCPATH_DEBUG", "") not in ("", "0")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["reproduce"]:
+        return _reproduce(argv[1:], debug)
+    try:
+        args = _parser().parse_args(argv)
+    except _UsageError as exc:
+        _error(f"{exc} (see syncpath --help)")
+        return 2
+    except SystemExit as exc:  # --help, --version
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    if args.command is None:
+        _error("missing command: expected run, check, scenarios or reproduce (see syncpath "
+               "--help)")
+        return 2
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                return _COMMANDS[args.command](args)
+            finally:
+                _report_warnings(caught)
+    except KeyboardInterrupt:
+        _error("interrupted")
+        return 130
+    except Exception as exc:
+        if isinstance(exc, _user_errors()):
+            _warn(getattr(exc, "warnings", []))
+            _error(str(exc))
+            return 2
+        if debug:
+            traceback.print_exc()
+        _error(f"internal error: {type(exc).__name__}: {exc}")
+        return 1
+
+
+def _reproduce(argv: list[str], debug: bool) -> int:
+    """``syncpath reproduce ...``: delegated to :func:`syncpath.reproduce.main`."""
+    try:
+        from .reproduce import main as reproduce_main
+    except ImportError as exc:
+        if debug:
+            traceback.print_exc()
+        _error(f"internal error: the reproduce command is not available ({exc})")
+        return 1
+    return int(reproduce_main(argv))
+
+
+def _report_warnings(caught: list[warnings.WarningMessage]) -> None:
+    """Print Python warnings that escaped the checks as single ``warning:`` lines."""
+    seen = set()
+    for w in caught:
+        if not issubclass(w.category, UserWarning | RuntimeWarning):
+            continue
+        if w.category.__module__.startswith("numba"):
+            continue
+        text = _line(str(w.message))
+        if text not in seen:
+            seen.add(text)
+            _warn([text])
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

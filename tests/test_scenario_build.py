@@ -1,0 +1,185 @@
+"""Bundled scenarios load and build (no simulation); the default one simulates briefly."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import syncpath
+from syncpath.control.sync import PositionSync, VelocitySync
+from syncpath.scenario import Scenario, build, build_system, bundled, load_scenario
+from syncpath.scenario.output import trajectory_columns
+from syncpath.sim.agents import EulerLagrangeAgent, UnicycleAgent
+from syncpath.sim.simulator import System
+
+ALL = bundled.names()
+
+# lengths computed independently (MATH_NOTES.md 3)
+LENGTHS = {
+    "default": {"vehicle": 2.906534, "arm": 2.663667},
+    "circle-regular": {"vehicle": 2.0 * math.pi},
+    "circle-singular": {"vehicle": 2.0 * math.pi},
+    "velocity-sync": {"vehicle": 2.906534, "arm": 3.162220},
+    "linear-constraint": {"vehicle": 2.101004, "arm": 1.689115},
+    "linear-constraint-on-manifold": {"vehicle": 2.101004, "arm": 1.689115},
+    "nonlinear-constraint": {"vehicle": 2.906534, "arm": 2.663667},
+    "nonlinear-constraint-on-manifold": {"vehicle": 2.906534, "arm": 2.663667},
+}
+WARNINGS = {
+    "linear-constraint": "self-intersecting: the curve crosses itself at point (0, 0)",
+    "linear-constraint-on-manifold": "self-intersecting: the curve crosses itself at point (0, 0)",
+    "nonlinear-constraint": "is not a smooth circle map",
+    "nonlinear-constraint-on-manifold": "is not a smooth circle map",
+}
+
+
+def test_every_documented_scenario_is_bundled():
+    assert set(ALL) == set(LENGTHS)
+    assert ALL[0] == "default"
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_bundled_scenario_loads_and_builds(name):
+    sc = load_scenario(name)
+    assert sc.name == name
+    assert sc.description and "\n" not in sc.description
+    b = build(sc)
+    system = b.system
+    assert isinstance(system, System) and system.name == name
+    assert [a.name for a in system.agents] == list(sc.agents)
+    for a in system.agents:
+        assert a.model == ("unicycle" if isinstance(a, UnicycleAgent) else "arm4")
+        assert isinstance(a, UnicycleAgent | EulerLagrangeAgent)
+        assert a.length == pytest.approx(LENGTHS[name][a.name], abs=1e-6)
+    for info in b.agents.values():
+        assert 0.0 <= info.start_distance < info.tube_radius
+    if name in WARNINGS:
+        assert any(WARNINGS[name] in w for w in b.warnings), b.warnings
+    else:
+        assert b.warnings == []
+    assert system.warnings == b.warnings
+    cols = trajectory_columns(system)
+    assert cols[0] == "t" and ("sync.error" in cols) == (sc.sync.type != "none")
+
+
+def test_bundled_scenario_choices():
+    d = build("default")
+    law = d.system.sync
+    assert isinstance(law, PositionSync)
+    assert law.controller == "finite-time" and law.rate == 1000.0 and law.pacer == 1
+    assert law.constraint.is_circle_map and law.constraint.winding == 1
+    assert d.system.pair == (0, 1)
+    # the start is inside the ellipse's tube: reach b^2 / a = 0.15 m, 0.1 m away
+    assert d.agents["vehicle"].tube_radius == pytest.approx(0.15, rel=1e-9)
+    assert d.agents["vehicle"].start_distance == pytest.approx(0.1, rel=1e-9)
+    assert d.agents["arm"].start_distance == pytest.approx(0.0202, abs=5e-4)
+
+    v = build("velocity-sync")
+    assert isinstance(v.system.sync, VelocitySync)
+    assert v.scenario.agents["arm"].wrist_setpoint == 1.4
+
+    lin = build("linear-constraint")
+    assert lin.agents["vehicle"].self_intersecting
+    assert lin.agents["vehicle"].tube_radius == pytest.approx(1.0 / 40.0, rel=1e-6)
+    assert lin.system.sync.rate is None and lin.system.sync.controller == "linear"
+
+    nl = build("nonlinear-constraint")
+    assert nl.system.sync.pacer == 0 and not nl.system.sync.constraint.is_circle_map
+
+    for name in ("linear-constraint-on-manifold", "nonlinear-constraint-on-manifold"):
+        on = build(name)
+        assert all(i.start_distance < 1e-9 for i in on.agents.values())
+
+    sing = build("circle-singular")
+    assert sing.agents["vehicle"].singular_start
+    assert not build("circle-regular").agents["vehicle"].singular_start
+    assert sing.system.sync is None
+
+
+def test_load_scenario_from_dict_file_and_name_are_equal(tmp_path):
+    text = bundled.text("default")
+    path = tmp_path / "copy.toml"
+    path.write_text(text)
+    from_file = load_scenario(path)
+    from_str_path = load_scenario(str(path))
+    from_dict = load_scenario(tomllib.loads(text))
+    from_name = load_scenario("default")
+    assert from_file == from_dict == from_name == from_str_path
+    assert isinstance(from_file, Scenario)
+    assert load_scenario(from_file) is from_file
+    assert from_file.simulation.output_dt == 0.01 and from_file.simulation.t_final == 60.0
+
+
+def test_defaults_and_with_t_final():
+    d = bundled.read("circle-regular")
+    d["agents"]["vehicle"] = {"model": "unicycle", "initial_state": [1.2, 0.0, 0.7853982, 0.1],
+                              "curve": {"type": "circle", "radius": 1.0}}
+    sc = load_scenario(d)
+    v = sc.agents["vehicle"]
+    assert v.transversal_gains == (-1.0, -1.0)
+    assert v.singular_band == 0.01 and v.singular_gains == (1.0, math.sqrt(2.0))
+    assert v.speed == 0.2 and v.speed_gain == 1.0 and v.track == 0.5
+    assert sc.sync.type == "none"
+    assert sc.simulation.rtol == 1e-10 and sc.simulation.atol == 1e-12
+    short = sc.with_t_final(2.5)
+    assert short.simulation.t_final == 2.5 and short.agents == sc.agents
+    assert sc.simulation.t_final == 60.0  # frozen original unchanged
+
+
+def test_build_system_returns_the_system():
+    system = build_system("circle-regular")
+    assert isinstance(system, System) and system.sync is None and system.warnings == []
+
+
+def test_simulate_default_briefly():
+    from syncpath.control import linear_response
+
+    res = syncpath.simulate("default", t_final=2.0)
+    s = res.summary
+    assert set(s) >= {"name", "t_final", "wall_time_s", "agents", "sync"}
+    assert s["name"] == "default" and s["t_final"] == 2.0
+    assert set(s["agents"]) == {"vehicle", "arm"}
+    common = {"model", "curve_length", "dist_final", "dist_max_tail", "settling_time"}
+    assert set(s["agents"]["vehicle"]) >= common | {"chart_switches"}
+    assert set(s["agents"]["arm"]) >= common
+    assert s["agents"]["vehicle"]["model"] == "unicycle" and s["agents"]["arm"]["model"] == "arm4"
+    assert s["agents"]["vehicle"]["curve_length"] == pytest.approx(2.906534, abs=1e-6)
+    assert set(s["sync"]) >= {"type", "error_final", "error_max_tail", "settling_time"}
+    assert s["sync"]["type"] == "position"
+    assert s["agents"]["vehicle"]["chart_switches"] == 0
+    t = res.t
+    assert len(t) == 201 and t[-1] == pytest.approx(2.0)
+    # the start: 0.1 m outside the ellipse, e1(0) = eta_arm(0) - (L2/L1) eta_vehicle(0)
+    assert res["vehicle.dist"][0] == pytest.approx(0.1, rel=1e-9)
+    assert res["vehicle.xi1"][0] == pytest.approx(-0.1, rel=1e-9)
+    L1, L2 = res.system.agents[0].length, res.system.agents[1].length
+    e0 = res["arm.eta"][0] - L2 / L1 * res["vehicle.eta"][0]
+    assert res["sync.error"][0] == pytest.approx(e0, abs=1e-12)
+    assert e0 == pytest.approx(0.659, abs=2e-3)
+    assert abs(res["sync.error"][-1]) < 0.1 * abs(e0)
+    # exact transverse feedback linearization: xi'' = -xi' - xi for every channel
+    for key in ("vehicle.xi1", "arm.xi1", "arm.xi2"):
+        ref = linear_response(-1.0, -1.0, res[key][0], res[f"{key}_dot"][0], t)
+        assert np.max(np.abs(res[key] - ref)) < 1e-7, key
+    df = res.to_pandas()
+    assert set(trajectory_columns(res.system)) <= set(df.columns) and len(df) == 201
+    assert res.warnings == [] and s["warnings"] == []
+
+
+def test_every_key_is_documented():
+    from syncpath.scenario import schema
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "scenarios.md").read_text()
+    models = (schema.Scenario, schema.SimulationSpec, schema.UnicycleSpec, schema.Arm4Spec,
+              schema.SyncSpec, schema.CircleCurve, schema.EllipseCurve,
+              schema.ExpressionCurveSpec, schema.WaypointsCurve)
+    for model in models:
+        for key in model.model_fields:
+            documented = f"`{key}`" in text or f"`[{key}]`" in text or f"`[{key}." in text
+            assert documented, f"{model.__name__}.{key} is not in docs/scenarios.md"
+    for name in bundled.names():
+        assert f"`{name}`" in text
