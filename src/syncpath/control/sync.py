@@ -183,6 +183,14 @@ class Constraint:
         syms = {"s": _S, "L1": sp.Symbol("L1"), "L2": sp.Symbol("L2")}
         expr = parse_expression(self.text, ["s", "L1", "L2"], where=self.key, symbols=syms)
         expr = expr.subs({syms["L1"]: self.L1, syms["L2"]: self.L2})
+        try:  # poles or a restricted domain inside [0, L1] (sampling alone can miss them)
+            domain = sp.calculus.util.continuous_domain(expr, _S, sp.Interval(0, self.L1))
+            whole = domain == sp.Interval(0, self.L1)
+        except (NotImplementedError, TypeError, ValueError):
+            whole = True
+        if not whole:
+            raise SpecError(f"{self.text!r} is not continuous on [0, L1] = [0, {self.L1:.6g}] "
+                            f"(continuous only on {domain})", self.key)
         d1 = sp.diff(expr, _S)
         d2 = sp.diff(d1, _S)
         self.expr = expr

@@ -763,7 +763,6 @@ class WaypointCurve(Curve):
 # --------------------------------------------------------------------------- factory
 
 _TYPES = ("circle", "ellipse", "expression", "waypoints")
-_CACHE: dict[str, Curve] = {}
 
 
 def curve(spec: Mapping[str, Any] | Curve, *, where: str = "curve") -> Curve:
@@ -802,10 +801,6 @@ def curve(spec: Mapping[str, Any] | Curve, *, where: str = "curve") -> Curve:
         raise SpecError(
             f"unknown curve type {kind!r}; expected one of {', '.join(_TYPES)}", f"{where}.type"
         )
-    key = repr(sorted((k, repr(v)) for k, v in spec.items()))
-    cached = _CACHE.get(key)
-    if cached is not None:
-        return cached
     imp = {"implicit"}
     sp_ = dict(spec)
     if "implicit" in sp_ and not isinstance(sp_["implicit"], str):
@@ -845,5 +840,4 @@ def curve(spec: Mapping[str, Any] | Curve, *, where: str = "curve") -> Curve:
         if "points" not in spec:
             raise SpecError("missing required key 'points'", where)
         c = WaypointCurve(spec["points"], spec=sp_, where=where)
-    _CACHE[key] = c
     return c

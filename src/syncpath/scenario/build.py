@@ -308,6 +308,15 @@ def _arm(name: str, spec: Arm4Spec, warns: list[str]) -> tuple[Any, AgentInfo]:
                                extra_gains=tuple(spec.wrist_gains), speed=spec.speed,
                                speed_gain=spec.speed_gain, tracked=True)
     agent.model = "arm4"
+    # relative degree {2, 2, 2, 2} along the whole curve (Lemma 3.2.2): the decoupling
+    # matrix of the normal form must be invertible at every curve point
+    bad = agent.nf.check_along(lambda y: arm.inverse_kinematics(y, q4, spec.elbow), n=256)
+    if bad:
+        s0, s1, worst = bad[0]
+        raise ScenarioError(
+            f"the normal form is singular along the curve for arc length in [{s0:.4g}, {s1:.4g}] "
+            f"m (condition number of the decoupling matrix {worst:.3g}; Lemma 3.2.2 fails "
+            f"with the wrist at {q4:g} rad)", f"{base}.curve")
     info = AgentInfo(name, "arm4", float(c.length), radius, reason, dist, y0,
                      self_intersecting=not report.simple)
     return agent, info
