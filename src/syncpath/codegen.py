@@ -69,14 +69,9 @@ def load_generated(prefix: str, source: str, *, cache_marker: str = "CACHE") -> 
     directory = codegen_dir()
     module: Any = None
     if directory is not None:
-        path = directory / f"{prefix}_{key}.py"
         try:
-            if not path.exists():
-                directory.mkdir(parents=True, exist_ok=True)
-                fd, tmp = tempfile.mkstemp(dir=directory, suffix=".tmp")
-                with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                    fh.write(source.replace(cache_marker, "True"))
-                os.replace(tmp, path)
+            path = write_generated(directory, f"{prefix}_{key}.py",
+                                   source.replace(cache_marker, "True"))
             module = _import_file(path, f"syncpath_codegen_{prefix}_{key}")
         except (OSError, SyntaxError, ImportError):
             module = None  # unwritable cache or damaged file: compile in memory
@@ -87,3 +82,55 @@ def load_generated(prefix: str, source: str, *, cache_marker: str = "CACHE") -> 
         module = SimpleNamespace(**namespace)
     _LOADED[key] = module
     return module
+
+
+def values_callback_source(name: str, args: list[str], exprs: list[Any], sig: str) -> str:
+    """Module text with ``<name>_values(*args)`` (njit, returns the tuple of ``exprs``) and
+    ``<name>(*args, outp)`` (a cfunc of signature ``syncpath.kernel_types.<sig>`` writing
+    them to ``outp``). Expressions are SymPy trees; common subexpressions are shared.
+    """
+    import sympy as sp
+    from sympy.printing.pycode import PythonCodePrinter
+
+    printer = PythonCodePrinter({"fully_qualified_modules": True})
+    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"))
+    pre = [f"    {printer.doprint(a)} = {printer.doprint(b)}" for a, b in subs]
+    vals = [printer.doprint(sp.Float(e) if e.is_number else e) for e in reduced]
+    arglist = ", ".join(args)
+    n = len(exprs)
+    return "\n".join([
+        "import math",
+        "from numba import carray, cfunc, njit",
+        f"from syncpath.kernel_types import {sig}",
+        "",
+        "",
+        "@njit(cache=CACHE)",
+        f"def {name}_values({arglist}):",
+        *pre,
+        "    return (" + ", ".join(vals) + ",)",
+        "",
+        "",
+        f"@cfunc({sig}, cache=CACHE)",
+        f"def {name}({arglist}, outp):",
+        f"    out = carray(outp, ({n},))",
+        f"    v = {name}_values({arglist})",
+        *[f"    out[{i}] = v[{i}]" for i in range(n)],
+        "",
+    ])
+
+
+def write_generated(directory: Path, name: str, source: str) -> Path:
+    """Write ``source`` to ``directory/name`` atomically (if absent); return the path."""
+    path = directory / name
+    if not path.exists():
+        directory.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=directory, suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(source)
+        os.replace(tmp, path)
+    return path
+
+
+def import_file(path: Path, module_name: str) -> ModuleType:
+    """Import the module at ``path`` under ``module_name``."""
+    return _import_file(path, module_name)

@@ -29,9 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 from numba import carray, cfunc, njit
-from sympy.printing.pycode import PythonCodePrinter
 
-from ..codegen import load_generated
+from ..codegen import load_generated, values_callback_source
 from ..errors import SpecError
 from ..geometry.expressions import parse_expression
 from ..kernel_types import CONSTRAINT_SIG, address, as_fptr, call_constraint
@@ -70,10 +69,10 @@ def _no_constraint(s, out):  # pragma: no cover - placeholder, never called
 def evaluate_law(L, eta1, etad1, eta2, etad2, v, err):
     """Tangential inputs v (2,) and errors err (2,) of the law record L.
 
-    L = (kind, params address, n_params, constraint address): kind 1 velocity (params K1, K2), kind 2 position
-    (params k_e1, k_e2, alpha, L1, L2, pacer, pacer_speed, pacer_coupling, communication
-    (0 full, 1 input, 2 none), law (0 linear, 1 finite-time)). err = (e1, e2) for position
-    synchronization, (e_v, 0) for velocity synchronization.
+    L = (kind, params address, n_params, constraint address): kind 1 velocity (params
+    K1, K2), kind 2 position (params k_e1, k_e2, alpha, L1, L2, pacer, pacer_speed,
+    pacer_coupling, communication (0 full, 1 input, 2 none), law (0 linear, 1 finite-time)).
+    err = (e1, e2) for position synchronization, (e_v, 0) for velocity synchronization.
     """
     prm = carray(as_fptr(L[1]), (L[2],))
     if L[0] == 1:
@@ -126,33 +125,7 @@ def evaluate_law(L, eta1, etad1, eta2, etad2, v, err):
 
 def _constraint_source(exprs: list[sp.Expr]) -> str:
     """Module text of the constraint callback (CONSTRAINT_SIG) and its Python twin."""
-    printer = PythonCodePrinter({"fully_qualified_modules": True})
-    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"))
-    pre = [f"    {printer.doprint(a)} = {printer.doprint(b)}" for a, b in subs]
-    vals = [printer.doprint(sp.Float(e) if e.is_number else e) for e in reduced]
-    return "\n".join(
-        [
-            "import math",
-            "from numba import carray, cfunc, njit",
-            "from syncpath.kernel_types import CONSTRAINT_SIG",
-            "",
-            "",
-            "@njit(cache=CACHE)",
-            "def constraint_values(s):",
-            *pre,
-            "    return (" + ", ".join(vals) + ",)",
-            "",
-            "",
-            "@cfunc(CONSTRAINT_SIG, cache=CACHE)",
-            "def constraint(s, outp):",
-            "    out = carray(outp, (3,))",
-            "    v = constraint_values(s)",
-            "    out[0] = v[0]",
-            "    out[1] = v[1]",
-            "    out[2] = v[2]",
-            "",
-        ]
-    )
+    return values_callback_source("constraint", ["s"], exprs, "CONSTRAINT_SIG")
 
 
 @dataclass

@@ -20,7 +20,7 @@ import numpy as np
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-from ..codegen import load_generated
+from ..codegen import load_generated, values_callback_source
 from ..errors import CurveError, SpecError
 from ..kernel_types import address
 from . import kernels as _k
@@ -670,31 +670,7 @@ def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:
 
 def _implicit_source(exprs: list[sp.Expr]) -> str:
     """Module text of the implicit callback (IMPLICIT_SIG) and a Python-callable twin."""
-    printer = PythonCodePrinter({"fully_qualified_modules": True})
-    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"))
-    pre = [f"    {printer.doprint(a)} = {printer.doprint(b)}" for a, b in subs]
-    vals = [printer.doprint(sp.Float(e) if e.is_number else e) for e in reduced]
-    return "\n".join(
-        [
-            "import math",
-            "from numba import carray, cfunc, njit",
-            "from syncpath.kernel_types import IMPLICIT_SIG",
-            "",
-            "",
-            "@njit(cache=CACHE)",
-            "def implicit_values(x, y):",
-            *pre,
-            "    return (" + ", ".join(vals) + ",)",
-            "",
-            "",
-            "@cfunc(IMPLICIT_SIG, cache=CACHE)",
-            "def implicit(x, y, outp):",
-            "    out = carray(outp, (6,))",
-            "    v = implicit_values(x, y)",
-            *[f"    out[{i}] = v[{i}]" for i in range(6)],
-            "",
-        ]
-    )
+    return values_callback_source("implicit", ["x", "y"], exprs, "IMPLICIT_SIG")
 
 
 class WaypointCurve(Curve):

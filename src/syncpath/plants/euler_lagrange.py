@@ -40,11 +40,7 @@ second process skips both the symbolic derivation and the compilation. Set
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import math
-import os
-import sys
-import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -56,9 +52,10 @@ import numpy as np
 import sympy as sp
 from numba import njit
 from numba.extending import is_jitted
-
-from ..kernel_types import address
 from sympy.printing.pycode import PythonCodePrinter
+
+from ..codegen import codegen_dir, import_file, write_generated
+from ..kernel_types import address
 
 __all__ = [
     "ConfigurationJet",
@@ -1052,16 +1049,6 @@ class _CompiledModel:
 _MEMO: dict[str, _CompiledModel] = {}
 
 
-def _codegen_dir() -> Path | None:
-    setting = os.environ.get("SYNCPATH_CODEGEN_DIR", "")
-    if setting.lower() in {"off", "0", "none", "false"}:
-        return None
-    if setting:
-        return Path(setting)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "syncpath" / "codegen"
-
-
 def _model_key(
     q: Sequence[sp.Symbol],
     dq: Sequence[sp.Symbol],
@@ -1087,16 +1074,6 @@ def _model_key(
     return digest.hexdigest()[:24]
 
 
-def _load_module(path: Path, module_name: str) -> Any:
-    spec = importlib.util.spec_from_file_location(module_name, path)
-    if spec is None or spec.loader is None:  # pragma: no cover - defensive
-        raise ImportError(f"cannot load generated module {path}")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[module_name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
 def _compile_lagrangian(
     q: Sequence[sp.Symbol],
     dq: Sequence[sp.Symbol],
@@ -1113,7 +1090,7 @@ def _compile_lagrangian(
         return derive_lagrangian_terms(q, dq, lagrangian, output, B, param_symbols)
 
     derived: LagrangianTerms | None = None
-    directory = _codegen_dir()
+    directory = codegen_dir()
     path: Path | None = None
     namespace: Any
     if directory is not None:
@@ -1121,13 +1098,9 @@ def _compile_lagrangian(
         try:
             if not path.exists():
                 derived = terms()
-                source = _generate_module_source(derived, param_symbols, cache=True)
-                directory.mkdir(parents=True, exist_ok=True)
-                fd, tmp = tempfile.mkstemp(dir=directory, suffix=".tmp")
-                with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                    fh.write(source)
-                os.replace(tmp, path)
-            namespace = _load_module(path, f"syncpath_codegen_el_{key}")
+                write_generated(directory, path.name,
+                                _generate_module_source(derived, param_symbols, cache=True))
+            namespace = import_file(path, f"syncpath_codegen_el_{key}")
         except (OSError, SyntaxError, ImportError):
             # unwritable cache or a damaged file: fall back to in-memory code (no disk cache)
             path = None

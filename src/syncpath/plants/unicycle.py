@@ -24,7 +24,6 @@ import numpy as np
 from numba import carray, cfunc, njit
 
 from ..kernel_types import PLANT_CFGJET_SIG, PLANT_DYN_SIG, PLANT_OUTJET_SIG, address
-
 from .euler_lagrange import OutputJet, _as_vector, resolve_params
 
 __all__ = [

@@ -29,11 +29,11 @@ import numpy as np
 
 from ..control.transversal import SingularChartLaw, TransversalPD
 from ..geometry.curves import Curve
+from ..kernel_types import address
 from ..normal_form.euler_lagrange import EulerLagrangeNormalForm
 from ..normal_form.unicycle import UnicycleNormalForm
 from ..plants.euler_lagrange import EulerLagrangeSystem
 from ..plants.unicycle import Unicycle
-from ..kernel_types import address
 from . import kernels as sk
 from .integrate import integrate as _integrate
 

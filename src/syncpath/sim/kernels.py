@@ -1,8 +1,9 @@
 """Compiled closed-loop kernels: agents, coupled systems, recording, sampled loops.
 
 An agent enters as its *agent record*
-``A = (kind, C, P, extra_joints address, window, n_z, n_info, n_extra)`` (kind 0 unicycle, 1 Euler-Lagrange;
-C the curve record, P the plant record) and its parameter vector ``par`` (layouts in
+``A = (kind, C, P, extra_joints address, window, n_z, n_info, n_extra)`` (kind 0
+unicycle, 1 Euler-Lagrange; C the curve record, P the plant record) and its parameter
+vector ``par`` (layouts in
 :mod:`.agents`). A *system record* ``S = (mode, A1, A2, L, n1, m1, m2)`` says what one
 integrator call advances: mode 0 one agent's closed loop, 1 the pair A1, A2 coupled by a
 continuous synchronization law L (joint state and parameters concatenated), 2 A1's plant
@@ -12,11 +13,9 @@ under a held input (``par`` is the input then).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import carray, njit
 
 from ..control.sync import evaluate_law
-from numba import carray
-
 from ..kernel_types import as_fptr, as_iptr, call_p4
 from ..normal_form import euler_lagrange as nf_el
 from ..normal_form import unicycle as nf_uni
