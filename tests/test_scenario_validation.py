@@ -237,7 +237,7 @@ CASES = [
          _set(SYNC, constraint="s.__class__")),
     Case("implicit-unknown-name", "agents.vehicle.curve.implicit", "unknown name 'z'",
          _set(VEH, curve={"type": "ellipse", "a": 0.6, "b": 0.3, "implicit": "x^2 + z^2 - 1"})),
-    Case("constraint-log-zero", "sync.constraint", "cannot be evaluated",
+    Case("constraint-log-zero", "sync.constraint", "not continuous on",
          _set(SYNC, constraint="log(s)")),
     # ---- curves (checked by the geometry, before simulating)
     Case("curve-not-closed", "agents.vehicle.curve", "not closed",
