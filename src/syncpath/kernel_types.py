@@ -116,8 +116,7 @@ def as_iptr(typingctx, addr):
 
 def address(array) -> int:
     """Address of a C-contiguous array's data; the caller keeps the array alive."""
-    import numpy as np
 
     if not array.flags.c_contiguous:
         raise ValueError("records need C-contiguous arrays")
-    return np.int64(array.ctypes.data)
+    return int(array.ctypes.data)

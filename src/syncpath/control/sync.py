@@ -223,8 +223,8 @@ class VelocitySync:
     def record(self) -> tuple:
         """Law record ``(kind, params address, n_params, constraint address)`` for
         :func:`evaluate_law`; the law keeps ``params`` alive."""
-        return (np.int64(1), address(self.params), np.int64(self.params.shape[0]),
-                np.int64(_no_constraint.address))
+        return (1, address(self.params), int(self.params.shape[0]),
+                int(_no_constraint.address))
 
 
 @dataclass
@@ -303,8 +303,8 @@ class PositionSync:
     def record(self) -> tuple:
         """Law record ``(kind, params address, n_params, constraint address)`` for
         :func:`evaluate_law`; the law keeps ``params`` alive."""
-        return (np.int64(2), address(self.params), np.int64(self.params.shape[0]),
-                np.int64(self.constraint.address))
+        return (2, address(self.params), int(self.params.shape[0]),
+                int(self.constraint.address))
 
     def _check_feasible(self) -> None:
         f = self.constraint

@@ -182,7 +182,7 @@ class Curve:
         prm, br, co, cl, cp, cum, spd, dspd = arrays
         self.__dict__.setdefault("_record_arrays", []).append(arrays)
         imp = getattr(self, "_implicit", None)
-        i64 = np.int64
+        i64 = int  # plain Python numbers: numba types them fastest
         return (
             i64(self._kind), i64(self._fn.address), i64(self.p), float(self.period),
             float(cum[-1]) if cum.shape[0] > 2 else 1.0,

@@ -600,9 +600,9 @@ class EulerLagrangeSystem:
             raise ValueError("this system has no compiled kernels (build it from numba "
                              "functions or with EulerLagrangeSystem.from_lagrangian)")
         self._record_params = np.ascontiguousarray(self.params_array, dtype=np.float64)
-        return (np.int64(2 * self.n_dof), np.int64(self.n_inputs), np.int64(self.n_outputs),
-                address(self._record_params), np.int64(self._record_params.shape[0]),
-                np.int64(cbs[0].address), np.int64(cbs[1].address), np.int64(cbs[2].address))
+        return (int(2 * self.n_dof), int(self.n_inputs), int(self.n_outputs),
+                address(self._record_params), int(self._record_params.shape[0]),
+                int(cbs[0].address), int(cbs[1].address), int(cbs[2].address))
 
     @cached_property
     def symbolic(self) -> LagrangianTerms:

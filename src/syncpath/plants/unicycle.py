@@ -193,9 +193,9 @@ class Unicycle:
         n_params, output_jet, config_jet, dynamics)`` (callback addresses); the plant keeps
         the parameter array alive."""
         self._record_params = np.ascontiguousarray(self.params_array, dtype=np.float64)
-        return (np.int64(4), np.int64(2), np.int64(2), address(self._record_params),
-                np.int64(self._record_params.shape[0]), np.int64(_outjet_cb.address),
-                np.int64(_no_cfgjet_cb.address), np.int64(_dyn_cb.address))
+        return (4, 2, 2, address(self._record_params),
+                int(self._record_params.shape[0]), int(_outjet_cb.address),
+                int(_no_cfgjet_cb.address), int(_dyn_cb.address))
 
     @property
     def params(self) -> dict[str, float]:

@@ -41,7 +41,7 @@ __all__ = ["NO_LAW", "Agent", "EulerLagrangeAgent", "UnicycleAgent"]
 
 #: The law record of "no synchronization law".
 _NO_LAW_PARAMS = np.zeros(2)
-NO_LAW = (np.int64(0), address(_NO_LAW_PARAMS), np.int64(2), np.int64(0))
+NO_LAW = (0, address(_NO_LAW_PARAMS), 2, 0)
 _NO_EXTRA = np.zeros(1, dtype=np.int64)  # placeholder buffer (length 0 is used)
 
 
@@ -76,13 +76,13 @@ class Agent:
         """System record advancing this agent's closed loop alone (mode 0)."""
         A = self.record
         return (
-            np.int64(0),
+            0,
             A,
             A,
             NO_LAW,
-            np.int64(len(self.state_names)),
-            np.int64(len(self.par0)),
-            np.int64(0),
+            len(self.state_names),
+            len(self.par0),
+            0,
         )
 
     @property
@@ -90,13 +90,13 @@ class Agent:
         """System record advancing this agent's plant under a held input (mode 2)."""
         A = self.record
         return (
-            np.int64(2),
+            2,
             A,
             A,
             NO_LAW,
-            np.int64(len(self.state_names)),
-            np.int64(self.n_inputs),
-            np.int64(0),
+            len(self.state_names),
+            int(self.n_inputs),
+            0,
         )
 
     def integrate(
@@ -209,14 +209,14 @@ class UnicycleAgent(Agent):
             ]
         )
         self.record = (
-            np.int64(0),
+            0,
             self.curve.record,
             self.plant.record,
             address(_NO_EXTRA),
             float(self.nf.window) if self.tracked else 0.0,
-            np.int64(2),
-            np.int64(5),
-            np.int64(0),
+            2,
+            5,
+            0,
         )
 
     def chart(self, par: np.ndarray) -> int:
@@ -282,12 +282,12 @@ class EulerLagrangeAgent(Agent):
         self.par0 = np.array(par)
         self._extra = np.ascontiguousarray(self.nf.extra, dtype=np.int64)
         self.record = (
-            np.int64(1),
+            1,
             self.curve.record,
             self.plant.record,
             address(self._extra),
             float(self.nf.window) if self.tracked else 0.0,
-            np.int64(N),
-            np.int64(2),
-            np.int64(self._extra.shape[0]),
+            int(N),
+            2,
+            int(self._extra.shape[0]),
         )

@@ -253,7 +253,7 @@ def simulate_system(
             )
         else:
             n1, m1, m2 = len(xs[i]), len(pars[i]), len(pars[j])
-            S = (np.int64(1), ai.record, aj.record, L, np.int64(n1), np.int64(m1), np.int64(m2))
+            S = (1, ai.record, aj.record, L, int(n1), int(m1), int(m2))
             X = np.concatenate([xs[i], xs[j]])
             P = np.concatenate([pars[i], pars[j]])
             st = np.zeros(3, dtype=np.int64)
