@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test bench lint clean
+.PHONY: run test bench lint clean clean-cache
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -25,5 +25,11 @@ bench: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 
-clean:
+clean: clean-cache
 	rm -rf $(VENV) out build *.egg-info src/*.egg-info
+
+# numba's on-disk cache checks only the timestamp of a function's own file: clear it after
+# editing a compiled kernel that other files call
+clean-cache:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
+	rm -rf "$${SYNCPATH_CODEGEN_DIR:-$${XDG_CACHE_HOME:-$$HOME/.cache}/syncpath/codegen}"
