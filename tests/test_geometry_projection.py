@@ -81,10 +81,10 @@ def test_closest_point_global_matches_brute_force(spec):
     # exact answer inside the tube
     assert np.max(np.abs(dist - radius)) <= 1e-9
     assert np.max(circ_diff(lam, lam_true, c.period)) <= 1e-9 * c.period
-    # independent brute force on a subset (it is slow)
-    lam_b, dist_b = brute_force(c, Y[:4000])
-    assert np.max(np.abs(dist[:4000] - dist_b)) <= 1e-9
-    assert np.max(circ_diff(lam[:4000], lam_b, c.period)) <= 1e-9 * c.period
+    # independent dense brute force (4096 samples, then bisection) on every point
+    lam_b, dist_b = brute_force(c, Y)
+    assert np.max(np.abs(dist - dist_b)) <= 1e-9
+    assert np.max(circ_diff(lam, lam_b, c.period)) <= 1e-9 * c.period
     # arc-length version
     s, d2 = c.closest(Y)
     assert np.all((s >= 0.0) & (s < c.length))

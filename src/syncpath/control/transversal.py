@@ -28,7 +28,7 @@ def pd_gains_from_poles(p1: complex, p2: complex) -> tuple[float, float]:
     The poles must be real or a complex-conjugate pair, with negative real parts.
     """
     p1, p2 = complex(p1), complex(p2)
-    if abs(p1.imag + p2.imag) > 1e-12 * (1 + abs(p1)) or (p1.imag != 0) != (p2.imag != 0):
+    if (p1.imag != 0 or p2.imag != 0) and abs(p1 - p2.conjugate()) > 1e-12 * (1 + abs(p1)):
         raise SpecError(f"poles must be real or a conjugate pair, got {p1}, {p2}", "poles")
     if p1.real >= 0 or p2.real >= 0:
         raise SpecError(f"poles must have negative real parts, got {p1}, {p2}", "poles")
