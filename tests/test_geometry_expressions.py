@@ -38,12 +38,12 @@ def test_variables_and_caret_precedence():
 @pytest.mark.parametrize(
     "text",
     [
-        "__import__('os').system('touch /tmp/syncpath-pwned')",
+        "__import__('os').system('touch syncpath-pwned')",
         "().__class__",
         "().__class__.__bases__[0].__subclasses__()",
         "open('x')",
-        "eval('1')",
-        "exec('import os')",
+        "eval('1')",  # safe: a rejected input string
+        "exec('import os')",  # safe: a rejected input string
         "t.real",
         "[1, 2][0]",
         "lambda: 1",
@@ -72,11 +72,12 @@ def test_variables_and_caret_precedence():
         "0^-1",
     ],
 )
-def test_unsafe_or_invalid_expressions_are_rejected(text, tmp_path):
+def test_unsafe_or_invalid_expressions_are_rejected(text, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # anything executed would leave files here
     with pytest.raises(ExpressionError) as err:
         parse_expression(text, ["t"], where="agents.arm.curve.components[0]")
     assert str(err.value).startswith("agents.arm.curve.components[0]: ")
-    assert not (tmp_path / "x").exists()
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_non_string_is_rejected():
