@@ -161,3 +161,15 @@ def test_reproduce_is_delegated(capsys):
     assert main(["reproduce", "--no-such-option"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and "--no-such-option" in err[0]
+
+
+def test_run_replaces_nothing_when_an_output_name_is_taken_by_a_directory(tmp_path):
+    from syncpath.cli import main
+
+    out = tmp_path / "ex"
+    (out / "trajectory.csv").mkdir(parents=True)
+    (out / "summary.json").write_text("keep")
+    code = main(["run", "circle-regular", "--t-final", "0.5", "--out", str(out)])
+    assert code == 2
+    assert (out / "summary.json").read_text() == "keep"
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "trajectory.csv"]

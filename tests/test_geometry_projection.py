@@ -214,3 +214,34 @@ def test_circle_with_implicit_override_uses_given_function():
     assert abs(j.xi[0] - (y @ y - 1.0)) <= 1e-15
     assert abs(j.xi_dot[0] - 2.0 * y @ ydot) <= 1e-15
     assert np.allclose(j.A[1], 2.0 * y, atol=1e-15) and abs(j.c[1] - 2.0 * ydot @ ydot) <= 1e-15
+
+
+@pytest.mark.parametrize("spec", [ELLIPSE, CIRCLE], ids=["ellipse", "circle"])
+def test_points_numerically_on_an_axis_are_projected(spec):
+    # an offset of 1e-17 from the major axis once rounded -b^2 + b v to -b^2 (division by 0)
+    c = curve(spec)
+    cx, cy = spec.get("center", [0.0, 0.0])
+    a = spec.get("a", spec.get("radius"))
+    Y = np.array([[cx + 1.1 * a, cy + 1e-17], [cx + 0.9 * a, cy - 1e-18],
+                  [cx + 1e-17, cy + 0.5 * spec.get("b", a)], [cx - 1.2 * a, cy + 1e-300]])
+    Y = np.vstack([Y, np.random.default_rng(2).normal(size=(60, 2)) * 0.3 + [cx, cy]])
+    _, dist = c.closest_parameter(Y)
+    _, dist_b = brute_force(c, Y)
+    assert np.all(np.isfinite(dist))
+    assert np.max(np.abs(dist - dist_b)) <= 1e-9
+    for y in Y[:4]:
+        s, d = c.closest(y)
+        assert np.isfinite(s) and np.isfinite(d)
+
+
+def test_single_point_calls_check_their_shapes():
+    c = curve(ELLIPSE)
+    buf = np.array([0.7, 0.05, 0.0])
+    with pytest.raises(ValueError, match="shape"):
+        c.jet(buf[:1], [0.0, 1.0])
+    with pytest.raises(ValueError, match="shape"):
+        c.jet([1.1, 0.0], [0.0])
+    with pytest.raises(ValueError, match="shape"):
+        c.track(buf[:1], 0.0)
+    with pytest.raises(ValueError, match="shape"):
+        c.closest(np.zeros((4, 3)))

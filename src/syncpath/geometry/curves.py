@@ -337,6 +337,13 @@ class Curve:
         lam = np.arange(self.n_coarse) * (self.period / self.n_coarse)
         return lam, np.ascontiguousarray(self.derivatives(lam, 0)[0])
 
+    def _as_point(self, y: Any, name: str) -> np.ndarray:
+        """One point of R^p as a contiguous float64 array (the kernels read p entries)."""
+        y = np.ascontiguousarray(np.asarray(y, dtype=float))
+        if y.shape != (self.p,):
+            raise ValueError(f"expected {name} of shape ({self.p},), got shape {y.shape}")
+        return y
+
     def _as_points(self, Y: Any) -> tuple[np.ndarray, bool]:
         Y = np.asarray(Y, dtype=float)
         single = Y.ndim == 1
@@ -404,7 +411,7 @@ class Curve:
         CurveError
             If no local minimum of the distance lies in the window.
         """
-        y = np.ascontiguousarray(np.asarray(y, dtype=float))
+        y = self._as_point(y, "y")
         w = self.default_window if window is None else float(window)
         lam, d, ok = _k.track(self.record, y, float(lam_prev), w)
         if not ok:
@@ -490,8 +497,8 @@ class Curve:
         PathJet
             eta, xi and their rates, and A, c with ``[eta_dd; xi_dd] = A @ y_dd + c``.
         """
-        y = np.ascontiguousarray(np.asarray(y, dtype=float))
-        ydot = np.ascontiguousarray(np.asarray(ydot, dtype=float))
+        y = self._as_point(y, "y")
+        ydot = self._as_point(ydot, "ydot")
         rec = self.record
         if lam is None:
             lam, _ = _k.closest(rec, y)

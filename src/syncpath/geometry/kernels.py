@@ -397,7 +397,8 @@ def ellipse_guess(prm, y):
     if swapped:
         a, b = b, a
         u, v = v, u
-    if v < 1e-300:
+    # on (or numerically on) the major axis: -b^2 + b v would round to -b^2 below
+    if v <= 1e-12 * b:
         if u < (a * a - b * b) / a:
             x0 = a * a * u / (a * a - b * b)
             x1 = b * math.sqrt(max(0.0, 1.0 - (x0 / a) ** 2))

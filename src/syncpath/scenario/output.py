@@ -149,6 +149,11 @@ def write_outputs(result: Any, out: str | os.PathLike[str], *,
                 return [out / n for n in written]
             except OSError:
                 out.mkdir(parents=True, exist_ok=True)
+        if not out.is_dir():
+            raise NotADirectoryError(f"{out} is not a directory")
+        clashes = [n for n in written if (out / n).exists() and not (out / n).is_file()]
+        if clashes:  # check everything before replacing anything
+            raise IsADirectoryError(f"{out / clashes[0]} exists and is not a regular file")
         for n in written:
             os.replace(tmp / n, out / n)
         return [out / n for n in written]

@@ -67,6 +67,9 @@ NAME_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*")
 FINITE_TIME_DEFAULT_RATE = 1000.0
 #: Largest number of output rows of a run (t_final / output_dt + 1).
 MAX_OUTPUT_ROWS = 10_000_000
+#: Largest number of sampling instants of a run (t_final times the fastest rate); at about
+#: 10 us per instant and agent pair, 5e7 is about ten minutes.
+MAX_SAMPLES = 50_000_000
 
 TWO_PI = 2.0 * math.pi
 
@@ -666,6 +669,12 @@ class Scenario(_Table):
         rates, sync_rate = sampling_rates(self)
         if rates:
             dt = 1.0 / max(rates)
+            ticks = sim.t_final / dt
+            if ticks > MAX_SAMPLES:
+                key = ("simulation.control_rate" if sim.control_rate is not None
+                       and sim.control_rate >= max(rates) else "sync.rate")
+                raise _err(f"t_final x rate = {ticks:.3g} sampling instants; at most "
+                           f"{MAX_SAMPLES:.0e} (a lower rate or a shorter t_final)", key)
             per_out = round(sim.output_dt / dt)
             if per_out < 1 or abs(per_out * dt - sim.output_dt) > 1e-9 * sim.output_dt:
                 src = []
