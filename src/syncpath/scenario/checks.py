@@ -1,0 +1,189 @@
+"""Checks shared by the agent builders: keyed errors, curves, the tube around a curve.
+
+Errors raised by the layers below (geometry, plants, control) become
+:class:`~syncpath.scenario.schema.ScenarioError` naming the scenario key they concern
+(:func:`keyed`). :func:`agent_curve` builds and checks an agent's curve, and
+:func:`check_start` requires the start to lie in the tubular neighbourhood where the normal
+form exists.
+"""
+
+import math
+import warnings as _warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import numpy as np
+
+from ..errors import SpecError
+from .schema import (
+    ScenarioError,
+    curve_dict,
+)
+
+__all__ = ["AgentInfo", "agent_curve", "catch_warnings", "check_start", "fmt_point", "grid_runs",
+           "keyed", "tube"]
+
+
+T = TypeVar("T")
+
+
+@dataclass
+class AgentInfo:
+    """What the checks found about one agent.
+
+    Attributes
+    ----------
+    name, model : str
+    curve_length : float
+        L (m).
+    tube_radius : float
+        Radius of the tube the start must lie in (m): the reach, or 1 / max curvature for
+        a self-intersecting curve.
+    tube_reason : str
+        Where the radius comes from.
+    start_distance : float
+        Distance of the initial output to the curve (m).
+    start_output : ndarray
+        The initial output (m).
+    self_intersecting : bool
+    singular_start : bool
+        A unicycle started in the singular chart (|x4| <= singular_band).
+    """
+
+    name: str
+    model: str
+    curve_length: float
+    tube_radius: float
+    tube_reason: str
+    start_distance: float
+    start_output: np.ndarray
+    self_intersecting: bool = False
+    singular_start: bool = False
+
+
+
+def _body(exc: SpecError) -> str:
+    msg = str(exc)
+    if exc.key and msg.startswith(f"{exc.key}: "):
+        return msg[len(exc.key) + 2:]
+    return msg
+
+
+@contextmanager
+def keyed(key: str, *, rekey: bool = False) -> Iterator[None]:
+    """Turn errors from the layers below into ScenarioErrors naming ``key``.
+
+    SpecErrors that already name a key below ``key`` are kept, unless ``rekey``: the
+    geometry's curve cache may hand back a curve built for another key, whose checks then
+    name that key.
+    """
+    from ..plants.arm4 import ActuatorMapError, ReachabilityError
+
+    try:
+        yield
+    except ScenarioError:
+        raise
+    except SpecError as exc:
+        if not rekey and exc.key and exc.key.startswith(key):
+            raise ScenarioError(_shorten(_body(exc)), exc.key) from None
+        raise ScenarioError(_shorten(_body(exc)), key) from None
+    except (ReachabilityError, ActuatorMapError) as exc:
+        raise ScenarioError(str(exc), key) from None
+    except ArithmeticError as exc:  # compiled user expressions: division by zero, overflow
+        raise ScenarioError(f"cannot be evaluated: {type(exc).__name__}: {exc} (division by "
+                            "zero, or log of 0?)", key) from None
+
+
+def _shorten(text: str, keep: int = 2) -> str:
+    """Keep the first ``keep`` of many repeated check failures ("...; Frenet ...; ...")."""
+    sep = "; Frenet condition fails: "
+    parts = text.split(sep)
+    if len(parts) <= keep:
+        return text
+    return sep.join(parts[:keep]) + f"; and at {len(parts) - keep} more points"
+
+
+def fmt_point(y: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v:.4g}" for v in np.asarray(y, dtype=float)) + ")"
+
+
+def grid_runs(values: np.ndarray, step: float) -> list[tuple[float, float]]:
+    """Maximal runs of consecutive grid values (spacing ``step``)."""
+    out: list[tuple[float, float]] = []
+    for v in np.sort(values):
+        if out and v - out[-1][1] <= 1.5 * step:
+            out[-1] = (out[-1][0], float(v))
+        else:
+            out.append((float(v), float(v)))
+    return out
+
+
+def agent_curve(name: str, spec: Any, dim: int, model: str,
+                warns: list[str]) -> tuple[Any, Any]:
+    """Build and check an agent's curve; returns (curve, report)."""
+    from ..geometry import curve as make_curve
+
+    key = f"agents.{name}.curve"
+    with keyed(key):
+        c = make_curve(curve_dict(spec.curve), where=key)
+    if c.p != dim:
+        what = "planar curves (2 components)" if dim == 2 else "curves in R^3 (3 components)"
+        raise ScenarioError(f"{'an' if model[0] in 'aeiou' else 'a'} {model} agent follows "
+                            f"{what}, got a curve in R^{c.p}", key)
+    with keyed(key, rekey=True):
+        lam = np.linspace(0.0, c.period, 1024, endpoint=False)
+        D = c.derivatives(lam, 2)
+        bad = ~np.all(np.isfinite(D), axis=(0, 2))
+        if bad.any():
+            raise ScenarioError(f"the curve or its first two derivatives are not finite at t = "
+                                f"{lam[bad][0]:.6g} (division by zero, log or sqrt of a "
+                                "negative number?)", key)
+        report = c.check(allow_self_intersection=True, require_frenet=dim >= 3)
+    for msg in report.messages:
+        if msg.startswith("warning: "):
+            text = msg[len("warning: "):]
+            if text.startswith("self-intersecting"):
+                text += ("; accepted because the projection is tracked (it follows the branch "
+                         "the agent is on), but the start must lie within 1/max curvature of "
+                         "the curve and the agent must not start near the crossing")
+            warns.append(f"{key}: {text}")
+    return c, report
+
+
+def tube(c: Any, report: Any) -> tuple[float, str]:
+    if report.simple:
+        return float(report.reach), f"the reach of the curve ({report.reach_reason})"
+    k = float(report.max_curvature)
+    return (1.0 / k if k > 0 else math.inf), (
+        "1/max curvature (the curve crosses itself, so its reach is 0)")
+
+
+def check_start(name: str, key: str, c: Any, report: Any, y0: np.ndarray,
+                 what: str) -> tuple[float, float, str]:
+    radius, reason = tube(c, report)
+    with keyed(key):
+        _, dist = c.closest_parameter(np.asarray(y0, dtype=float))
+    dist = float(dist)
+    if not dist < radius:
+        raise ScenarioError(
+            f"{what} {fmt_point(y0)} is {dist:.4g} m from the curve, outside its tubular "
+            f"neighbourhood of radius {radius:.4g} m ({reason}); start closer than "
+            f"{radius:.4g} m to the curve", key)
+    return dist, radius, reason
+
+
+
+def catch_warnings(fn: Callable[[], T], warns: list[str]) -> T:
+    with _warnings.catch_warnings(record=True) as caught:
+        _warnings.simplefilter("always")
+        out = fn()
+    for w in caught:
+        if issubclass(w.category, UserWarning) and not issubclass(w.category, DeprecationWarning):
+            msg = " ".join(str(w.message).split())
+            if msg not in warns:
+                warns.append(msg)
+    return out
+
+

@@ -1,0 +1,107 @@
+"""Agent tables of a scenario (``[agents.NAME]``), one model each."""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, ClassVar, Literal
+
+from pydantic import (
+    BeforeValidator,
+    Field,
+    model_validator,
+)
+
+from .curves import (
+    _CURVE_DOC,
+    CurveSpec,
+)
+from .fields import (
+    AboveOne,
+    Finite,
+    NegPair,
+    OptPositive,
+    Positive,
+    PosPair,
+    _arm_gains,
+    _choice,
+    _err,
+    _Table,
+    _vector,
+)
+
+#: Agent models.
+MODELS: tuple[str, ...] = ("unicycle", "arm4")
+
+# --------------------------------------------------------------------------- agents
+
+
+class UnicycleSpec(_Table):
+    """``[agents.NAME]`` with ``model = "unicycle"``: the dynamic unicycle (2.1)."""
+
+    table: ClassVar[str] = "a unicycle agent"
+    looks_like: ClassVar[str] = 'an agent table with model = "unicycle" or "arm4"'
+    model: Literal["unicycle"] = Field(description='"unicycle"')
+    initial_state: Annotated[
+        tuple[float, float, float, float],
+        _vector(4, "four finite numbers [x1, x2, x3, x4]: position (m), heading (rad), "
+                   "speed (m/s)"),
+    ] = Field(description="four finite numbers [x1, x2, x3, x4]: position (m), heading (rad), "
+                          "speed (m/s)")
+    curve: CurveSpec = Field(description=_CURVE_DOC + "; planar")
+    transversal_gains: NegPair = Field((-1.0, -1.0),
+                                       description="two negative numbers [K1, K2]")
+    singular_band: Positive = Field(0.01, description="delta, a positive number (m/s)")
+    singular_gains: PosPair = Field((1.0, math.sqrt(2.0)),
+                                    description="two positive numbers [a, b]")
+    singular_hysteresis: AboveOne = Field(2.0, description="a number > 1")
+    speed: Finite = Field(0.2, description="a finite number (m/s)")
+    speed_gain: Positive = Field(1.0, description="a positive number (1/s)")
+    track: Positive = Field(0.5, description="a positive number (m)")
+    wheel_speed_limit: OptPositive = Field(None, description="a positive number (m/s)")
+
+
+_JOINTS_DOC = "four finite numbers [q1, q2, q3, q4] (rad)"
+
+
+class Arm4Spec(_Table):
+    """``[agents.NAME]`` with ``model = "arm4"``: the thesis's 4-DOF manipulator (3.11)."""
+
+    table: ClassVar[str] = "an arm4 agent"
+    looks_like: ClassVar[str] = 'an agent table with model = "unicycle" or "arm4"'
+    model: Literal["arm4"] = Field(description='"arm4"')
+    initial_joints: Annotated[tuple[float, float, float, float] | None,
+                              _vector(4, _JOINTS_DOC, optional=True)] = Field(
+        None, description=_JOINTS_DOC + " (or initial_position)")
+    initial_position: Annotated[
+        tuple[float, float, float] | None,
+        _vector(3, "three finite numbers [x, y, z] (m)", optional=True),
+    ] = Field(None, description="three finite numbers [x, y, z] (m)")
+    elbow: Annotated[str, _choice("up", "down")] = Field("up", description='"up" or "down"')
+    initial_joint_rates: Annotated[
+        tuple[float, float, float, float],
+        _vector(4, "four finite numbers [dq1, dq2, dq3, dq4] (rad/s)"),
+    ] = Field((0.0, 0.0, 0.0, 0.0), description="four finite numbers (rad/s)")
+    curve: CurveSpec = Field(description=_CURVE_DOC + "; in R^3")
+    transversal_gains: Annotated[
+        tuple[tuple[float, float], tuple[float, float]], BeforeValidator(_arm_gains)
+    ] = Field(((-1.0, -1.0), (-1.0, -1.0)),
+              description="[K1, K2] (negative) or [[K1, K2], [K1, K2]]")
+    wrist_setpoint: Finite = Field(0.0, description="a finite number (rad)")
+    wrist_gains: PosPair = Field((1.0, 1.0), description="two positive numbers [K1, K2]")
+    speed: Finite = Field(0.1, description="a finite number (m/s)")
+    speed_gain: Positive = Field(1.0, description="a positive number (1/s)")
+
+    @model_validator(mode="after")
+    def _one_start(self) -> Arm4Spec:
+        if self.initial_joints is None and self.initial_position is None:
+            raise _err(f"missing required key; expected {_JOINTS_DOC} (or initial_position = "
+                       "[x, y, z] (m), reached by inverse kinematics with q4 = wrist_setpoint)",
+                       "initial_joints")
+        if self.initial_joints is not None and self.initial_position is not None:
+            raise _err("give either initial_joints or initial_position, not both",
+                       "initial_position")
+        return self
+
+
+AgentSpec = Annotated[UnicycleSpec | Arm4Spec, Field(discriminator="model")]
+

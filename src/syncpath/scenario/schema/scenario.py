@@ -1,0 +1,181 @@
+"""The scenario as a whole: ``[simulation]``, the agents, ``[sync]``, and their cross-checks."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from typing import Annotated, Any, ClassVar
+
+from pydantic import (
+    BeforeValidator,
+    Field,
+    model_validator,
+)
+
+from .agents import AgentSpec
+from .fields import (
+    OpenUnit,
+    OptPositive,
+    Positive,
+    _err,
+    _one_line,
+    _Table,
+    did_you_mean,
+    show,
+)
+from .sync import FINITE_TIME_DEFAULT_RATE, SyncSpec  # noqa: F401 (re-exported)
+
+#: Names that cannot be agent names (``sync.error`` is a column of trajectory.csv).
+RESERVED_NAMES: tuple[str, ...] = ("sync", "t")
+#: Agent names: identifiers, as TOML bare keys allow them.
+NAME_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*")
+#: Largest number of output rows of a run (t_final / output_dt + 1).
+MAX_OUTPUT_ROWS = 10_000_000
+#: Largest number of sampling instants of a run (t_final times the fastest rate); at about
+#: 10 us per instant and agent pair, 5e7 is about ten minutes.
+MAX_SAMPLES = 50_000_000
+
+# --------------------------------------------------------------------------- sections
+
+
+class SimulationSpec(_Table):
+    """``[simulation]``: horizon, output sampling, tolerances, control rate."""
+
+    table: ClassVar[str] = "[simulation]"
+    looks_like: ClassVar[str] = "a table [simulation] with t_final = ... (s)"
+    t_final: Positive = Field(description="the horizon, a positive number (s)")
+    output_dt: Positive = Field(0.01, description="a positive number (s)")
+    rtol: OpenUnit = Field(1e-10, description="a number in (0, 1)")
+    atol: Positive = Field(1e-12, description="a positive number")
+    control_rate: OptPositive = Field(None, description="a positive number (Hz)")
+
+
+
+def _agent_names(v: Any) -> Any:
+    if not isinstance(v, Mapping):
+        raise _err(f"expected a table of agent tables ([agents.NAME] with model = \"unicycle\" "
+                   f"or \"arm4\"), got {show(v)}")
+    if not v:
+        raise _err("expected at least one agent table [agents.NAME]")
+    for name in v:
+        if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
+            raise _err(f"invalid agent name {show(name)}: expected an identifier (letters, "
+                       "digits, _ and -, not starting with a digit or -)")
+        if name in RESERVED_NAMES:
+            raise _err(f"invalid agent name {show(name)}: reserved (trajectory.csv has the "
+                       f"columns t and sync.error)")
+    return v
+
+
+class Scenario(_Table):
+    """A validated scenario (CONTRACT.md "Scenario file").
+
+    Build one with :func:`load_scenario`. Agents keep the order of the file.
+    """
+
+    table: ClassVar[str] = "a scenario"
+    looks_like: ClassVar[str] = "a scenario table with name, [simulation] and [agents.NAME]"
+    name: Annotated[str, _one_line("a name")] = Field(
+        description="a one-line name (a string)")
+    description: Annotated[str, _one_line("a description")] = Field(
+        "", description="a one-line description (a string)")
+    simulation: SimulationSpec = Field(description="a table [simulation] with t_final (s)")
+    agents: Annotated[dict[str, AgentSpec], BeforeValidator(_agent_names)] = Field(
+        description="agent tables [agents.NAME] with model = \"unicycle\" or \"arm4\"")
+    sync: SyncSpec = Field(default_factory=lambda: SyncSpec(type="none"),
+                           description='a table [sync] with type = "none", "velocity" or '
+                                       '"position"')
+
+    @model_validator(mode="after")
+    def _cross(self) -> Scenario:
+        s = self.sync
+        names = list(self.agents)
+        if s.type != "none":
+            assert s.agents is not None
+            for i, n in enumerate(s.agents):
+                if n not in self.agents:
+                    raise _err(f"unknown agent {show(n)}{did_you_mean(n, names)} (agents: "
+                               f"{', '.join(names)})", f"sync.agents[{i}]")
+            if s.agents[0] == s.agents[1]:
+                raise _err(f"expected two different agents, got {show(list(s.agents))}",
+                           "sync.agents")
+            if s.type == "position" and s.pacer is not None and s.pacer not in s.agents:
+                raise _err(f"expected one of the synchronized agents "
+                           f"{' or '.join(show(a) for a in s.agents)}, got {show(s.pacer)}"
+                           f"{did_you_mean(s.pacer, s.agents)}", "sync.pacer")
+        self._check_timing()
+        return self
+
+    def _check_timing(self) -> None:
+        sim = self.simulation
+        if sim.output_dt > sim.t_final:
+            raise _err(f"expected output_dt <= t_final = {sim.t_final:g} s, got "
+                       f"{sim.output_dt:g} s", "simulation.output_dt")
+        rows = sim.t_final / sim.output_dt + 1
+        if rows > MAX_OUTPUT_ROWS:
+            raise _err(f"t_final / output_dt + 1 = {rows:.3g} output rows; at most "
+                       f"{MAX_OUTPUT_ROWS:.0e} (choose a larger output_dt)", "simulation.output_dt")
+        rates, sync_rate = sampling_rates(self)
+        if rates:
+            dt = 1.0 / max(rates)
+            ticks = sim.t_final / dt
+            if ticks > MAX_SAMPLES:
+                key = ("simulation.control_rate" if sim.control_rate is not None
+                       and sim.control_rate >= max(rates) else "sync.rate")
+                raise _err(f"t_final x rate = {ticks:.3g} sampling instants; at most "
+                           f"{MAX_SAMPLES:.0e} (a lower rate or a shorter t_final)", key)
+            per_out = round(sim.output_dt / dt)
+            if per_out < 1 or abs(per_out * dt - sim.output_dt) > 1e-9 * sim.output_dt:
+                src = []
+                if sim.control_rate is not None:
+                    src.append(f"simulation.control_rate = {sim.control_rate:g} Hz")
+                if sync_rate is not None and (sim.control_rate is None
+                                              or sync_rate > sim.control_rate):
+                    src.append(f"sync.rate = {sync_rate:g} Hz" if self.sync.rate is not None
+                               else f"the finite-time law's default rate {sync_rate:g} Hz")
+                raise _err(f"expected a multiple of the sampling period {dt:.6g} s (from "
+                           f"{' and '.join(src)}), got {sim.output_dt:g} s",
+                           "simulation.output_dt")
+            if sync_rate is not None:
+                per_sync = round((1.0 / sync_rate) / dt)
+                if per_sync < 1 or abs(per_sync * dt * sync_rate - 1.0) > 1e-9:
+                    raise _err(f"the synchronization period 1/{sync_rate:g} s must be a "
+                               f"multiple of the control period 1/simulation.control_rate = "
+                               f"{dt:.6g} s", "sync.rate")
+
+    # ---- conveniences ------------------------------------------------------------------
+
+    def with_t_final(self, t_final: float) -> Scenario:
+        """A copy with another horizon, validated again (s)."""
+        data = self.model_dump(exclude_unset=True)
+        data["simulation"]["t_final"] = t_final
+        from .loading import validate_scenario
+
+        return validate_scenario(data)
+
+    def agent_index(self, name: str) -> int:
+        """Position of an agent in the file."""
+        return list(self.agents).index(name)
+
+
+def sampling_rates(scenario: Scenario) -> tuple[list[float], float | None]:
+    """Sampling rates of a run (Hz) as the simulator derives them.
+
+    Returns
+    -------
+    rates : list of float
+        ``control_rate`` (when set) and the synchronization rate (when sampled).
+    sync_rate : float or None
+        Rate of the synchronization law, capped at the control rate; None = continuous.
+    """
+    sim = scenario.simulation
+    rates = [sim.control_rate] if sim.control_rate is not None else []
+    sync_rate = None
+    if scenario.sync.type != "none":
+        sync_rate = scenario.sync.effective_rate
+        if sim.control_rate is not None and (sync_rate is None or sync_rate > sim.control_rate):
+            sync_rate = sim.control_rate
+        if sync_rate is not None:
+            rates.append(sync_rate)
+    return rates, sync_rate
+
