@@ -185,3 +185,28 @@ def test_arm_stays_on_path_for_60_s():
     run = simulate_agent(agent, 60.0, 0.05, rtol=1e-12, atol=1e-12)
     assert np.max(run["dist"]) < 1e-9
     assert np.any(run["eta_dot"] < -0.05)  # it reversed
+
+
+def test_true_plant_separates_the_controllers_model_from_the_integrated_plant():
+    # the controller keeps the nominal model; the integrated plant may differ (model error)
+    c = curve(ARM_TILTED)
+    arm = Arm4()
+    x0 = arm_state_near_curve(arm, c, 0.6, (0.03, -0.02), 0.1, q4=0.1)
+
+    def run_with(true_plant):
+        agent = EulerLagrangeAgent("arm", c, x0, plant=arm, extra_joints=[3],
+                                   true_plant=true_plant)
+        return simulate_agent(agent, 2.0, 0.05, rtol=1e-12, atol=1e-12)
+
+    nominal = run_with(None)
+    same = run_with(Arm4())  # an equal model: the same run, bit for bit
+    heavier = run_with(arm.with_params(m_tool=0.12))  # +20 % tool mass
+    assert np.array_equal(nominal["dist"], same["dist"])
+    # exact linearization no longer holds: the path error departs from the linear decay
+    assert abs(heavier["dist"][-1] - nominal["dist"][-1]) > 1e-4
+    with pytest.raises(ValueError, match="sizes"):
+        EulerLagrangeAgent("arm", c, x0, plant=arm, extra_joints=[3], true_plant=_TwoDofDummy())
+
+
+class _TwoDofDummy:
+    n_dof, n_inputs, n_outputs = 2, 2, 3

@@ -170,6 +170,9 @@ class UnicycleAgent(Agent):
     tracked : bool
         Continue the projection from the previous evaluation (default; required on
         self-intersecting curves); False projects globally at every evaluation.
+    true_plant : Unicycle, optional
+        The plant that is integrated, when it differs from the controller's model ``plant``
+        (model error studies); default ``plant``.
     """
 
     transversal: TransversalPD = field(
@@ -181,6 +184,7 @@ class UnicycleAgent(Agent):
     plant: Unicycle = field(default_factory=Unicycle)
     window: float | None = None
     tracked: bool = True
+    true_plant: Unicycle | None = None
 
     CHART, DELTA = 4, 9
 
@@ -217,6 +221,7 @@ class UnicycleAgent(Agent):
             2,
             5,
             0,
+            (self.true_plant or self.plant).record,
         )
 
     def chart(self, par: np.ndarray) -> int:
@@ -245,6 +250,9 @@ class EulerLagrangeAgent(Agent):
         Tracking window of the projection (default P/16).
     tracked : bool
         Continue the projection from the previous evaluation (default).
+    true_plant : EulerLagrangeSystem, optional
+        The plant that is integrated, when it differs from the controller's model ``plant``
+        (e.g. perturbed masses); same sizes; default ``plant``.
     """
 
     plant: EulerLagrangeSystem = None  # type: ignore[assignment]
@@ -256,12 +264,16 @@ class EulerLagrangeAgent(Agent):
     speed_gain: float = 1.0
     window: float | None = None
     tracked: bool = True
+    true_plant: EulerLagrangeSystem | None = None
 
     def __post_init__(self) -> None:
         if self.plant is None:
             raise ValueError("an EulerLagrangeAgent needs a plant")
         self.x0 = np.asarray(self.x0, dtype=float)
         N, p = self.plant.n_dof, self.plant.n_outputs
+        tp = self.true_plant
+        if tp is not None and (tp.n_dof, tp.n_inputs, tp.n_outputs) != (N, self.plant.n_inputs, p):
+            raise ValueError("the true plant must have the sizes of the controller's model")
         self.n_channels = p - 1
         if self.transversal is None:
             self.transversal = TransversalPD(np.tile([-1.0, -1.0], (p - 1, 1)))
@@ -290,4 +302,5 @@ class EulerLagrangeAgent(Agent):
             int(N),
             2,
             int(self._extra.shape[0]),
+            (self.true_plant or self.plant).record,
         )

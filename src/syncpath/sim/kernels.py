@@ -1,8 +1,9 @@
 """Compiled closed-loop kernels: agents, coupled systems, recording, sampled loops.
 
 An agent enters as its *agent record*
-``A = (kind, C, P, extra_joints address, window, n_z, n_info, n_extra)`` (kind 0
-unicycle, 1 Euler-Lagrange; C the curve record, P the plant record) and its parameter
+``A = (kind, C, P, extra_joints address, window, n_z, n_info, n_extra, Q)`` (kind 0
+unicycle, 1 Euler-Lagrange; C the curve record, P the record of the plant model the
+controller uses, Q the record of the plant that is integrated, usually P) and its parameter
 vector ``par`` (layouts in
 :mod:`.agents`). A *system record* ``S = (mode, A1, A2, L, n1, m1, m2)`` says what one
 integrator call advances: mode 0 one agent's closed loop, 1 the pair A1, A2 coupled by a
@@ -102,7 +103,8 @@ def agent_rhs(A, t, x, par, xdot):
     zd = np.empty(A[5])
     info = np.empty(A[6])
     agent_control(A, x, par, u, z, zd, info)
-    call_p4(P[7], x.ctypes, u.ctypes, as_fptr(P[3]), xdot.ctypes)
+    Q = A[8]  # the plant that moves (its model may differ from the controller's, P)
+    call_p4(Q[7], x.ctypes, u.ctypes, as_fptr(Q[3]), xdot.ctypes)
 
 
 @njit(cache=True, inline="always")
@@ -176,8 +178,8 @@ def system_rhs(S, t, x, par, xdot):
     if mode == 0:
         agent_rhs(S[1], t, x, par, xdot)
     elif mode == 2:
-        P = S[1][2]
-        call_p4(P[7], x.ctypes, par.ctypes, as_fptr(P[3]), xdot.ctypes)
+        Q = S[1][8]
+        call_p4(Q[7], x.ctypes, par.ctypes, as_fptr(Q[3]), xdot.ctypes)
     else:
         n1 = S[4]
         m1 = S[5]
