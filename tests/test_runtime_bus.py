@@ -90,6 +90,7 @@ def test_depth_drops_oldest():
     for k in range(5):
         w.write(TangentialState(seq=k))
     assert [m.seq for m in r.take()] == [2, 3, 4]
+    assert r.stats() == {"malformed": 0, "incompatible_qos": 0, "samples_lost": 2}
 
 
 def test_liveliness_by_lease_on_manual_clock():

@@ -275,6 +275,16 @@ def test_configuration():
             bad()
 
 
+def test_config_printer(capsys):
+    from syncpath.runtime.dds_config import main
+
+    assert main(["--max-participants", "40"]) == 0
+    out = capsys.readouterr().out
+    assert "<MaxAutoParticipantIndex>39</MaxAutoParticipantIndex>" in out and "<Tag>" not in out
+    assert main(["--interface", "lo"]) == 2
+    assert "error: network interface address 'lo'" in capsys.readouterr().err
+
+
 def test_qos_offered_and_requested(dds):
     domain, tag = dds
     with DdsTransport(domain, tag=tag) as t:

@@ -25,6 +25,7 @@ from __future__ import annotations
 import ipaddress
 import secrets
 import socket
+import sys
 from collections.abc import Sequence
 from xml.sax.saxutils import quoteattr
 
@@ -205,3 +206,38 @@ def free_domain_id(
 def random_tag() -> str:
     """A random discovery tag (16 hex digits)."""
     return secrets.token_hex(8)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the configuration, for a ROS 2 node that should see a launch's topics.
+
+    ``python -m syncpath.runtime.dds_config > cyclonedds.xml``, then
+    ``CYCLONEDDS_URI=file://$PWD/cyclonedds.xml`` for the ROS 2 node (docs/middleware.md).
+    """
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        prog="python -m syncpath.runtime.dds_config",
+        description="Print syncpath's Cyclone DDS configuration (loopback, no multicast).",
+    )
+    parser.add_argument("--interface", default="127.0.0.1", help="interface address")
+    parser.add_argument("--peer", action="append", help="discovery peer address (repeatable)")
+    parser.add_argument("--max-participants", type=int, default=32)
+    parser.add_argument("--tag", default=None, help="discovery tag (only for tagged runs)")
+    args = parser.parse_args(argv)
+    try:
+        xml = cyclone_config(
+            interface=args.interface,
+            peers=args.peer or ("127.0.0.1",),
+            max_participants=args.max_participants,
+            tag=args.tag,
+        )
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(xml)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -43,6 +43,7 @@ this order, and counts each rejection under the first reason that applies:
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import hmac
 import math
@@ -201,9 +202,17 @@ def tag_layout(msg: TangentialState) -> bytes:
     return _CONTEXT + head + sender + tail
 
 
+@functools.lru_cache(maxsize=8)
+def _keyed_mac(key: bytes) -> hmac.HMAC:
+    """HMAC-SHA256 state after the key (copied per message: saves hashing the key pads)."""
+    return hmac.new(_check_key(key), digestmod=hashlib.sha256)
+
+
 def compute_tag(key: bytes, msg: TangentialState) -> bytes:
     """The 16-byte tag of ``msg`` under ``key``: HMAC-SHA256 of :func:`tag_layout`, truncated."""
-    return hmac.new(_check_key(key), tag_layout(msg), hashlib.sha256).digest()[:TAG_SIZE]
+    mac = _keyed_mac(bytes(_check_key(key))).copy()
+    mac.update(tag_layout(msg))
+    return mac.digest()[:TAG_SIZE]
 
 
 def sign(key: bytes, msg: TangentialState) -> TangentialState:

@@ -166,6 +166,15 @@ class Reader(abc.ABC):
     def close(self) -> None:
         """Stop receiving. Idempotent."""
 
+    def stats(self) -> dict[str, int]:
+        """Counters of messages that never reached :meth:`take`.
+
+        ``malformed`` (undecodable samples), ``incompatible_qos`` (publishers whose QoS
+        cannot match), ``samples_lost`` (DDS: gaps in a writer's sequence; in-process:
+        messages pushed out of a full queue).
+        """
+        return {"malformed": 0, "incompatible_qos": 0, "samples_lost": 0}
+
     def __enter__(self) -> Reader:
         return self
 
@@ -263,6 +272,10 @@ class _InprocReader(Reader):
                 return bool(self._samples or self._events)
 
             return self._bus._cond.wait_for(ready, timeout=timeout)
+
+    def stats(self) -> dict[str, int]:
+        with self._bus._cond:
+            return {"malformed": 0, "incompatible_qos": 0, "samples_lost": self.dropped}
 
     def close(self) -> None:
         if not self.closed:
