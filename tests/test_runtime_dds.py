@@ -270,6 +270,8 @@ def test_configuration():
         (lambda: DdsTransport(233), "domain id 233"),
         (lambda: DdsTransport(1, lease=0.25), "lease 0.25"),
         (lambda: DdsTransport(1, config="<xml/>"), "expected a Cyclone XML document"),
+        # an address that no interface of this host has: Cyclone refuses the configuration
+        (lambda: DdsTransport(1, interface="192.0.2.99"), "cannot create DDS domain 1"),
     ]:
         with pytest.raises(SpecError, match=match):
             bad()

@@ -111,7 +111,8 @@ class _DomainRegistry:
                     domain = Domain(domain_id, config)
                 except DDSException as exc:
                     raise SpecError(
-                        f"cannot create DDS domain {domain_id} with the given configuration ({exc})"
+                        f"cannot create DDS domain {domain_id} with the given configuration "
+                        f"(Cyclone's reason is in its log, stderr by default): {exc}"
                     ) from None
                 self._domains[domain_id] = (domain, config, 1)
                 return
@@ -185,7 +186,11 @@ class _DdsReader(Reader):
             on_requested_incompatible_qos=self._on_incompatible,
             on_sample_lost=self._on_sample_lost,
         )
-        self._r: DataReader | None = DataReader(participant, dds_topic, qos, listener=listener)
+        try:
+            self._r: DataReader | None = DataReader(participant, dds_topic, qos, listener=listener)
+        except DDSException as exc:
+            _delete(self._guard)
+            raise SpecError(f"cannot create a DDS reader of {topic!r}: {exc}") from None
         self._cond = ReadCondition(self._r, SampleState.NotRead | ViewState.Any | InstanceState.Any)
         self._waitset = WaitSet(participant)
         self._waitset.attach(self._cond)
@@ -201,11 +206,11 @@ class _DdsReader(Reader):
         else:
             kind = "gone"
         now = self._owner.clock()
-        with self._lock:
+        with self._lock:  # set the guard under the lock: events() clears both together
             self._events.append(
                 (kind, st.last_publication_handle, st.alive_count, st.not_alive_count, now)
             )
-        self._guard.set(True)
+            self._guard.set(True)
 
     def _on_incompatible(self, _reader: Any, _st: Any) -> None:
         with self._lock:
@@ -429,9 +434,11 @@ class DdsTransport(Transport):
     def writer(self, topic: str, msg_type: type) -> Writer:
         with self._lock:
             t = self._topic(topic, msg_type)
-            w = _DdsWriter(
-                self, topic, msg_type, DataWriter(self._participant, t, self.writer_qos())
-            )
+            try:
+                dw = DataWriter(self._participant, t, self.writer_qos())
+            except DDSException as exc:
+                raise SpecError(f"cannot create a DDS writer of {topic!r}: {exc}") from None
+            w = _DdsWriter(self, topic, msg_type, dw)
             self._endpoints.append(w)
             return w
 

@@ -343,7 +343,10 @@ _PRIMITIVES = frozenset(
 
 
 def _check_known(msg_type: object) -> str:
-    name = _ROS_NAMES.get(msg_type)  # type: ignore[call-overload]
+    try:
+        name = _ROS_NAMES.get(msg_type)  # type: ignore[call-overload]
+    except TypeError:  # unhashable
+        name = None
     if name is None:
         known = ", ".join(sorted(MESSAGE_TYPES))
         raise SpecError(f"unknown message type {msg_type!r}: expected one of {known}")
