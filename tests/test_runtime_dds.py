@@ -161,6 +161,7 @@ def test_killed_writer_is_reported_lost_within_the_lease(dds, record_property):
             end = killed_at + LEASE + LOSS_MARGIN + 1.0
             for _ in range(10_000):
                 reader.wait(0.01)
+                reader.take()  # samples sent before the kill; taken so that wait() blocks
                 for e in reader.events():
                     if e.kind == "lost":
                         lost = e

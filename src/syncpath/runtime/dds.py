@@ -36,6 +36,10 @@ import ctypes
 import threading
 from typing import Any
 
+# The raw take of cyclonedds' C layer returns (bytes, SampleInfo) pairs, so that we decode
+# each sample ourselves and one bad sample cannot hide the others (DataReader.take decodes
+# the whole batch and raises on the first failure).
+from cyclonedds._clayer import ddspy_take
 from cyclonedds.core import (
     DDSException,
     GuardCondition,
@@ -71,11 +75,6 @@ from syncpath.runtime.transport import (
     check_depth,
     check_lease,
 )
-
-try:  # the raw take: (bytes, SampleInfo) pairs, so that one bad sample cannot hide the others
-    from cyclonedds._clayer import ddspy_take
-except ImportError:  # pragma: no cover - only with a cyclonedds build without the C layer
-    ddspy_take = None
 
 __all__ = ["DdsTransport"]
 
