@@ -81,7 +81,10 @@ def _check_run_outputs(out: Path, t_final: float, dt: float = 0.01) -> dict:
     rows = _rows(out / "trajectory.csv")
     # the contract's columns in its order; further signals only after sync.error
     assert rows[0][: len(HEADER)] == HEADER
-    assert all(c.split(".")[0] in ("vehicle", "arm") for c in rows[0][len(HEADER):])
+    extra = rows[0][len(HEADER):]
+    # part 2 of the contract: the edge's errors, then further signals of the agents
+    assert extra[:2] == ["sync.vehicle-arm.e1", "sync.vehicle-arm.e2"]
+    assert all(c.split(".")[0] in ("vehicle", "arm") for c in extra[2:])
     assert len(rows) - 1 == round(t_final / dt) + 1
     assert float(rows[1][0]) == 0.0 and float(rows[-1][0]) == pytest.approx(t_final)
     assert all(len(r) == len(rows[0]) for r in rows)

@@ -23,10 +23,10 @@ from curves_fixtures import (
     TREFOIL,
     WAYPOINTS_2D,
 )
+from syncpath.agent.definitions import EulerLagrangeAgent, UnicycleAgent
 from syncpath.control import SingularChartLaw, TransversalPD, linear_response
 from syncpath.geometry import curve
 from syncpath.plants.arm4 import Arm4
-from syncpath.sim.agents import EulerLagrangeAgent, UnicycleAgent
 from syncpath.sim.closed_loop import simulate_agent
 
 TOL = 1e-8

@@ -7,12 +7,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from curves_fixtures import ARM_TILTED, ELLIPSE
+from syncpath.agent import kernels as ak
+from syncpath.agent.definitions import EulerLagrangeAgent, UnicycleAgent
 from syncpath.control import TransversalPD, linear_response, pd_gains_from_poles
 from syncpath.errors import SpecError
 from syncpath.geometry import curve
 from syncpath.plants.arm4 import Arm4
-from syncpath.sim import kernels as sk
-from syncpath.sim.agents import EulerLagrangeAgent, UnicycleAgent
+from syncpath.sim.closed_loop import simulate_agent
 from syncpath.sim.simulator import System, simulate_system
 from test_closed_loop_exact import arm_state_near_curve, off_path_unicycle_state
 
@@ -58,18 +59,17 @@ def test_decoupling_matrix_checked_along_the_curve():
 def test_compiled_integrator_agrees_with_scipy_dop853():
     c = curve(ELLIPSE)
     agent = UnicycleAgent("v", c, off_path_unicycle_state(c, 0.7, 0.06, 0.4, 0.18))
-    A = agent.record
+    r = agent.packed
     par = agent.initial_par()
 
     def f(t, x):
         xdot = np.empty(4)
-        sk.agent_rhs(A, t, np.ascontiguousarray(x), par, xdot)
+        ak.agent_rhs(r, t, np.ascontiguousarray(x), par, xdot)
         return xdot
 
     ref = solve_ivp(f, (0.0, 5.0), agent.x0, method="DOP853", rtol=1e-12, atol=1e-12)
-    x = agent.x0.copy()
-    p2 = agent.initial_par()
-    agent.integrate(0.0, 5.0, x, p2, rtol=1e-12, atol=1e-12)
+    run = simulate_agent(agent, 5.0, 5.0, rtol=1e-12, atol=1e-12)
+    x = np.array([run[n][-1] for n in agent.state_names])
     # both at 1e-12 tolerances over 5 s: agreement to 1e-9 leaves a wide margin
     assert np.max(np.abs(x - ref.y[:, -1])) <= 1e-9
 

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import syncpath
-from syncpath.control.sync import PositionSync, VelocitySync
+from syncpath.agent.definitions import EulerLagrangeAgent, UnicycleAgent
 from syncpath.scenario import Scenario, build, build_system, bundled, load_scenario
 from syncpath.scenario.output import trajectory_columns
-from syncpath.sim.agents import EulerLagrangeAgent, UnicycleAgent
 from syncpath.sim.simulator import System
+from syncpath.sync.graph import SyncGraph
 
 ALL = bundled.names()
 
@@ -68,27 +68,33 @@ def test_bundled_scenario_loads_and_builds(name):
 
 def test_bundled_scenario_choices():
     d = build("default")
-    law = d.system.sync
-    assert isinstance(law, PositionSync)
-    assert law.controller == "finite-time" and law.rate == 1000.0 and law.pacer == 1
-    assert law.constraint.is_circle_map and law.constraint.winding == 1
-    assert d.system.pair == (0, 1)
+    graph = d.system.graph
+    edge = graph.spec.edges[0]
+    assert isinstance(graph, SyncGraph) and graph.spec.kind == "position"
+    assert edge.controller == "finite-time" and graph.rate == 1000.0
+    assert graph.spec.leader == "arm" and (edge.frm, edge.to) == ("vehicle", "arm")
+    con = graph.constraints[0]
+    assert con.is_circle_map and con.winding == 1
+    assert graph.names == ["vehicle", "arm"]
     # the start is inside the ellipse's tube: reach b^2 / a = 0.15 m, 0.1 m away
     assert d.agents["vehicle"].tube_radius == pytest.approx(0.15, rel=1e-9)
     assert d.agents["vehicle"].start_distance == pytest.approx(0.1, rel=1e-9)
     assert d.agents["arm"].start_distance == pytest.approx(0.0202, abs=5e-4)
 
     v = build("velocity-sync")
-    assert isinstance(v.system.sync, VelocitySync)
+    assert v.system.graph.spec.kind == "velocity"
+    assert v.system.graph.spec.topology == "leaderless"
     assert v.scenario.agents["arm"].wrist_setpoint == 1.4
 
     lin = build("linear-constraint")
     assert lin.agents["vehicle"].self_intersecting
     assert lin.agents["vehicle"].tube_radius == pytest.approx(1.0 / 40.0, rel=1e-6)
-    assert lin.system.sync.rate is None and lin.system.sync.controller == "linear"
+    assert lin.system.graph.rate is None
+    assert lin.system.graph.spec.edges[0].controller == "linear"
 
     nl = build("nonlinear-constraint")
-    assert nl.system.sync.pacer == 0 and not nl.system.sync.constraint.is_circle_map
+    assert nl.system.graph.spec.leader == "vehicle"
+    assert not nl.system.graph.constraints[0].is_circle_map
 
     for name in ("linear-constraint-on-manifold", "nonlinear-constraint-on-manifold"):
         on = build(name)
@@ -97,7 +103,7 @@ def test_bundled_scenario_choices():
     sing = build("circle-singular")
     assert sing.agents["vehicle"].singular_start
     assert not build("circle-regular").agents["vehicle"].singular_start
-    assert sing.system.sync is None
+    assert sing.system.graph is None
 
 
 def test_load_scenario_from_dict_file_and_name_are_equal(tmp_path):
@@ -132,7 +138,7 @@ def test_defaults_and_with_t_final():
 
 def test_build_system_returns_the_system():
     system = build_system("circle-regular")
-    assert isinstance(system, System) and system.sync is None and system.warnings == []
+    assert isinstance(system, System) and system.graph is None and system.warnings == []
 
 
 def test_simulate_default_briefly():

@@ -468,7 +468,7 @@ def test_failure_while_writing_leaves_directory_untouched(tmp_path):
             self.t = np.arange(3) * 0.5
             self.signals = {}
             self.summary = {"name": "fake", "t_final": 1.0}
-            self.system = SimpleNamespace(agents=[], sync=None)
+            self.system = SimpleNamespace(agents=[], graph=None)
 
         def __getitem__(self, k):
             return self.t

@@ -4,8 +4,10 @@ Exit status: 0 on success; 2 for invalid input of any kind (a bad or missing fil
 syntax error, a schema violation, a curve, reachability or synchronization problem, an
 unknown bundled name, a bad option), with exactly one ``error: ...`` line on stderr
 (possibly preceded by ``warning: ...`` lines) and nothing in the output directory touched;
-1 for an unexpected internal error (``error: internal error: ...``; the traceback only with
-``SYNCPATH_DEBUG=1``). See ``docs/cli.md``.
+1 for a valid input whose run could not be completed (the outputs are written up to the
+stop and the ``error:`` line says when and why) or for an unexpected internal error
+(``error: internal error: ...``; the traceback only with ``SYNCPATH_DEBUG=1``). See
+``docs/cli.md``.
 """
 
 from __future__ import annotations
@@ -140,6 +142,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .scenario.build import build, run
     from .scenario.output import check_out_dir, write_outputs
     from .scenario.schema import ScenarioError, load_scenario
+    from .sim.result import SimulationError
 
     t_final = _t_final(args.t_final)
     out = check_out_dir(args.out)
@@ -151,7 +154,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     n_warn = len(b.warnings)
     print(f"running {sc.name}: {sc.simulation.t_final:g} s, {len(sc.agents)} agent(s), sync "
           f"{sc.sync.type}", flush=True)
-    res = run(b)
+    failure = None
+    try:
+        res = run(b)
+    except SimulationError as exc:
+        if exc.result is None:
+            raise
+        failure, res = exc, exc.result
     _warn(res.warnings[n_warn:])
     try:
         files = write_outputs(res, out)
@@ -162,6 +171,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     n_png = sum(1 for f in files if f.suffix == ".png")
     print(f"wrote {out}/summary.json, {out}/trajectory.csv and {n_png} figures "
           f"(simulated in {res.summary.get('wall_time_s', math.nan):.1f} s)")
+    if failure is not None:
+        # a valid input whose run could not be completed: what was computed is written
+        _error(f"{failure} (the outputs hold the run up to then)")
+        return 1
     return 0
 
 

@@ -12,6 +12,7 @@ from numba import types
 
 __all__ = [
     "CONSTRAINT_SIG",
+    "CONTROL_SIG",
     "DERIVS_SIG",
     "IMPLICIT_SIG",
     "PLANT_CFGJET_SIG",
@@ -34,6 +35,9 @@ PLANT_OUTJET_SIG = types.void(_p, _p, _p, _p, _p, _p)
 PLANT_CFGJET_SIG = types.void(_p, _p, _p, _p)
 #: ``dynamics(x, u, params, xdot)``.
 PLANT_DYN_SIG = types.void(_p, _p, _p, _p)
+#: ``control(record, x, par, u, z, zd, info)``: an agent's control law from its packed
+#: record (syncpath.agent.records).
+CONTROL_SIG = types.void(_p, _p, _p, _p, _p, _p, _p)
 
 
 # --------------------------------------------------------------------------- calls by address
@@ -90,6 +94,12 @@ def call_p4(typingctx, addr, a, b, c, d):
 def call_p6(typingctx, addr, a, b, c, d, e, f):
     """Call a callback taking six float64 pointers (PLANT_OUTJET_SIG)."""
     return _caller([_dptr] * 6, (_p,) * 6)
+
+
+@intrinsic
+def call_p7(typingctx, addr, a, b, c, d, e, f, g):
+    """Call a callback taking seven float64 pointers (CONTROL_SIG)."""
+    return _caller([_dptr] * 7, (_p,) * 7)
 
 
 @intrinsic

@@ -40,12 +40,16 @@ class Constraint:
         Lengths of the two curves (m).
     key : str
         Setting name for error messages.
+    variables : tuple of str
+        The names the expression may use: ``s`` and the names of L1 and L2. A phase map
+        (a circle map onto R mod 1) is the constraint ``("s", "L")`` with L2 = 1.
     """
 
     text: str
     L1: float
     L2: float
     key: str = "sync.constraint"
+    variables: tuple[str, ...] = ("s", "L1", "L2")
     is_circle_map: bool = field(init=False)
     winding: int = field(init=False)
     linear: bool = field(init=False)
@@ -53,9 +57,10 @@ class Constraint:
     slope_max: float = field(init=False)
 
     def __post_init__(self) -> None:
-        syms = {"s": _S, "L1": sp.Symbol("L1"), "L2": sp.Symbol("L2")}
-        expr = parse_expression(self.text, ["s", "L1", "L2"], where=self.key, symbols=syms)
-        expr = expr.subs({syms["L1"]: self.L1, syms["L2"]: self.L2})
+        names = list(self.variables)
+        syms = {"s": _S, **{n: sp.Symbol(n) for n in names[1:]}}
+        expr = parse_expression(self.text, names, where=self.key, symbols=syms)
+        expr = expr.subs({syms[n]: v for n, v in zip(names[1:], (self.L1, self.L2), strict=False)})
         try:  # poles or a restricted domain inside [0, L1] (sampling alone can miss them)
             domain = sp.calculus.util.continuous_domain(expr, _S, sp.Interval(0, self.L1))
             whole = domain == sp.Interval(0, self.L1)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SpecError
+from . import defaults
 
 __all__ = ["SingularChartLaw", "TransversalPD", "pd_gains_from_poles"]
 
@@ -107,7 +108,7 @@ class SingularChartLaw:
     Parameters
     ----------
     a, b : float
-        Positive gains (1/m^2... a multiplies x4 l: units 1/(m s) * s = 1/m; b in 1/s).
+        Positive gains: a in 1/m^2 (it multiplies x4 l, m^2/s), b in 1/s.
     band : float
         delta (m/s): the singular chart is used while |x4| <= delta.
     hysteresis : float
@@ -115,10 +116,10 @@ class SingularChartLaw:
         chart cannot chatter.
     """
 
-    a: float = 1.0
-    b: float = math.sqrt(2.0)
-    band: float = 0.01
-    hysteresis: float = 2.0
+    a: float = defaults.SINGULAR_GAINS[0]
+    b: float = defaults.SINGULAR_GAINS[1]
+    band: float = defaults.SINGULAR_BAND
+    hysteresis: float = defaults.SINGULAR_HYSTERESIS
 
     def __post_init__(self) -> None:
         for name in ("a", "b", "band"):

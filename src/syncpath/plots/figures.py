@@ -188,10 +188,9 @@ def sync_figure(result: Any) -> Figure | None:
 
     Returns None when no synchronization law couples two agents.
     """
-    sync = result.system.sync
-    if sync is None or "sync.error" not in result.signals:
+    if "sync.error" not in result.signals:
         return None
-    kind = getattr(sync, "kind", "")
+    kind = result.system.sync_kind
     t = result.t
     e = np.asarray(result["sync.error"], dtype=float)
     if kind == "velocity":

@@ -316,7 +316,7 @@ def _wraps(eta: np.ndarray, L: float) -> np.ndarray:
 
 
 def _constraint_terms(res: Any, eta_u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    con = res.system.sync.constraint
+    con = res.system.graph.constraints[0]
     vals = np.array([con(float(s)) for s in eta_u])
     return vals[:, 0], vals[:, 1]
 
@@ -1426,7 +1426,7 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
     pos = _position_sync_metrics(res)
     pos2 = _position_sync_metrics(res2)
     om = _on_manifold_metrics(res2, pos2)
-    con = res.system.sync.constraint
+    con = res.system.graph.constraints[0]
     L1, L2 = pos["L_u"], pos["L_r"]
     f0, fp0, _ = con(0.0)
     fL, fpL, fppL = con(L1)

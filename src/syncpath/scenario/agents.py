@@ -24,9 +24,9 @@ N_REACH_SAMPLES = 2048
 
 
 def build_unicycle(name: str, spec: UnicycleSpec, warns: list[str]) -> tuple[Any, AgentInfo]:
+    from ..agent.definitions import UnicycleAgent
     from ..control import SingularChartLaw, TransversalPD
     from ..plants.unicycle import Unicycle
-    from ..sim.agents import UnicycleAgent
 
     base = f"agents.{name}"
     c, report = agent_curve(name, spec, 2, "unicycle", warns)
@@ -61,9 +61,9 @@ def _arm4() -> Any:
 
 
 def build_arm4(name: str, spec: Arm4Spec, warns: list[str]) -> tuple[Any, AgentInfo]:
+    from ..agent.definitions import EulerLagrangeAgent
     from ..control import TransversalPD
     from ..plants.arm4 import ReachabilityError
-    from ..sim.agents import EulerLagrangeAgent
 
     base = f"agents.{name}"
     arm = _arm4()

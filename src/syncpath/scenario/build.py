@@ -62,32 +62,20 @@ class Build:
 
 
 
-def _sync(scenario: Scenario, agents: list[Any], warns: list[str]) -> tuple[Any, Any]:
-    from ..control.sync import Constraint, PositionSync, VelocitySync
+def _graph(scenario: Scenario, agents: list[Any], warns: list[str]) -> Any:
+    """The synchronization graph of the scenario (None for ``type = "none"``)."""
+    from ..sync.graph import SyncGraph
 
     s = scenario.sync
     for k in s.ignored_keys():
-        warns.append(f"sync.{k}: has no effect with type = \"{s.type}\"")
-    if s.type == "none":
-        return None, None
-    assert s.agents is not None
-    i, j = (scenario.agent_index(n) for n in s.agents)
-    if s.type == "velocity":
-        with keyed("sync"):
-            law = VelocitySync(gains=tuple(s.gains), rate=s.rate)
-        return law, (i, j)
-    assert s.constraint is not None
-    L1, L2 = agents[i].length, agents[j].length
-    with keyed("sync.constraint"):
-        con = catch_warnings(lambda: Constraint(s.constraint, L1, L2, key="sync.constraint"),
-                              warns)
-    pacer = 1 if s.pacer is None else list(s.agents).index(s.pacer)
+        warns.append(f"sync.{k}: has no effect with type = \"{s.type}\""
+                     + ("" if s.edges is None else f" and topology = \"{s.topology or 'leader'}\""))
+    spec = scenario.graph_spec()
+    if spec is None:
+        return None
+    lengths = {a.name: a.length for a in agents}
     with keyed("sync"):
-        law = PositionSync(con, controller=s.controller, error_gains=tuple(s.error_gains),
-                           alpha=s.alpha, pacer=pacer, pacer_speed=s.pacer_speed,
-                           pacer_coupling=s.pacer_coupling, communication=s.communication,
-                           rate=s.rate)
-    return law, (i, j)
+        return SyncGraph(spec, [a.name for a in agents], lengths, warnings=warns)
 
 
 def build(source: Any) -> Build:
@@ -135,9 +123,9 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
         warns.append(f"simulation.t_final: {sim.t_final:g} s is not a multiple of output_dt = "
                      f"{sim.output_dt:g} s; the run ends at about {end:g} s"
                      + (" (a multiple of the sampling period)" if rates else ""))
-    law, pair = _sync(scenario, agents, warns)
-    system = System(agents, law, pair=pair, name=scenario.name)
-    system.warnings = warns
+    graph = _graph(scenario, agents, warns)
+    system = System(agents, graph, name=scenario.name,
+                    tubes=[infos[a.name].tube_radius for a in agents], warnings=warns)
     return Build(scenario, system, warns, infos)
 
 
@@ -150,15 +138,9 @@ def build_system(source: Any) -> Any:
 
 
 def _post_run(b: Build, res: Any) -> list[str]:
-    """Checks of a finished run: tube left, wheel speed limit."""
+    """Checks of a finished run: wheel speed limit (leaving the tube stops the run)."""
     out: list[str] = []
-    for name, info in b.agents.items():
-        d = np.asarray(res.signals[f"{name}.dist"])
-        if d.size and float(np.max(d)) >= info.tube_radius:
-            k = int(np.argmax(d))
-            out.append(f"agents.{name}: the output left the tube of radius "
-                       f"{info.tube_radius:.4g} m (distance {float(d[k]):.4g} m at t = "
-                       f"{float(res.t[k]):.4g} s); the normal form is not valid there")
+    for name in b.agents:
         spec = b.scenario.agents[name]
         if isinstance(spec, UnicycleSpec):
             agent = b.system.agents[b.scenario.agent_index(name)]
@@ -176,16 +158,26 @@ def _post_run(b: Build, res: Any) -> list[str]:
 
 
 def run(b: Build) -> Any:
-    """Simulate a :class:`Build`; returns the SimulationResult with ``.warnings``."""
-    from ..sim.simulator import simulate_system
+    """Simulate a :class:`Build`; returns the SimulationResult with ``.warnings``.
+
+    Raises
+    ------
+    SimulationError
+        When the run stops before its horizon (its ``result`` holds the trajectory up to
+        the stop, with the warnings; the message says when and why).
+    """
+    from ..sim.simulator import SimulationError, simulate_system
 
     sim = b.scenario.simulation
     res = catch_warnings(lambda: simulate_system(
         b.system, sim.t_final, output_dt=sim.output_dt, rtol=sim.rtol, atol=sim.atol,
-        control_rate=sim.control_rate), b.warnings)
+        control_rate=sim.control_rate, interpolate=sim.interpolate, max_steps=sim.max_steps,
+        max_wall_time=sim.max_wall_time), b.warnings)
     res.warnings = list(b.warnings) + _post_run(b, res)
     res.scenario = b.scenario
     res.summary["warnings"] = list(res.warnings)
+    if not res.ok:
+        raise SimulationError(res.message, res)
     return res
 
 

@@ -27,22 +27,25 @@ def trajectory_columns(system: Any) -> list[str]:
 
     ``t``; per agent (in scenario order) its state, ``eta``, ``eta_dot``, ``xi<k>`` and
     ``xi<k>_dot`` per transversal channel, ``dist``, ``chart`` (unicycles), its inputs; then
-    ``sync.error`` when a synchronization law couples two agents.
+    ``sync.error`` when one edge couples two agents, and ``sync.FROM-TO.e1``,
+    ``sync.FROM-TO.e2`` per edge of the synchronization graph.
     """
-    from ..sim.agents import UnicycleAgent
-
     cols = ["t"]
     for a in system.agents:
         names = [*a.state_names, "eta", "eta_dot"]
         for k in range(1, a.n_channels + 1):
             names += [f"xi{k}", f"xi{k}_dot"]
         names.append("dist")
-        if isinstance(a, UnicycleAgent):
+        if a.has_chart:
             names.append("chart")
         names += list(a.input_names)
         cols += [f"{a.name}.{n}" for n in names]
-    if system.sync is not None:
-        cols.append("sync.error")
+    graph = system.graph
+    if graph is not None:
+        if len(graph.edge_names) == 1:
+            cols.append("sync.error")
+        for e in graph.edge_names:
+            cols += [f"sync.{e}.e1", f"sync.{e}.e2"]
     return cols
 
 

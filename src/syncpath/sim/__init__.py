@@ -1,14 +1,26 @@
-"""Closed-loop simulation: agents, compiled kernels and integrator, sampled loops, metrics."""
+"""Simulation: system records, the compiled integrator and loops, the driver, results.
 
-from .agents import Agent, EulerLagrangeAgent, UnicycleAgent
-from .simulator import SimulationError, SimulationResult, System, simulate_system
+Imports are lazy: ``syncpath.sim.defaults`` and ``syncpath.sim.status`` load without numba.
+"""
 
-__all__ = [
-    "Agent",
-    "EulerLagrangeAgent",
-    "SimulationError",
-    "SimulationResult",
-    "System",
-    "UnicycleAgent",
-    "simulate_system",
-]
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
+
+__all__ = ["SimulationError", "SimulationResult", "System", "simulate_system"]
+
+_LAZY = {
+    "SimulationError": ".result",
+    "SimulationResult": ".result",
+    "System": ".simulator",
+    "simulate_system": ".simulator",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

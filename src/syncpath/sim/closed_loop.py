@@ -1,4 +1,4 @@
-"""Closed-loop simulation of a single agent (its own path-following loop).
+"""Closed-loop simulation of a single agent (its own path-following loop), for tests.
 
 :func:`simulate_agent` integrates one agent with the compiled integrator between output
 instants, recording the state, the normal-form coordinates and the inputs. The tangential
@@ -12,7 +12,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .agents import Agent, UnicycleAgent
+from ..agent.definitions import Agent
+from ..agent.layout import ControllerState
+from . import defaults
+from . import status as st
+from .integrate import STATUS, integrate, new_stats
+from .systems import solo_record
 
 __all__ = ["AgentRun", "simulate_agent"]
 
@@ -43,13 +48,17 @@ def _record(agent: Agent, x: np.ndarray, par: np.ndarray) -> dict[str, float]:
     return row
 
 
+_NO_T = np.zeros(0)
+_NO_OUT = np.zeros((0, 1))
+
+
 def simulate_agent(
     agent: Agent,
     t_final: float,
     output_dt: float = 0.01,
     *,
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
+    rtol: float = defaults.RTOL,
+    atol: float = defaults.ATOL,
     v_held: Callable[[float, dict[str, float]], float] | None = None,
     x0: np.ndarray | None = None,
 ) -> AgentRun:
@@ -73,24 +82,32 @@ def simulate_agent(
     Returns
     -------
     AgentRun
+
+    Raises
+    ------
+    RuntimeError
+        If the integration cannot be completed (the message says why).
     """
     n = round(t_final / output_dt)
     ts = np.linspace(0.0, n * output_dt, n + 1)
     x = np.array(agent.x0 if x0 is None else x0, dtype=float)
-    par = agent.initial_par()
-    if isinstance(agent, UnicycleAgent):
-        par[agent.CHART] = 1.0 if abs(x[3]) <= par[agent.DELTA] else 0.0
+    par = agent.initial_par(x)
+    state = ControllerState(par, agent.has_chart)
     if v_held is not None:
-        par[1] = 0.0
-    stats = np.zeros(3, dtype=np.int64)
+        state.drive_by_sync()
+    stats = new_stats(defaults.MAX_STEPS)
+    S = solo_record(agent.packed)
     rows = []
     h = 0.0
     row = _record(agent, x, par)
     rows.append(row)
     for i in range(n):
         if v_held is not None:
-            par[0] = float(v_held(ts[i], row))
-        h = agent.integrate(ts[i], ts[i + 1], x, par, rtol, atol, h, stats)
+            state.v_held = float(v_held(ts[i], row))
+        h, _, _ = integrate(S, ts[i], ts[i + 1], x, par, rtol, atol, h, stats, _NO_T, _NO_OUT,
+                            _NO_OUT, 0)
+        if stats[STATUS] != st.OK:
+            raise RuntimeError(f"t = {ts[i]:.6g} s: {st.MESSAGES[int(stats[STATUS])]}")
         row = _record(agent, x, par)
         rows.append(row)
     cols = {k: np.array([r[k] for r in rows]) for k in rows[0]}

@@ -1,100 +1,294 @@
-"""Compiled sampling loops: one agent, or a pair coupled by a sampled synchronization law.
+"""Compiled loops of a run: a lone agent, a team under sampled laws, a continuous team.
 
-Both loops advance time in ticks of the fastest sampling period; at each tick they may
-sample the synchronization law (and hold its outputs in the agents' ``v_held``), sample
-the agents' own inputs (zero-order hold), and record the outputs.
+Time advances in *ticks* of the fastest sampling period (the laws' rate, the control rate),
+or of the output period when nothing is sampled. At a tick the loops may sample the
+synchronization laws (and hold each agent's input), sample the agents' own inputs
+(zero-order hold, ``zoh``), and record a row. Without any sampling an agent or a
+continuously coupled team is integrated in one sweep with its outputs interpolated
+(``*_dense``), or, in the stepped mode, from output instant to output instant
+(``*_ticks``, the behaviour of syncpath 0.1).
+
+Every loop covers a range of ticks ``[k0, k1)``, or a dense sweep pauses after a number
+of steps, so that the driver can run a long simulation in chunks (to check the wall-clock
+budget, to stop on a failure and keep what was computed) without changing the result: the
+integrator's step size ``h`` carries over from chunk to chunk. A failure is reported in the
+status entry of the stats array.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import carray, njit
 
-from ..control.sync import evaluate_law
-from .integrate import integrate
-from .kernels import agent_control, agent_event, agent_on_event, record_row, tangential
+from ..agent import layout
+from ..agent import records as pk
+from ..agent.kernels import agent_event, agent_on_event, control, record_row, tangential
+from ..kernel_types import as_iptr
+from ..sync import tables as tb
+from ..sync.laws import node_input
+from . import status as st
+from .integrate import STATUS, integrate
+from .recording import record_system, record_team
+from .systems import HELD, SOLO, agent_of, member
+
+__all__ = [
+    "CONTINUOUS_DENSE",
+    "CONTINUOUS_TICKS",
+    "SAMPLED_TICKS",
+    "SOLO_DENSE",
+    "SOLO_TICKS",
+    "advance",
+    "continuous_dense",
+    "continuous_ticks",
+    "engine",
+    "sampled_ticks",
+    "solo_dense",
+    "solo_ticks",
+]
 
 
-@njit(cache=True)
+
+@njit(cache=True, inline="always")
+def _step_to(S, t0, t1, x, par, rtol, atol, h, stats):
+    """Integrate without recording (no output instants); returns the next step size."""
+    h, _, _ = integrate(S, t0, t1, x, par, rtol, atol, h, stats, np.zeros(0), np.zeros((0, 1)),
+                        np.zeros((0, 1)), np.int64(0))
+    return h
+
+
+@njit(cache=True, inline="always")
 def advance(S, Sh, t0, t1, x, par, paru, zoh, rtol, atol, h, stats):
     """Advance one agent over a tick: closed loop (S), or its plant under the input
-    sampled now and held (Sh)."""
+    sampled now and held (Sh). Returns the next step size."""
     if not zoh:
-        return integrate(S, t0, t1, x, par, rtol, atol, h, stats)
-    A = S[1]
-    if agent_event(A, x, par) <= 0.0:
-        agent_on_event(A, x, par)
+        return _step_to(S, t0, t1, x, par, rtol, atol, h, stats)
+    r = agent_of(S)
+    if agent_event(r, x, par) <= 0.0:
+        agent_on_event(r, x, par)
         stats[2] += 1
     u = np.empty(paru.shape[0])
-    z = np.empty(A[5])
-    zd = np.empty(A[5])
-    info = np.empty(A[6])
-    agent_control(A, x, par, u, z, zd, info)
+    z = np.empty(np.int64(r[pk.N_Z]))
+    zd = np.empty(np.int64(r[pk.N_Z]))
+    info = np.empty(np.int64(r[pk.N_INFO]))
+    control(r, x, par, u, z, zd, info)
     for i in range(u.shape[0]):
         paru[i] = u[i]
-    return integrate(Sh, t0, t1, x, paru, rtol, atol, h, stats)
+    return _step_to(Sh, t0, t1, x, paru, rtol, atol, h, stats)
 
 
 @njit(cache=True)
-def single_loop(S, Sh, x, par, paru, n_ticks, dt, per_out, zoh, rtol, atol, rec, stats):
-    """One agent alone; rec[j] <- row at t = j per_out dt."""
-    h = 0.0
-    A = S[1]
-    record_row(A, x, par, rec[0])
-    for k in range(n_ticks):
+def first_out_of_tube(rec, r0, r1, dist_cols, tubes):
+    """First row in [r0, r1) where an agent's distance to its curve is not below its tube
+    radius (or is NaN), or -1."""
+    for r in range(r0, r1):
+        for a in range(dist_cols.shape[0]):
+            if not (rec[r, dist_cols[a]] < tubes[a]):
+                return r
+    return -1
+
+
+# --------------------------------------------------------------------------- a lone agent
+
+
+@njit(cache=True, inline="always")
+def solo_ticks(S, Sh, x, par, paru, dt, per_out, zoh, rtol, atol, h, stats, rec, cols, k0, k1):
+    """One agent over ticks [k0, k1), recording every per_out ticks (row 0 at k0 = 0).
+
+    Returns (tick reached, next step size); a failure stops at the tick it happened in.
+    """
+    if k0 == 0:
+        record_row(agent_of(S), x, par, rec[0, cols[0]:])
+    for k in range(k0, k1):
         t0 = k * dt
         h = advance(S, Sh, t0, t0 + dt, x, par, paru, zoh, rtol, atol, h, stats)
+        if stats[STATUS] != st.OK:
+            return k, h
         if (k + 1) % per_out == 0:
-            record_row(A, x, par, rec[(k + 1) // per_out])
+            record_row(agent_of(S), x, par, rec[(k + 1) // per_out, cols[0]:])
+    return k1, h
+
+
+@njit(cache=True, inline="always")
+def solo_dense(S, x, par, t, t_end, rtol, atol, h, stats, tout, xout, pout, rec, cols, j):
+    """One agent from t towards t_end in one sweep, outputs interpolated (row 0 recorded
+    when j = 0; ``xout``, ``pout`` are work arrays, a row per output). Returns (time
+    reached, next step size, next output index)."""
+    if j == 0:
+        record_row(agent_of(S), x, par, rec[0, cols[0]:])
+        j = 1
+    j0 = j
+    h, j, t = integrate(S, t, t_end, x, par, rtol, atol, h, stats, tout, xout, pout, j)
+    for r in range(j0, j):
+        record_row(agent_of(S), xout[r], pout[r], rec[r, cols[0]:])
+    return t, h, j
+
+
+# --------------------------------------------------------------------------- a sampled team
 
 
 @njit(cache=True)
-def pair_loop(
-    S1,
-    S1h,
-    S2,
-    S2h,
-    L,
-    x1,
-    par1,
-    paru1,
-    x2,
-    par2,
-    paru2,
-    n_ticks,
-    dt,
-    per_sync,
-    per_out,
-    zoh,
-    rtol,
-    atol,
-    rec1,
-    rec2,
-    rec_err,
-    stats1,
-    stats2,
-):
-    """Two agents coupled by the law L sampled every per_sync ticks and held."""
-    A1 = S1[1]
-    A2 = S2[1]
-    h1 = 0.0
-    h2 = 0.0
-    v = np.zeros(2)
-    err = np.zeros(2)
-    for k in range(n_ticks + 1):
+def _sample(team, n, G, xs, pars, off, view, fresh, fall, t, k):
+    """Sample every member's law at tick k (ideal delivery): measure all, then evaluate the
+    laws in the graph's order, so that a follower uses its parent's input of the same
+    instant, and hold each input."""
+    for a in range(n):
+        e, ed = tangential(member(team, a), xs[off[a] : off[a + 1]],
+                           pars[off[n + 1 + a] : off[n + 2 + a]])
+        view[a, tb.M_SEQ] = k
+        view[a, tb.M_STAMP] = t
+        view[a, tb.M_ETA] = e
+        view[a, tb.M_ETA_DOT] = ed
+    src = as_iptr(G[7])
+    out = np.zeros(1)
+    for r in range(G[8]):
+        a = src[r]
+        v = node_input(G, a, view[a, tb.M_ETA], view[a, tb.M_ETA_DOT], view, fresh, out)
+        view[a, tb.M_V] = v
+        fall[a] = out[0]
+        pars[off[n + 1 + a] + layout.V_HELD] = v
+
+
+@njit(cache=True, inline="always")
+def sampled_ticks(team, n, G, goff, xs, pars, parus, off, uoff, dt, per_sync, per_out, zoh,
+                  rtol, atol, hs, stats, rec, cols, view, fresh, fall, ages, n_ticks, k0, k1):
+    """A team whose laws are sampled every per_sync ticks and held, over ticks [k0, k1).
+
+    ``xs``, ``pars``, ``parus`` hold the members' states, parameter vectors and held
+    inputs one after the other at the offsets ``off`` (states, then parameters: n + 1
+    each) and ``uoff``; ``hs`` (n,) and ``stats`` (n, N_STATS) are per member. A tick
+    samples (every per_sync ticks), records (every per_out ticks), then integrates to the
+    next tick; at the last tick (``n_ticks``) the laws are sampled and the row recorded,
+    nothing integrated. Returns the next tick to run (k1, or n_ticks + 1 at the end, or
+    the failing tick).
+    """
+    for k in range(k0, k1):
         if k % per_sync == 0 or k == n_ticks:
-            e1, ed1 = tangential(A1, x1, par1)
-            e2, ed2 = tangential(A2, x2, par2)
-            evaluate_law(L, e1, ed1, e2, ed2, v, err)
-            par1[0] = v[0]
-            par2[0] = v[1]
+            _sample(team, n, G, xs, pars, off, view, fresh, fall, k * dt, k)
         if k % per_out == 0:
-            j = k // per_out
-            record_row(A1, x1, par1, rec1[j])
-            record_row(A2, x2, par2, rec2[j])
-            rec_err[j] = err[0]
+            record_team(team, n, G, xs, pars, off, rec[k // per_out], cols, ages, fall)
         if k == n_ticks:
-            break
+            return k + 1
         t0 = k * dt
-        h1 = advance(S1, S1h, t0, t0 + dt, x1, par1, paru1, zoh, rtol, atol, h1, stats1)
-        h2 = advance(S2, S2h, t0, t0 + dt, x2, par2, paru2, zoh, rtol, atol, h2, stats2)
+        addrs = carray(as_iptr(team), (n,))
+        for a in range(n):
+            # np.int64: literal ints would give these records a type of their own (and the
+            # integrator a second compilation)
+            S = (np.int64(SOLO), addrs[a], team, np.int64(1), G, goff)
+            Sh = (np.int64(HELD), addrs[a], team, np.int64(1), G, goff)
+            hs[a] = advance(S, Sh, t0, t0 + dt, xs[off[a] : off[a + 1]],
+                            pars[off[n + 1 + a] : off[n + 2 + a]], parus[uoff[a] : uoff[a + 1]],
+                            zoh, rtol, atol, hs[a], stats[a])
+            if stats[a, STATUS] != st.OK:
+                return k
+    return k1
+
+
+# --------------------------------------------------------------------------- a continuous team
+
+
+@njit(cache=True)
+def _offsets(S):
+    n = S[3]
+    off = np.empty(2 * (n + 1), dtype=np.int64)
+    src = as_iptr(S[5])
+    for i in range(2 * (n + 1)):
+        off[i] = src[i]
+    return off
+
+
+@njit(cache=True)
+def _output(S, x, par, off, row, cols):
+    """At an output instant between steps: evaluate the laws (updating the projection
+    hints, as the integration from here on starts from them) and record the row."""
+    n = S[3]
+    G = S[4]
+    view = np.zeros((n, tb.N_M))
+    fresh = np.ones(n, dtype=np.int64)
+    for a in range(n):
+        e, ed = tangential(member(S[2], a), x[off[a] : off[a + 1]],
+                           par[off[n + 1 + a] : off[n + 2 + a]])
+        view[a, tb.M_ETA] = e
+        view[a, tb.M_ETA_DOT] = ed
+    src = as_iptr(G[7])
+    out = np.zeros(1)
+    for r in range(G[8]):
+        a = src[r]
+        v = node_input(G, a, view[a, tb.M_ETA], view[a, tb.M_ETA_DOT], view, fresh, out)
+        view[a, tb.M_V] = v
+        par[off[n + 1 + a] + layout.V_HELD] = v
+    zeros = np.zeros(n)
+    record_team(S[2], n, G, x, par, off, row, cols, zeros, zeros)
+
+
+@njit(cache=True, inline="always")
+def continuous_ticks(S, x, par, dt, per_out, rtol, atol, h, stats, rec, cols, k0, k1):
+    """A continuously coupled team (system mode 1), stepped from output instant to output
+    instant, over ticks [k0, k1). Returns (tick reached, next step size)."""
+    off = _offsets(S)
+    if k0 == 0:
+        _output(S, x, par, off, rec[0], cols)
+    for k in range(k0, k1):
+        h = _step_to(S, k * dt, (k + 1) * dt, x, par, rtol, atol, h, stats)
+        if stats[STATUS] != st.OK:
+            return k, h
+        if (k + 1) % per_out == 0:
+            _output(S, x, par, off, rec[(k + 1) // per_out], cols)
+    return k1, h
+
+
+@njit(cache=True, inline="always")
+def continuous_dense(S, x, par, t, t_end, rtol, atol, h, stats, tout, xout, pout, rec, cols, j):
+    """A continuously coupled team in one sweep, outputs interpolated (``xout``, ``pout``
+    work arrays). Returns (time reached, next step size, next output index)."""
+    if j == 0:
+        _output(S, x, par, _offsets(S), rec[0], cols)
+        j = 1
+    j0 = j
+    h, j, t = integrate(S, t, t_end, x, par, rtol, atol, h, stats, tout, xout, pout, j)
+    for r in range(j0, j):
+        record_system(S, xout[r], pout[r], rec[r], cols)
+    return t, h, j
+
+
+# --------------------------------------------------------------------------- the entry point
+
+SOLO_TICKS = 0
+SOLO_DENSE = 1
+SAMPLED_TICKS = 2
+CONTINUOUS_TICKS = 3
+CONTINUOUS_DENSE = 4
+
+
+@njit(cache=True)
+def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync, per_out, zoh,
+           rtol, atol, h, hs, stats, t, t_end, tout, xout, pout, rec, cols, view, fresh, fall,
+           ages, n_ticks, k0, k1, j):
+    """Run one chunk of one of the loops above (``kind``: SOLO_TICKS, ...).
+
+    The one compiled entry point of the loops: numba optimizes the code of every function a
+    compiled function calls again with it, so each entry point costs a compilation of the
+    whole closed loop; one entry point keeps the first run's compile time down. Arguments a
+    loop does not use are ignored (``stats`` is (members, N_STATS); a lone agent or a
+    continuous team uses row 0). Returns ``(tick, t, h, j)``: the tick reached (tick
+    loops), the time reached (dense sweeps), the next step size, the next output index.
+    """
+    if kind == SOLO_TICKS:
+        tick, h = solo_ticks(S, Sh, x, par, paru, dt, per_out, zoh, rtol, atol, h, stats[0],
+                             rec, cols, k0, k1)
+        return tick, t, h, j
+    if kind == SOLO_DENSE:
+        t, h, j = solo_dense(S, x, par, t, t_end, rtol, atol, h, stats[0], tout, xout, pout,
+                             rec, cols, j)
+        return k0, t, h, j
+    if kind == SAMPLED_TICKS:
+        tick = sampled_ticks(team, n, G, goff, x, par, paru, off, uoff, dt, per_sync, per_out,
+                             zoh, rtol, atol, hs, stats, rec, cols, view, fresh, fall, ages,
+                             n_ticks, k0, k1)
+        return tick, t, h, j
+    if kind == CONTINUOUS_TICKS:
+        tick, h = continuous_ticks(S, x, par, dt, per_out, rtol, atol, h, stats[0], rec, cols,
+                                   k0, k1)
+        return tick, t, h, j
+    t, h, j = continuous_dense(S, x, par, t, t_end, rtol, atol, h, stats[0], tout, xout, pout,
+                               rec, cols, j)
+    return k0, t, h, j

@@ -42,7 +42,13 @@ def _tail(t: np.ndarray) -> np.ndarray:
 def summarize(
     system: Any, t: np.ndarray, signals: dict[str, np.ndarray], *, t_final: float, wall_time: float
 ) -> dict[str, Any]:
-    """summary.json as a dict (see CONTRACT.md)."""
+    """summary.json as a dict (see CONTRACT.md).
+
+    Per edge ``FROM-TO``: ``error_final``, ``error_max_tail``, ``settling_time`` of its
+    ``e1``; the top-level figures of ``sync`` are the worst over the edges (the final error
+    of largest magnitude, with its sign; the largest tail error; the latest settling time,
+    None if an edge never settles), so that a one-edge scenario keeps their meaning.
+    """
     tail = _tail(t)
     agents: dict[str, Any] = {}
     for a in system.agents:
@@ -64,14 +70,31 @@ def summarize(
         "wall_time_s": float(wall_time),
         "agents": agents,
     }
-    if "sync.error" in signals:
-        e = signals["sync.error"]
-        out["sync"] = {
-            "type": system.sync.kind,
+    graph = getattr(system, "graph", None)
+    if graph is None:
+        out["sync"] = {"type": "none"}
+        return out
+    edges: dict[str, Any] = {}
+    for name in graph.edge_names:
+        e = signals[f"sync.{name}.e1"]
+        edges[name] = {
             "error_final": float(e[-1]),
             "error_max_tail": float(np.max(np.abs(e[tail]))),
             "settling_time": settling_time(t, e),
+            "_never_settles": bool(abs(float(e[0])) > 0.0 and settling_time(t, e) is None),
         }
-    else:
-        out["sync"] = {"type": "none"}
+    worst = max(edges.values(), key=lambda d: abs(d["error_final"]))
+    settled = [d["settling_time"] for d in edges.values() if d["settling_time"] is not None]
+    never = any(d["_never_settles"] for d in edges.values())
+    for d in edges.values():
+        del d["_never_settles"]
+    out["sync"] = {
+        "type": graph.spec.kind,
+        "topology": graph.spec.topology,
+        "edges": edges,
+        "error_final": worst["error_final"],
+        "error_max_tail": max(d["error_max_tail"] for d in edges.values()),
+        # the worst over the edges: None if an edge never enters its band
+        "settling_time": None if never or not settled else max(settled),
+    }
     return out

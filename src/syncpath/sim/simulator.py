@@ -1,115 +1,90 @@
-"""Multi-agent closed-loop simulation with sampled or continuous synchronization.
+"""Simulation of N agents, alone or coupled by a synchronization graph.
 
-Three ways to run, chosen from the configuration:
+A :class:`System` holds the agents (their definitions), the graph that couples some of
+them (:class:`~syncpath.sync.graph.SyncGraph`) and the tube radius of each agent.
+:func:`simulate_system` runs it:
 
-* **independent**: agents not coupled by a synchronization law regulate their own speed;
-  each is integrated on its own.
-* **sampled**: the synchronization law is evaluated at ``rate`` Hz and its outputs are
-  held between samples (what crosses a network); each agent's own path-following law
-  stays continuous, so between samples the agents are integrated separately and exactly
-  (MATH_NOTES.md 7). The whole loop over samples is compiled.
-* **continuous**: a linear synchronization law without a rate is part of one joint
-  right-hand side of the pair.
+* agents in no edge regulate their own speed; each is integrated alone, in one sweep with
+  its outputs interpolated (the default), or from output instant to output instant
+  (``interpolate=False``, the stepping of syncpath 0.1);
+* a graph with sampled laws (``rate``; always for the finite-time law): at every
+  sampling instant each member measures, the laws are evaluated in the graph's order
+  (a parent before its children), each input is held until the next sample (what
+  crosses a network), and between samples the members are integrated separately and
+  exactly (MATH_NOTES.md 7);
+* a graph with continuous laws (no rate; linear laws only) is one joint right-hand side.
 
 With ``control_rate`` the agents' own inputs are also sampled and held (zero-order hold);
-the synchronization law then runs at most at the control rate. Chart switching of a
-unicycle is a state event of the integrator (continuous control) or is decided at the
-control samples (zero-order hold).
+the laws then run at most at the control rate.
+
+The run proceeds in chunks. When an integration cannot make progress (step-size
+underflow, a non-finite closed loop), when an output leaves the tube around its curve, when
+the step budget or the wall-clock budget is spent, or on SIGINT, the run stops: the result
+keeps the trajectory up to then, with ``status`` and ``message`` saying when and why.
 """
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from ..control.sync import PositionSync, VelocitySync, evaluate_law
-from ..errors import SyncpathError
-from .agents import Agent, UnicycleAgent
-from .integrate import integrate
-from .kernels import record_row, tangential
-from .loops import pair_loop, single_loop
+from ..agent.definitions import Agent
+from ..agent.layout import ControllerState
+from ..kernel_types import address
+from ..sync.graph import SyncGraph
+from ..sync.tables import N_M
+from . import defaults
+from . import status as st
+from .integrate import PAUSE, STATUS, new_stats
+from .loops import (
+    CONTINUOUS_DENSE,
+    CONTINUOUS_TICKS,
+    SAMPLED_TICKS,
+    SOLO_DENSE,
+    SOLO_TICKS,
+    engine,
+    first_out_of_tube,
+)
+from .recording import EXTRAS
+from .result import SimulationError, SimulationResult
+from .systems import NO_GRAPH, held_record, solo_record, team_record
 
 __all__ = ["SimulationError", "SimulationResult", "System", "simulate_system"]
 
-
-class SimulationError(SyncpathError):
-    """The simulation could not be completed (the message says when and why)."""
+#: Chunks: simulated seconds of a tick loop, steps of a dense sweep.
+_CHUNK_SECONDS = 1.0
+_CHUNK_STEPS = 20_000
 
 
 @dataclass
 class System:
-    """Agents and the synchronization law coupling two of them.
+    """Agents and the synchronization graph coupling some of them.
 
     Parameters
     ----------
     agents : list of Agent
-    sync : VelocitySync or PositionSync or None
-    pair : (int, int), optional
-        Indices into ``agents`` of the synchronized pair, in the law's order (the first is
-        the agent whose arc length is ``s`` in ``f(s)``).
+    graph : SyncGraph, optional
     name : str
+    tubes : list of float, optional
+        Radius of the tube around each agent's curve (m): a run stops when an output
+        leaves it (default: no limit).
+    warnings : list of str
     """
 
     agents: list[Agent]
-    sync: VelocitySync | PositionSync | None = None
-    pair: tuple[int, int] | None = None
+    graph: SyncGraph | None = None
     name: str = ""
-
-
-class SimulationResult:
-    """Signals of a run, indexed (signal, time).
-
-    Attributes
-    ----------
-    t : ndarray, shape (n,)
-    signals : dict of str to ndarray
-        ``"<agent>.<name>"`` columns of CONTRACT.md's trajectory.csv, and ``sync.error``.
-    summary : dict
-        The summary.json content.
-    stats : dict
-        Integrator statistics per agent.
-    """
-
-    def __init__(self, t, signals, summary, stats, system):
-        self.t = t
-        self.signals = signals
-        self.summary = summary
-        self.stats = stats
-        self.system = system
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.t if name == "t" else self.signals[name]
+    tubes: list[float] | None = None
+    warnings: list[str] = field(default_factory=list)
 
     @property
-    def names(self) -> list[str]:
-        return ["t", *self.signals]
-
-    def to_pandas(self):
-        """A DataFrame with a column per signal (the trajectory.csv table)."""
-        import pandas as pd
-
-        return pd.DataFrame({"t": self.t, **self.signals})
-
-    def to_array(self) -> np.ndarray:
-        """Array of shape (n_signals, n_times), in the order of :attr:`names`."""
-        return np.vstack([self.t, *self.signals.values()])
-
-    def plot(self, ax=None, signals: list[str] | None = None):
-        """Plot signals against time; returns the line handles."""
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots()
-        names = signals or [n for n in self.signals if n.endswith(".xi1")]
-        lines = [ax.plot(self.t, self.signals[n], label=n)[0] for n in names]
-        ax.set_xlabel("t (s)")
-        ax.legend()
-        return lines
-
-
-# --------------------------------------------------------------------------- driver
+    def sync_kind(self) -> str:
+        """``"none"``, ``"position"`` or ``"velocity"``."""
+        return "none" if self.graph is None else self.graph.spec.kind
 
 
 def _ticks(t_final: float, output_dt: float, rates: list[float]) -> tuple[float, int, int]:
@@ -129,6 +104,264 @@ def _ticks(t_final: float, output_dt: float, rates: list[float]) -> tuple[float,
     return dt, n_ticks, per_out
 
 
+def _width(a: Agent) -> int:
+    return len(a.state_names) + a.n_inputs + 2 * a.n_z + a.n_info + 1
+
+
+@dataclass
+class _Layout:
+    """Where each part of an output row is: agents' blocks, edges, extras."""
+
+    starts: list[int]
+    edges: int
+    extras: int
+    width: int
+
+    def cols(self, members: list[int]) -> np.ndarray:
+        """The ``cols`` array of :mod:`.recording` for these agents."""
+        return np.array([self.starts[k] for k in members] + [self.edges, self.extras,
+                                                             self.width], dtype=np.int64)
+
+
+def _layout(agents: list[Agent], graph: SyncGraph | None) -> _Layout:
+    starts = []
+    k = 0
+    for a in agents:
+        starts.append(k)
+        k += _width(a)
+    edges = k
+    k += 2 * (len(graph.spec.edges) if graph is not None else 0)
+    extras = k
+    k += EXTRAS * len(agents)
+    return _Layout(starts, edges, extras, k)
+
+
+class _Group:
+    """One integrated unit of a run: a lone agent or a team, stepped chunk by chunk through
+    the compiled :func:`~syncpath.sim.loops.engine`."""
+
+    done: bool = False
+    rows: int = 0  # rows recorded so far
+    kind: int = 0
+    # what a group does not use still needs an argument of the engine's one signature
+    S: tuple
+    Sh: tuple
+    team: int = 0  # address of the members' packed-record addresses
+    n: int = 1
+    G: tuple = NO_GRAPH
+    goff: int = 0
+    per_sync: int = 1
+    h: float = 0.0
+    t: float = 0.0
+    tick: int = 0
+    j: int = 0
+
+    def _setup_work(self, sim, n_state: int, n_par: int, n_members: int) -> None:
+        self.hs = np.zeros(n_members)
+        self.stats = np.stack([new_stats(sim.max_steps) for _ in range(n_members)])
+        self.view = np.zeros((n_members, N_M))
+        self.fresh = np.ones(n_members, dtype=np.int64)
+        self.fall = np.zeros(n_members)
+        self.ages = np.zeros(n_members)
+        dense = self.kind in (SOLO_DENSE, CONTINUOUS_DENSE)
+        rows = sim.n_out if dense else 0
+        self.xout = np.empty((rows, n_state))
+        self.pout = np.empty((rows, n_par))
+
+    def run_chunk(self, sim) -> None:
+        if self.kind in (SOLO_DENSE, CONTINUOUS_DENSE):
+            self.stats[0, PAUSE] = self.stats[0, 0] + self.stats[0, 1] + _CHUNK_STEPS
+            k1 = self.tick
+        elif self.kind == SAMPLED_TICKS:
+            k1 = min(self.tick + sim.chunk_ticks, sim.n_ticks + 1)
+        else:
+            k1 = min(self.tick + sim.chunk_ticks, sim.n_ticks)
+        tick, self.t, self.h, self.j = engine(
+            self.kind, self.S, self.Sh, self.team, self.n, self.G, self.goff, self.x,
+            self.par, self.paru, self.off, self.uoff, sim.dt, self.per_sync, sim.per_out,
+            sim.zoh, sim.rtol, sim.atol, self.h, self.hs, self.stats, self.t, sim.t_end,
+            sim.tout, self.xout, self.pout, sim.rec, self.cols, self.view, self.fresh,
+            self.fall, self.ages, sim.n_ticks, self.tick, k1, self.j)
+        failed = self.failure() != st.OK
+        if self.kind in (SOLO_DENSE, CONTINUOUS_DENSE):
+            self.rows = self.j
+            self.done = self.t >= sim.t_end or failed
+            if self.done and not failed:
+                self.rows = sim.n_out
+        elif self.kind == SAMPLED_TICKS:
+            self.tick = tick
+            last = tick if failed else tick - 1
+            self.rows = min(sim.n_out, last // sim.per_out + 1)
+            self.done = tick > sim.n_ticks or failed
+        else:
+            self.tick = tick
+            self.rows = tick // sim.per_out + 1
+            self.done = tick >= sim.n_ticks or failed
+
+    def failure(self) -> int:
+        bad = self.stats[:, STATUS][self.stats[:, STATUS] != st.OK]
+        return int(bad[0]) if bad.size else st.OK
+
+
+class _Solo(_Group):
+    def __init__(self, sim, k: int) -> None:
+        a = sim.agents[k]
+        self.k = k
+        self.agent = a
+        self.S = solo_record(a.packed)
+        self.Sh = held_record(a.packed)
+        self.members_addr = np.array([address(a.packed)], dtype=np.int64)
+        self.team = address(self.members_addr)
+        self.x = np.array(a.x0, dtype=float)
+        self.par = a.initial_par(self.x)
+        self.paru = np.zeros(a.n_inputs)
+        self.off = np.zeros(4, dtype=np.int64)
+        self.uoff = np.zeros(2, dtype=np.int64)
+        self.cols = sim.layout.cols([k])
+        self.kind = SOLO_DENSE if sim.interpolate and not sim.zoh else SOLO_TICKS
+        self._setup_work(sim, len(self.x), len(self.par), 1)
+
+    @property
+    def names(self) -> list[int]:
+        return [self.k]
+
+
+class _Team(_Group):
+    def __init__(self, sim, graph: SyncGraph) -> None:
+        members = [sim.index[n] for n in graph.names]
+        self.members = members
+        agents = [sim.agents[k] for k in members]
+        n = len(agents)
+        self.graph = graph
+        self.n = n
+        self.G = graph.record
+        xs = [np.array(a.x0, dtype=float) for a in agents]
+        pars = [a.initial_par(x) for a, x in zip(agents, xs, strict=True)]
+        for p in pars:
+            ControllerState(p).drive_by_sync()  # the graph's laws choose the tangential input
+        self.x = np.concatenate(xs)
+        self.par = np.concatenate(pars)
+        sx = np.cumsum([0] + [len(x) for x in xs])
+        sp = np.cumsum([0] + [len(p) for p in pars])
+        self.off = np.concatenate([sx, sp]).astype(np.int64)
+        self.uoff = np.cumsum([0] + [a.n_inputs for a in agents]).astype(np.int64)
+        self.paru = np.zeros(int(self.uoff[-1]))
+        self.cols = sim.layout.cols(members)
+        self.members_addr = np.array([address(a.packed) for a in agents], dtype=np.int64)
+        self.S = team_record(self.members_addr, graph.record, self.off)
+        self.Sh = self.S
+        self.team = address(self.members_addr)
+        self.goff = int(self.off.ctypes.data)
+        if sim.sync_rate is not None:
+            self.kind = SAMPLED_TICKS
+            self.per_sync = round((1.0 / sim.sync_rate) / sim.dt)
+            if self.per_sync < 1 or abs(self.per_sync * sim.dt * sim.sync_rate - 1.0) > 1e-9:
+                raise ValueError(f"the synchronization period 1/{sim.sync_rate} s must be a "
+                                 f"multiple of the control period {sim.dt} s")
+            self._setup_work(sim, len(self.x), len(self.par), n)
+        else:
+            self.kind = CONTINUOUS_DENSE if sim.interpolate else CONTINUOUS_TICKS
+            self._setup_work(sim, len(self.x), len(self.par), 1)
+
+    def agent_stats(self, i: int) -> np.ndarray:
+        return self.stats[i] if self.kind == SAMPLED_TICKS else self.stats[0]
+
+    @property
+    def names(self) -> list[int]:
+        return self.members
+
+
+class _Run:
+    """The state of one simulation (see :func:`simulate_system`)."""
+
+    def __init__(self, system: System, t_final: float, output_dt: float, rtol: float,
+                 atol: float, control_rate: float | None, interpolate: bool, max_steps: int,
+                 max_wall_time: float) -> None:
+        self.system = system
+        self.agents = system.agents
+        self.index = {a.name: k for k, a in enumerate(self.agents)}
+        self.rtol, self.atol = float(rtol), float(atol)
+        self.zoh = control_rate is not None
+        self.interpolate = bool(interpolate)
+        self.max_steps = int(max_steps)
+        self.max_wall_time = float(max_wall_time)
+        graph = system.graph
+        rates = [control_rate] if self.zoh else []
+        self.sync_rate = None
+        if graph is not None:
+            self.sync_rate = graph.rate
+            if self.zoh and (self.sync_rate is None or self.sync_rate > control_rate):
+                self.sync_rate = control_rate
+            if self.sync_rate is not None:
+                rates.append(self.sync_rate)
+        self.dt, self.n_ticks, self.per_out = _ticks(t_final, output_dt, rates)
+        self.n_out = self.n_ticks // self.per_out + 1
+        self.tout = np.arange(self.n_out) * (self.per_out * self.dt)
+        self.t_end = float(self.tout[-1])
+        self.chunk_ticks = max(1, round(_CHUNK_SECONDS / self.dt))
+        self.layout = _layout(self.agents, graph)
+        self.rec = np.full((self.n_out, self.layout.width), np.nan)
+        tubes = system.tubes or [math.inf] * len(self.agents)
+        self.tubes = np.array(tubes, dtype=float)
+        self.dist_cols = np.array([s + _width(a) - 2 for a, s in
+                                   zip(self.agents, self.layout.starts, strict=True)],
+                                  dtype=np.int64)
+        members = set(graph.names) if graph is not None else set()
+        self.groups: list[Any] = []
+        if graph is not None:
+            self.groups.append(_Team(self, graph))
+        for k, a in enumerate(self.agents):
+            if a.name not in members:
+                self.groups.append(_Solo(self, k))
+
+    def run(self) -> tuple[int, str, float]:
+        start = time.perf_counter()
+        status, who = st.OK, ""
+        try:
+            while not all(g.done for g in self.groups):
+                for g in self.groups:
+                    if not g.done:
+                        g.run_chunk(self)
+                        if g.failure() != st.OK:
+                            status = g.failure()
+                            who = self._who(g)
+                            break
+                if status != st.OK:
+                    break
+                if time.perf_counter() - start > self.max_wall_time:
+                    status = st.WALL_TIME
+                    break
+        except KeyboardInterrupt:
+            status = st.INTERRUPTED
+        rows = min(g.rows for g in self.groups)
+        bad = first_out_of_tube(self.rec, 0, rows, self.dist_cols, self.tubes)
+        if bad >= 0:
+            status = st.LEFT_TUBE
+            who = ", ".join(self.agents[k].name for k in range(len(self.agents))
+                            if not self.rec[bad, self.dist_cols[k]] < self.tubes[k])
+            rows = bad + 1
+        self.rows = rows
+        return status, who, time.perf_counter() - start
+
+    def _who(self, g) -> str:
+        if isinstance(g, _Solo):
+            return g.agent.name
+        if g.kind == SAMPLED_TICKS:
+            bad = [self.agents[k].name for i, k in enumerate(g.members)
+                   if g.stats[i, STATUS] != st.OK]
+            return ", ".join(bad)
+        return ", ".join(self.agents[k].name for k in g.members)
+
+    def agent_stats(self) -> dict[str, dict[str, int]]:
+        out: dict[str, dict[str, int]] = {}
+        for g in self.groups:
+            for i, k in enumerate(g.names):
+                s = g.stats[0] if isinstance(g, _Solo) else g.agent_stats(i)
+                out[self.agents[k].name] = {"steps": int(s[0]), "rejected": int(s[1]),
+                                            "events": int(s[2])}
+        return out
+
+
 def _columns(agent: Agent, rec: np.ndarray) -> dict[str, np.ndarray]:
     n_x = len(agent.state_names)
     n_in, n_z = agent.n_inputs, agent.n_z
@@ -146,7 +379,7 @@ def _columns(agent: Agent, rec: np.ndarray) -> dict[str, np.ndarray]:
         cols[f"xi{k}"] = rec[:, z0 + k]
         cols[f"xi{k}_dot"] = rec[:, zd0 + k]
     cols["dist"] = rec[:, info0 + agent.n_info - 1]
-    if isinstance(agent, UnicycleAgent):
+    if agent.has_chart:
         cols["chart"] = rec[:, -1]
         # the singular chart's coordinates (thesis (2.9)): signed offset and heading error
         cols["l"] = rec[:, info0 + 1]
@@ -162,10 +395,13 @@ def simulate_system(
     system: System,
     t_final: float,
     *,
-    output_dt: float = 0.01,
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
+    output_dt: float = defaults.OUTPUT_DT,
+    rtol: float = defaults.RTOL,
+    atol: float = defaults.ATOL,
     control_rate: float | None = None,
+    interpolate: bool = True,
+    max_steps: int = defaults.MAX_STEPS,
+    max_wall_time: float = math.inf,
 ) -> SimulationResult:
     """Simulate the agents of ``system`` for ``t_final`` seconds.
 
@@ -180,147 +416,57 @@ def simulate_system(
         Integrator tolerances.
     control_rate : float, optional
         Sample-and-hold rate of the agents' own inputs (Hz).
+    interpolate : bool
+        Interpolate the outputs of unsampled integrations inside the integrator's steps
+        (default); False steps from output instant to output instant.
+    max_steps : int
+        Step budget of each agent or continuously coupled team.
+    max_wall_time : float
+        Wall-clock budget of the run (s).
 
     Returns
     -------
     SimulationResult
+        With ``status`` 0 when the horizon was reached; otherwise the trajectory up to the
+        stop and ``message`` saying when and why.
     """
-    start = time.perf_counter()
-    agents = system.agents
-    sync = system.sync
-    pair = system.pair if sync is not None else None
-    zoh = control_rate is not None
-    rates = [control_rate] if zoh else []
-    sync_rate = None
-    if sync is not None:
-        sync_rate = sync.rate
-        if zoh and (sync_rate is None or sync_rate > control_rate):
-            sync_rate = control_rate
-        if sync_rate is not None:
-            rates.append(sync_rate)
-    dt, n_ticks, per_out = _ticks(t_final, output_dt, rates)
-    n_out = n_ticks // per_out + 1
-    t = np.arange(n_out) * (per_out * dt)
-    widths = [len(a.state_names) + a.n_inputs + 2 * a.n_z + a.n_info + 1 for a in agents]
-    recs = [np.zeros((n_out, w)) for w in widths]
-    pars = [a.initial_par() for a in agents]
-    xs = [np.array(a.x0, dtype=float) for a in agents]
-    parus = [np.zeros(a.n_inputs) for a in agents]
-    stats = [np.zeros(3, dtype=np.int64) for _ in agents]
-    for a, par, x in zip(agents, pars, xs, strict=True):
-        if isinstance(a, UnicycleAgent):
-            par[a.CHART] = 1.0 if abs(x[3]) <= par[a.DELTA] else 0.0
-    sync_err = None
-    coupled = set(pair) if pair is not None else set()
-    if pair is not None:
-        i, j = pair
-        ai, aj = agents[i], agents[j]
-        for k in (i, j):
-            pars[k][1] = 0.0  # the law drives the tangential input
-        sync_err = np.zeros(n_out)
-        L = sync.record
-        if sync_rate is not None:
-            per_sync = round((1.0 / sync_rate) / dt)
-            if per_sync < 1 or abs(per_sync * dt * sync_rate - 1.0) > 1e-9:
-                raise ValueError(
-                    f"the synchronization period 1/{sync_rate} s must be a multiple "
-                    f"of the control period {dt} s"
-                )
-            pair_loop(
-                ai.system_record,
-                ai.held_record,
-                aj.system_record,
-                aj.held_record,
-                L,
-                xs[i],
-                pars[i],
-                parus[i],
-                xs[j],
-                pars[j],
-                parus[j],
-                n_ticks,
-                dt,
-                per_sync,
-                per_out,
-                zoh,
-                rtol,
-                atol,
-                recs[i],
-                recs[j],
-                sync_err,
-                stats[i],
-                stats[j],
-            )
-        else:
-            n1, m1, m2 = len(xs[i]), len(pars[i]), len(pars[j])
-            S = (1, ai.record, aj.record, L, int(n1), int(m1), int(m2))
-            X = np.concatenate([xs[i], xs[j]])
-            P = np.concatenate([pars[i], pars[j]])
-            st = np.zeros(3, dtype=np.int64)
-            h = 0.0
-            v = np.zeros(2)
-            err = np.zeros(2)
-            for k in range(n_out):
-                if k > 0:
-                    h = integrate(S, float(t[k - 1]), float(t[k]), X, P, rtol, atol, h, st)
-                x1, x2 = X[:n1], X[n1:]
-                p1, p2 = P[:m1], P[m1 : m1 + m2]
-                e1, ed1 = tangential(ai.record, x1, p1)
-                e2, ed2 = tangential(aj.record, x2, p2)
-                evaluate_law(L, e1, ed1, e2, ed2, v, err)
-                p1[0], p2[0] = v
-                record_row(ai.record, x1, p1, recs[i][k])
-                record_row(aj.record, x2, p2, recs[j][k])
-                sync_err[k] = err[0]
-            stats[i] = st
-            stats[j] = st
-    for k, a in enumerate(agents):
-        if k in coupled:
-            continue
-        single_loop(
-            a.system_record,
-            a.held_record,
-            xs[k],
-            pars[k],
-            parus[k],
-            n_ticks,
-            dt,
-            per_out,
-            zoh,
-            rtol,
-            atol,
-            recs[k],
-            stats[k],
-        )
-    for a, rec in zip(agents, recs, strict=True):
-        bad = ~np.all(np.isfinite(rec), axis=1)
-        if np.any(bad):
-            t_bad = float(t[int(np.argmax(bad))])
-            raise SimulationError(
-                f"the closed loop of agent {a.name!r} broke down near t = {t_bad:.4g} s "
-                "(non-finite state; e.g. a unicycle stopping with no singular chart, or an arm "
-                "reaching a singular configuration)"
-            )
+    run = _Run(system, t_final, output_dt, rtol, atol, control_rate, interpolate, max_steps,
+               max_wall_time)
+    status, who, wall = run.run()
+    rows = run.rows
+    rec = run.rec[:rows]
+    t = run.tout[:rows]
     signals: dict[str, np.ndarray] = {}
-    for a, rec in zip(agents, recs, strict=True):
-        for name, col in _columns(a, rec).items():
+    lay = run.layout
+    for k, a in enumerate(run.agents):
+        block = rec[:, lay.starts[k] : lay.starts[k] + _width(a)]
+        for name, col in _columns(a, block).items():
             signals[f"{a.name}.{name}"] = col
-    if sync_err is not None:
-        signals["sync.error"] = sync_err
-    wall = time.perf_counter() - start
+    graph = system.graph
+    if graph is not None:
+        for e, name in enumerate(graph.edge_names):
+            signals[f"sync.{name}.e1"] = rec[:, lay.edges + 2 * e]
+            signals[f"sync.{name}.e2"] = rec[:, lay.edges + 2 * e + 1]
+        if len(graph.edge_names) == 1:
+            signals["sync.error"] = signals[f"sync.{graph.edge_names[0]}.e1"]
+        for k in graph.names:
+            i = run.index[k]
+            signals[f"{k}._v"] = rec[:, lay.extras + EXTRAS * i]
+    message = ""
+    if status != st.OK:
+        t_stop = float(t[-1]) if t.size else 0.0
+        message = (f"the run stopped at t = {t_stop:.6g} s (of {t_final:g} s): "
+                   f"{st.MESSAGES[status]}" + (f" [agent {who}]" if who else ""))
     from .metrics import summarize
 
+    if t.size == 0:
+        raise SimulationError(message or "nothing was simulated")
     summary = summarize(system, t, signals, t_final=float(t[-1]), wall_time=wall)
+    if status != st.OK:
+        summary["status"] = "failed"
+        summary["error"] = message
     public = {k: v for k, v in signals.items() if not k.split(".")[-1].startswith("_")}
-    res = SimulationResult(
-        t,
-        public,
-        summary,
-        {
-            a.name: {"steps": int(s[0]), "rejected": int(s[1]), "events": int(s[2])}
-            for a, s in zip(agents, stats, strict=True)
-        },
-        system,
-    )
-    res.private = {k: v for k, v in signals.items() if k not in public}
-    return res
+    private = {k: v for k, v in signals.items() if k not in public}
+    return SimulationResult(t, public, summary, run.agent_stats(), system, status=status,
+                            message=message, private=private)
+

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, ClassVar, Literal
 
 from pydantic import (
@@ -11,6 +10,7 @@ from pydantic import (
     model_validator,
 )
 
+from ...control import defaults as d
 from .curves import (
     _CURVE_DOC,
     CurveSpec,
@@ -25,9 +25,16 @@ from .fields import (
     _arm_gains,
     _choice,
     _err,
+    _expression,
     _Table,
     _vector,
 )
+
+_PHASE_DOC = ('the phase of a leaderless position graph, a circle map of the curve onto '
+              'R mod 1: an expression in s and L (default "s/L")')
+#: ``phase``: an expression in the arc length s and the curve length L.
+Phase = Annotated[str | None, _expression(["s", "L"], 'an expression string in s and L, '
+                                                      'e.g. "s/L"', optional=True)]
 
 #: Agent models.
 MODELS: tuple[str, ...] = ("unicycle", "arm4")
@@ -48,16 +55,17 @@ class UnicycleSpec(_Table):
     ] = Field(description="four finite numbers [x1, x2, x3, x4]: position (m), heading (rad), "
                           "speed (m/s)")
     curve: CurveSpec = Field(description=_CURVE_DOC + "; planar")
-    transversal_gains: NegPair = Field((-1.0, -1.0),
+    transversal_gains: NegPair = Field(d.TRANSVERSAL_GAINS,
                                        description="two negative numbers [K1, K2]")
-    singular_band: Positive = Field(0.01, description="delta, a positive number (m/s)")
-    singular_gains: PosPair = Field((1.0, math.sqrt(2.0)),
+    singular_band: Positive = Field(d.SINGULAR_BAND, description="delta, a positive number (m/s)")
+    singular_gains: PosPair = Field(d.SINGULAR_GAINS,
                                     description="two positive numbers [a, b]")
-    singular_hysteresis: AboveOne = Field(2.0, description="a number > 1")
-    speed: Finite = Field(0.2, description="a finite number (m/s)")
-    speed_gain: Positive = Field(1.0, description="a positive number (1/s)")
+    singular_hysteresis: AboveOne = Field(d.SINGULAR_HYSTERESIS, description="a number > 1")
+    speed: Finite = Field(d.UNICYCLE_SPEED, description="a finite number (m/s)")
+    speed_gain: Positive = Field(d.SPEED_GAIN, description="a positive number (1/s)")
     track: Positive = Field(0.5, description="a positive number (m)")
     wheel_speed_limit: OptPositive = Field(None, description="a positive number (m/s)")
+    phase: Phase = Field(None, description=_PHASE_DOC)
 
 
 _JOINTS_DOC = "four finite numbers [q1, q2, q3, q4] (rad)"
@@ -84,12 +92,13 @@ class Arm4Spec(_Table):
     curve: CurveSpec = Field(description=_CURVE_DOC + "; in R^3")
     transversal_gains: Annotated[
         tuple[tuple[float, float], tuple[float, float]], BeforeValidator(_arm_gains)
-    ] = Field(((-1.0, -1.0), (-1.0, -1.0)),
+    ] = Field((d.TRANSVERSAL_GAINS, d.TRANSVERSAL_GAINS),
               description="[K1, K2] (negative) or [[K1, K2], [K1, K2]]")
     wrist_setpoint: Finite = Field(0.0, description="a finite number (rad)")
-    wrist_gains: PosPair = Field((1.0, 1.0), description="two positive numbers [K1, K2]")
-    speed: Finite = Field(0.1, description="a finite number (m/s)")
-    speed_gain: Positive = Field(1.0, description="a positive number (1/s)")
+    wrist_gains: PosPair = Field(d.EXTRA_JOINT_GAINS, description="two positive numbers [K1, K2]")
+    speed: Finite = Field(d.ARM_SPEED, description="a finite number (m/s)")
+    speed_gain: Positive = Field(d.SPEED_GAIN, description="a positive number (1/s)")
+    phase: Phase = Field(None, description=_PHASE_DOC)
 
     @model_validator(mode="after")
     def _one_start(self) -> Arm4Spec:

@@ -329,13 +329,14 @@ class _Table(BaseModel):
             return data
         if not isinstance(data, Mapping):
             raise _err(f"expected {cls.looks_like}, got {show(data)}")
-        allowed = list(cls.model_fields)
+        names = {(info.alias or name): info for name, info in cls.model_fields.items()}
+        allowed = list(names)
         for key in data:
-            if key not in cls.model_fields:
+            if key not in names:
                 hint = did_you_mean(key, allowed)
                 raise _err(f"unknown key{hint} (keys of {cls.table}: {', '.join(allowed)})",
                            str(key))
-        for key, info in cls.model_fields.items():
+        for key, info in names.items():
             if info.is_required() and key not in data:
                 what = f"; expected {info.description}" if info.description else ""
                 raise _err(f"missing required key{what}", key)

@@ -12,6 +12,7 @@ from pydantic import (
     model_validator,
 )
 
+from ...sim import defaults as sim_defaults
 from .agents import AgentSpec
 from .fields import (
     OpenUnit,
@@ -35,6 +36,20 @@ MAX_OUTPUT_ROWS = 10_000_000
 #: 10 us per instant and agent pair, 5e7 is about ten minutes.
 MAX_SAMPLES = 50_000_000
 
+
+
+def _bool(v: Any) -> bool:
+    if isinstance(v, bool):
+        return v
+    raise _err(f"expected true or false, got {show(v)}")
+
+
+def _count(v: Any) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise _err(f"expected a positive whole number, got {show(v)}")
+    return int(v)
+
+
 # --------------------------------------------------------------------------- sections
 
 
@@ -44,10 +59,15 @@ class SimulationSpec(_Table):
     table: ClassVar[str] = "[simulation]"
     looks_like: ClassVar[str] = "a table [simulation] with t_final = ... (s)"
     t_final: Positive = Field(description="the horizon, a positive number (s)")
-    output_dt: Positive = Field(0.01, description="a positive number (s)")
-    rtol: OpenUnit = Field(1e-10, description="a number in (0, 1)")
-    atol: Positive = Field(1e-12, description="a positive number")
+    output_dt: Positive = Field(sim_defaults.OUTPUT_DT, description="a positive number (s)")
+    rtol: OpenUnit = Field(sim_defaults.RTOL, description="a number in (0, 1)")
+    atol: Positive = Field(sim_defaults.ATOL, description="a positive number")
     control_rate: OptPositive = Field(None, description="a positive number (Hz)")
+    interpolate: Annotated[bool, BeforeValidator(_bool)] = Field(
+        True, description="true or false")
+    max_steps: Annotated[int, BeforeValidator(_count)] = Field(
+        sim_defaults.MAX_STEPS, description="a positive whole number")
+    max_wall_time: Positive = Field(sim_defaults.MAX_WALL_TIME, description="a positive number (s)")
 
 
 
@@ -90,7 +110,9 @@ class Scenario(_Table):
     def _cross(self) -> Scenario:
         s = self.sync
         names = list(self.agents)
-        if s.type != "none":
+        if s.type != "none" and s.edges is not None:
+            self._check_graph()
+        elif s.type != "none":
             assert s.agents is not None
             for i, n in enumerate(s.agents):
                 if n not in self.agents:
@@ -105,6 +127,47 @@ class Scenario(_Table):
                            f"{did_you_mean(s.pacer, s.agents)}", "sync.pacer")
         self._check_timing()
         return self
+
+    def _check_graph(self) -> None:
+        """The graph form of [sync]: agents known, then the structure (naming the edge)."""
+        from ...errors import SpecError
+        from ...sync.topology import check_topology
+
+        s = self.sync
+        names = list(self.agents)
+        for k, e in enumerate(s.edges or ()):
+            for end, n in (("from", e.from_), ("to", e.to)):
+                if n not in self.agents:
+                    raise _err(f"sync.edges[{k}] ({e.from_}-{e.to}): unknown agent {show(n)}"
+                               f"{did_you_mean(n, names)} (agents: {', '.join(names)})",
+                               f"sync.edges[{k}].{end}")
+        spec = self.graph_spec()
+        assert spec is not None
+        if spec.leader is not None and spec.leader not in spec.members:
+            raise _err(f"expected an agent of the edges ({', '.join(spec.members)}), got "
+                       f"{show(spec.leader)}{did_you_mean(spec.leader, spec.members)}",
+                       "sync.leader")
+        for name in self.sync_phases():
+            if name not in spec.members:
+                raise _err(f"has no effect: {name!r} is in no edge of the leaderless graph",
+                           f"agents.{name}.phase")
+        try:
+            check_topology(spec, names)
+        except SpecError as exc:
+            body = str(exc)
+            if exc.key and body.startswith(f"{exc.key}: "):
+                body = body[len(exc.key) + 2:]
+            raise _err(body, exc.key or "sync") from None
+
+    def sync_phases(self) -> dict[str, str]:
+        """Phase maps given in the agents' tables (leaderless position graphs)."""
+        return {n: a.phase for n, a in self.agents.items() if getattr(a, "phase", None)}
+
+    def graph_spec(self):
+        """The synchronization graph (:class:`~syncpath.sync.topology.GraphSpec`) or None."""
+        from .sync import graph_spec
+
+        return graph_spec(self.sync, self.sync_phases())
 
     def _check_timing(self) -> None:
         sim = self.simulation

@@ -1,32 +1,21 @@
-"""Agents: a plant, its assigned curve, its normal form and its path-following law.
+"""Agent definitions: a plant, its assigned curve, its normal form and its own laws.
 
-An agent owns a small float64 parameter vector ``par`` that the compiled kernels read and
-update: the tangential input held by a synchronization law, the speed-regulation law used
-when no synchronization law drives it, its projection hint (the closest parameter at the
-last evaluation, so that the projection is tracked), and, for the unicycle, the active
-chart. The generic kernels of :mod:`.kernels` (``agent_control``, ``agent_rhs``, the chart
-events) take the agent's *record* :attr:`Agent.record` (curve record, plant record, extra
-joints, tracking window, sizes), and :func:`.integrate.integrate` advances it.
-
-The tangential input is ``v_par = v_held - k_speed (eta_dot - speed)``: with a
-synchronization law ``k_speed = 0`` and ``v_held`` is what the law sends; alone, an agent
-regulates its speed along the curve (``v_held = 0``).
-
-Parameter layouts
------------------
-* unicycle: ``v_held, k_speed, speed, lam_hint, chart, K1, K2, a, b, delta, hysteresis``;
-* Euler-Lagrange: ``v_held, k_speed, speed, lam_hint``, then ``(K1, K2)`` per transversal
-  channel, then ``(setpoint, Kw1, Kw2)`` per extra joint.
+An agent definition is immutable configuration (what Drake calls a *System*): the curve,
+the plant model the controller uses (and, for model-error studies, the plant that is
+integrated), the gains, and the compiled-kernel *record* that describes all of it to the
+kernels of :mod:`.kernels`. The mutable part of a run (the projection hint, the active
+chart, the held tangential input) lives in the agent's parameter vector, laid out by
+:mod:`.layout`, and is owned by a :class:`~syncpath.agent.controller.PathFollowingController`.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..control import defaults
 from ..control.transversal import SingularChartLaw, TransversalPD
 from ..geometry.curves import Curve
 from ..kernel_types import address
@@ -34,20 +23,36 @@ from ..normal_form.euler_lagrange import EulerLagrangeNormalForm
 from ..normal_form.unicycle import UnicycleNormalForm
 from ..plants.euler_lagrange import EulerLagrangeSystem
 from ..plants.unicycle import Unicycle
-from . import kernels as sk
-from .integrate import integrate as _integrate
+from . import kernels as ak
+from . import layout
+from .records import pack
 
-__all__ = ["NO_LAW", "Agent", "EulerLagrangeAgent", "UnicycleAgent"]
+__all__ = ["Agent", "EulerLagrangeAgent", "UnicycleAgent"]
 
-#: The law record of "no synchronization law".
-_NO_LAW_PARAMS = np.zeros(2)
-NO_LAW = (0, address(_NO_LAW_PARAMS), 2, 0)
 _NO_EXTRA = np.zeros(1, dtype=np.int64)  # placeholder buffer (length 0 is used)
 
 
 @dataclass
 class Agent:
-    """Common interface of the agents (see the module docstring)."""
+    """Common interface of the agent definitions.
+
+    Attributes
+    ----------
+    name : str
+    curve : Curve
+    x0 : ndarray
+        Initial state.
+    state_names, input_names : tuple of str
+    n_inputs, n_z, n_info, n_channels : int
+        Sizes: inputs, normal-form outputs z, the ``info`` array, transversal channels.
+    record : tuple
+        The agent record of :mod:`.kernels`.
+    packed : ndarray
+        The same, packed (:mod:`.records`): what the compiled loops take.
+    external_plant : object or None
+        A plant simulated outside the compiled kernels (e.g. by a physics engine); see
+        :class:`syncpath.sim.external.ExternalPlant`.
+    """
 
     name: str
     curve: Curve
@@ -61,60 +66,26 @@ class Agent:
     n_z: int = field(init=False)
     n_info: int = field(init=False)
     record: tuple = field(init=False, repr=False)
+    packed: np.ndarray = field(init=False, repr=False)
+    external_plant: object | None = field(default=None, init=False, repr=False)
+
+    #: Whether the model has the unicycle's two charts.
+    has_chart = False
 
     @property
     def length(self) -> float:
         """Length of the assigned curve (m)."""
         return self.curve.length
 
-    def initial_par(self) -> np.ndarray:
-        """A fresh copy of the parameter vector for a new run."""
+    def initial_par(self, x0: np.ndarray | None = None) -> np.ndarray:
+        """A fresh parameter vector for a run starting at ``x0`` (default ``self.x0``)."""
         return self.par0.copy()
 
-    @property
-    def system_record(self) -> tuple:
-        """System record advancing this agent's closed loop alone (mode 0)."""
-        A = self.record
-        return (
-            0,
-            A,
-            A,
-            NO_LAW,
-            len(self.state_names),
-            len(self.par0),
-            0,
-        )
+    def controller(self, x0: np.ndarray | None = None):
+        """A :class:`~syncpath.agent.controller.PathFollowingController` of this agent."""
+        from .controller import PathFollowingController
 
-    @property
-    def held_record(self) -> tuple:
-        """System record advancing this agent's plant under a held input (mode 2)."""
-        A = self.record
-        return (
-            2,
-            A,
-            A,
-            NO_LAW,
-            len(self.state_names),
-            int(self.n_inputs),
-            0,
-        )
-
-    def integrate(
-        self,
-        t0: float,
-        t1: float,
-        x: np.ndarray,
-        par: np.ndarray,
-        rtol: float = 1e-10,
-        atol: float = 1e-12,
-        h: float = 0.0,
-        stats: np.ndarray | None = None,
-    ) -> float:
-        """Advance state x (in place) from t0 to t1; returns the next step size to try."""
-        st = np.zeros(3, dtype=np.int64) if stats is None else stats
-        return _integrate(
-            self.system_record, float(t0), float(t1), x, par, float(rtol), float(atol), float(h), st
-        )
+        return PathFollowingController(self, x0)
 
     def control(self, x: np.ndarray, par: np.ndarray) -> tuple[np.ndarray, ...]:
         """(u, z, zd, info) at state x; updates the projection hint in par."""
@@ -122,7 +93,7 @@ class Agent:
         z = np.empty(self.n_z)
         zd = np.empty(self.n_z)
         info = np.empty(self.n_info)
-        sk.agent_control(self.record, np.ascontiguousarray(x, dtype=float), par, u, z, zd, info)
+        ak.control(self.packed, np.ascontiguousarray(x, dtype=float), par, u, z, zd, info)
         return u, z, zd, info
 
     def coordinates(self, x: np.ndarray, par: np.ndarray) -> dict[str, float]:
@@ -144,7 +115,7 @@ class Agent:
 
     def chart(self, par: np.ndarray) -> int:
         """Active chart (0 regular, 1 singular)."""
-        return 0
+        return layout.ControllerState(par, self.has_chart).chart
 
 
 @dataclass
@@ -176,17 +147,17 @@ class UnicycleAgent(Agent):
     """
 
     transversal: TransversalPD = field(
-        default_factory=lambda: TransversalPD(np.array([[-1.0, -1.0]]))
+        default_factory=lambda: TransversalPD(np.array([defaults.TRANSVERSAL_GAINS]))
     )
     singular: SingularChartLaw = field(default_factory=SingularChartLaw)
-    speed: float = 0.2
-    speed_gain: float = 1.0
+    speed: float = defaults.UNICYCLE_SPEED
+    speed_gain: float = defaults.SPEED_GAIN
     plant: Unicycle = field(default_factory=Unicycle)
     window: float | None = None
     tracked: bool = True
     true_plant: Unicycle | None = None
 
-    CHART, DELTA = 4, 9
+    has_chart = True
 
     def __post_init__(self) -> None:
         self.x0 = np.asarray(self.x0, dtype=float)
@@ -194,23 +165,15 @@ class UnicycleAgent(Agent):
         self.input_names = ("u1", "u2")
         self.n_inputs, self.n_z, self.n_info, self.n_channels = 2, 2, 5, 1
         self.nf = UnicycleNormalForm(self.curve, self.plant, window=self.window)
-        K1, K2 = self.transversal.gains[0]
         s = self.singular
-        chart = 1.0 if abs(self.x0[3]) <= s.band else 0.0
-        self.par0 = np.array(
-            [
-                0.0,
-                self.speed_gain,
-                self.speed,
-                math.nan,
-                chart,
-                K1,
-                K2,
-                s.a,
-                s.b,
-                s.band,
-                s.hysteresis,
-            ]
+        self.par0 = layout.unicycle_par(
+            speed=self.speed,
+            speed_gain=self.speed_gain,
+            gains=self.transversal.gains[0],
+            singular_gains=(s.a, s.b),
+            band=s.band,
+            hysteresis=s.hysteresis,
+            chart=self._start_chart(self.x0),
         )
         self.record = (
             0,
@@ -223,9 +186,16 @@ class UnicycleAgent(Agent):
             0,
             (self.true_plant or self.plant).record,
         )
+        self.packed = pack(self.record, ak.control_cb.address)
 
-    def chart(self, par: np.ndarray) -> int:
-        return int(par[self.CHART])
+    def _start_chart(self, x0: np.ndarray) -> int:
+        """The chart a run starting at x0 begins in: singular while |x4| <= delta."""
+        return 1 if abs(float(x0[3])) <= self.singular.band else 0
+
+    def initial_par(self, x0: np.ndarray | None = None) -> np.ndarray:
+        par = self.par0.copy()
+        par[layout.CHART] = float(self._start_chart(self.x0 if x0 is None else x0))
+        return par
 
 
 @dataclass
@@ -259,9 +229,9 @@ class EulerLagrangeAgent(Agent):
     transversal: TransversalPD = None  # type: ignore[assignment]
     extra_joints: Sequence[int] = ()
     extra_setpoints: Sequence[float] = ()
-    extra_gains: Sequence[float] = (1.0, 1.0)
-    speed: float = 0.1
-    speed_gain: float = 1.0
+    extra_gains: Sequence[float] = defaults.EXTRA_JOINT_GAINS
+    speed: float = defaults.ARM_SPEED
+    speed_gain: float = defaults.SPEED_GAIN
     window: float | None = None
     tracked: bool = True
     true_plant: EulerLagrangeSystem | None = None
@@ -276,7 +246,7 @@ class EulerLagrangeAgent(Agent):
             raise ValueError("the true plant must have the sizes of the controller's model")
         self.n_channels = p - 1
         if self.transversal is None:
-            self.transversal = TransversalPD(np.tile([-1.0, -1.0], (p - 1, 1)))
+            self.transversal = TransversalPD(np.tile(defaults.TRANSVERSAL_GAINS, (p - 1, 1)))
         self.nf = EulerLagrangeNormalForm(
             self.curve, self.plant, self.extra_joints, window=self.window
         )
@@ -287,11 +257,13 @@ class EulerLagrangeAgent(Agent):
         if len(sp_) != len(self.extra_joints):
             raise ValueError("one setpoint per extra joint is needed")
         wg = np.asarray(self.extra_gains, dtype=float)
-        par = [0.0, self.speed_gain, self.speed, math.nan]
-        par += self.transversal.gains.ravel().tolist()
-        for ref in sp_:
-            par += [float(ref), float(wg[0]), float(wg[1])]
-        self.par0 = np.array(par)
+        self.par0 = layout.euler_lagrange_par(
+            speed=self.speed,
+            speed_gain=self.speed_gain,
+            gains=self.transversal.gains,
+            setpoints=sp_,
+            extra_gains=(float(wg[0]), float(wg[1])),
+        )
         self._extra = np.ascontiguousarray(self.nf.extra, dtype=np.int64)
         self.record = (
             1,
@@ -304,3 +276,4 @@ class EulerLagrangeAgent(Agent):
             int(self._extra.shape[0]),
             (self.true_plant or self.plant).record,
         )
+        self.packed = pack(self.record, ak.control_cb.address)

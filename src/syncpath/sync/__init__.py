@@ -1,0 +1,34 @@
+"""Synchronization of N agents: graphs of constraints, messages, and per-agent laws.
+
+* :mod:`.topology`: :class:`GraphSpec`, :class:`EdgeSpec` and the structural checks (plain
+  Python, used by the scenario schema);
+* :mod:`.graph`: :class:`SyncGraph`, the checked graph with its compiled tables;
+* :mod:`.laws`: the compiled law of one agent (:func:`node_input`) and edge errors;
+* :mod:`.messages`: :class:`TangentialMessage`;
+* :mod:`.node`: :class:`SyncNode`, one agent's law driven message by message.
+
+Imports are lazy: the topology checks load without numba.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
+
+__all__ = ["EdgeSpec", "GraphSpec", "SyncGraph", "SyncNode", "TangentialMessage"]
+
+_LAZY = {
+    "EdgeSpec": ".topology",
+    "GraphSpec": ".topology",
+    "SyncGraph": ".graph",
+    "SyncNode": ".node",
+    "TangentialMessage": ".messages",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,81 @@
+"""A valid run that cannot be completed stops, says when and why, and keeps what it has.
+
+Exit status 1 (not 2: the input was valid), one ``error:`` line naming the time and the
+reason, and trajectory.csv / summary.json written up to the stop (CONTRACT.md; the
+simulator's safeguards: step budget, wall-clock budget, leaving the tube).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+import syncpath
+from syncpath.cli import main
+from syncpath.sim.result import SimulationError
+
+
+def _scenario(**sim):
+    return {
+        "name": "stops",
+        "simulation": {"t_final": 5.0, "output_dt": 0.01, **sim},
+        "agents": {"vehicle": {
+            "model": "unicycle", "initial_state": [0.7, 0.0, 1.5707963, 0.1],
+            "curve": {"type": "ellipse", "a": 0.6, "b": 0.3}}},
+    }
+
+
+def _toml(path, data):
+    lines = ['name = "stops"', "[simulation]"]
+    for k, v in data["simulation"].items():
+        lines.append(f"{k} = {json.dumps(v)}")
+    v = data["agents"]["vehicle"]
+    lines += ["[agents.vehicle]", 'model = "unicycle"',
+              f"initial_state = {json.dumps(v['initial_state'])}",
+              'curve = { type = "ellipse", a = 0.6, b = 0.3 }']
+    for k in ("transversal_gains",):
+        if k in v:
+            lines.append(f"{k} = {json.dumps(v[k])}")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_step_budget_stops_the_run_with_its_trajectory(tmp_path, capsys):
+    path = _toml(tmp_path / "s.toml", _scenario(max_steps=20))
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len([e for e in err if e.startswith("error:")]) == 1
+    assert "max_steps" in err[-1] and "t = " in err[-1] and "Traceback" not in "\n".join(err)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "max_steps" in summary["error"]
+    rows = list(csv.reader((out / "trajectory.csv").open()))
+    # the rows up to the stop, each complete; fewer than the 501 of the whole run
+    assert 2 < len(rows) - 1 < 501
+    assert all(len(r) == len(rows[0]) for r in rows)
+    t_stop = float(rows[-1][0])
+    assert summary["t_final"] == pytest.approx(t_stop)
+
+
+def test_wall_time_budget_stops_the_run():
+    with pytest.raises(SimulationError, match="max_wall_time") as info:
+        syncpath.simulate(_scenario(max_wall_time=1e-9, t_final=30.0, control_rate=100.0))
+    res = info.value.result
+    # one chunk (1 s of simulated time of a sampled loop) is computed before the budget is
+    # checked
+    assert res.t[-1] == pytest.approx(1.0) and not res.ok
+
+
+def test_leaving_the_tube_stops_the_run():
+    data = _scenario(t_final=10.0)
+    # heading out of the ellipse at 1 m/s with weak gains: the offset passes the reach
+    # b^2/a = 0.15 m within a fraction of a second
+    data["agents"]["vehicle"].update(initial_state=[0.65, 0.0, 0.0, 1.0],
+                                     transversal_gains=[-0.01, -0.01])
+    with pytest.raises(SimulationError, match="left the tube") as info:
+        syncpath.simulate(data)
+    res = info.value.result
+    assert res.signals["vehicle.dist"][-1] >= 0.15 > res.signals["vehicle.dist"][-2]
+    assert 0.0 < res.t[-1] < 1.0
