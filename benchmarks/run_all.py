@@ -117,8 +117,8 @@ def bench_closest(results: dict) -> None:
 def bench_control(results: dict) -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
     import syncpath
-    from syncpath.plants.arm4 import Arm4
     from syncpath.agent.definitions import EulerLagrangeAgent, UnicycleAgent
+    from syncpath.plants.arm4 import Arm4
 
     cv = syncpath.curve({"type": "ellipse", "a": 0.6, "b": 0.3})
     ca = syncpath.curve(
