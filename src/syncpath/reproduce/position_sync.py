@@ -1,0 +1,159 @@
+"""Helpers shared by the two position-synchronization experiments of section 6.2.2.
+
+Metrics of ``e1`` and ``e2`` from the recorded signals, the on-manifold runs' chart
+switches, and the panels and figures both experiments draw (Figures 6.3-6.8).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import figures as rf
+from .common import constraint_terms, t_switches, wraps
+from .metrics import error_metrics, steady_state
+
+__all__ = [
+    "SWITCH_COLS",
+    "e1_panel",
+    "eta_panel",
+    "on_manifold_figures",
+    "on_manifold_metrics",
+    "position_sync_metrics",
+    "public",
+    "switch_rows",
+]
+
+
+# --------------------------------------------------------------------------- 6.2.2
+
+
+def position_sync_metrics(res: Any) -> dict[str, Any]:
+    """Metrics of ``e1`` and ``e2`` of a position-synchronized run, from its signals.
+
+    Keys starting with ``_`` hold per-sample arrays (``e2``, ``f``, ``f'``) for the
+    figures; :func:`public` drops them for the JSON.
+    """
+    t = res.t
+    sig = res.signals
+    veh, arm = res.system.agents
+    L1, L2 = veh.length, arm.length
+    e1 = np.asarray(sig["sync.error"], dtype=float)
+    f, fp = constraint_terms(res, sig["vehicle.eta"])
+    e2 = sig["arm.eta_dot"] - fp * sig["vehicle.eta_dot"]
+    de1 = np.abs(np.diff(e1))
+    dt = float(t[1] - t[0])
+    return {
+        "L_u": float(L1), "L_r": float(L2),
+        "e1": error_metrics(t, e1),
+        "e1_max_step": float(np.max(de1)),
+        "e1_step_bound": float(np.max(np.abs(e2)) * dt),
+        "wraps": {"vehicle": int(wraps(sig["vehicle.eta"], L1).size),
+                  "arm": int(wraps(sig["arm.eta"], L2).size)},
+        "dist_final": {k: float(sig[f"{k}.dist"][-1]) for k in ("vehicle", "arm")},
+        "dist_max_tail": {k: steady_state(t, sig[f"{k}.dist"])["max_abs_tail"]
+                          for k in ("vehicle", "arm")},
+        "_e2": e2, "_f": f, "_fp": fp,
+    }
+
+
+def public(m: dict[str, Any]) -> dict[str, Any]:
+    """``m`` without its private (``_``-prefixed) per-sample arrays."""
+    return {k: v for k, v in m.items() if not k.startswith("_")}
+
+
+def on_manifold_metrics(res: Any, pos: dict[str, Any]) -> dict[str, Any]:
+    t = res.t
+    sig = res.signals
+    chart = np.asarray(sig["vehicle.chart"])
+    idx, t_sw = t_switches(t, chart)
+    e1 = np.asarray(sig["sync.error"], dtype=float)
+    e2 = pos["_e2"]
+    dt = float(t[1] - t[0])
+    jumps = [{"after_sample_time": t_sw[k], "to_chart": int(chart[i + 1]),
+              "x4": float(sig["vehicle.x4"][i + 1]),
+              "e1_step": float(e1[i + 1] - e1[i]),
+              "e2_dt": float(0.5 * (e2[i] + e2[i + 1]) * dt)} for k, i in enumerate(idx)]
+    singular = chart == 1
+    return {
+        "switches": len(idx),
+        "switch_times": t_sw,
+        "e1_across_switches": jumps,
+        "max_abs": {k: float(np.max(np.abs(sig[f"vehicle.{k}"])))
+                    for k in ("xi1", "xi1_dot", "dist")},
+        "max_abs_in_singular_chart": ({k: float(np.max(np.abs(sig[f"vehicle.{k}"][singular])))
+                                       for k in ("xi1", "xi1_dot", "l", "theta_tilde")}
+                                      if singular.any() else None),
+        "arm_max_dist": float(np.max(sig["arm.dist"])),
+        "t_switch": t_sw,
+    }
+
+
+def eta_panel(res: Any, pos: dict[str, Any]) -> Callable[[Any], None]:
+    t = res.t
+    sig = res.signals
+    L1, L2 = pos["L_u"], pos["L_r"]
+
+    def panel(ax: Any) -> None:
+        def broken(y: np.ndarray, L: float) -> np.ndarray:
+            y = np.asarray(y, dtype=float).copy()
+            y[wraps(y, L) + 1] = np.nan
+            return y
+
+        fr = np.mod(pos["_f"], L2)
+        ax.plot(t, broken(sig["vehicle.eta"], L1), color=rf.COLORS["vehicle"], lw=1.3,
+                label="eta_u, vehicle (m)")
+        ax.plot(t, broken(sig["arm.eta"], L2), color=rf.COLORS["arm"], lw=1.3,
+                label="eta_r, arm (m)")
+        ax.plot(t, broken(fr, L2), color="k", ls="--", lw=0.9, label="f(eta_u) mod L_r (m)")
+        ax.set_ylabel("arc length (m)")
+        ax.set_title("(d) tangential states (wrapped into [0, L))")
+        ax.legend(loc="best", fontsize="small")
+
+    return panel
+
+
+def e1_panel(res: Any, label: str, wraps_at: Sequence[float] = ()) -> Callable[[Any], None]:
+    t = res.t
+
+    def panel(ax: Any) -> None:
+        rf._log(ax, t, res.signals["sync.error"], color=rf.COLORS["sync"], lw=1.3,
+               label="|e1| (m), e1 wrapped into (-L_r/2, L_r/2]")
+        for k, tw in enumerate(wraps_at):
+            ax.axvline(tw, color="0.5", ls=":", lw=0.9,
+                       label="eta_u wraps (vehicle passes l = 0)" if k == 0 else None)
+        ax.set_ylabel("|e1| (m)")
+        ax.set_title(f"(c) synchronization error, {label} (log scale)")
+        ax.legend(loc="best", fontsize="small")
+
+    return panel
+
+
+def on_manifold_figures(out_dir: Path, res: Any, om: dict[str, Any], n1: str, n2: str,
+                         what: str) -> list[dict[str, str]]:
+    band = float(res.system.agents[0].singular.band)
+    f1 = rf.on_manifold_transversal_figure(
+        out_dir, n1, res, om["t_switch"], band,
+        f"Figure {n1[4:7].replace('_', '.')}: {what}, started on the paths: chart switches")
+    f2 = rf.on_manifold_error_figure(
+        out_dir, n2, res, om["t_switch"],
+        f"Figure {n2[4:7].replace('_', '.')}: {what}: e1 is continuous across the switches")
+    return [
+        {"file": f1, "caption": f"(a) |xi1|, |xi1_dot| and the distance of the vehicle to its "
+                                f"path (log scale); (b) its speed x4 with the band +-{band:g} "
+                                "m/s and the active chart. Dotted: chart switches."},
+        {"file": f2, "caption": "(a) |e1| over the run (log scale); (b) e1 at every output "
+                                "sample around the switches (linear scale)."},
+    ]
+
+
+def switch_rows(om: dict[str, Any]) -> list[list[str]]:
+    return [[f"{j['after_sample_time']:.2f} s", str(j["to_chart"]), f"{j['x4']:+.4f}",
+             f"{j['e1_step']:+.2e}", f"{j['e2_dt']:+.2e}"] for j in om["e1_across_switches"]]
+
+
+SWITCH_COLS = ["first sample after the switch", "to chart", "x4 there (m/s)",
+                "e1 step over that sample (m)", "e2 dt over that sample (m)"]
