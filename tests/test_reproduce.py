@@ -48,6 +48,28 @@ def _without_timing(d: dict) -> dict:
     return {k: v for k, v in d.items() if k != "timing_s"}
 
 
+def _github_anchors(md: str) -> set[str]:
+    """The anchors GitHub gives the headings of ``md``: the heading text without inline
+    markup, lower case, characters other than letters, digits, ``_``, ``-`` and spaces
+    dropped, spaces as ``-``; a repeated anchor gets ``-1``, ``-2``, ... appended."""
+    seen: dict[str, int] = {}
+    out: set[str] = set()
+    fenced = False
+    for line in md.splitlines():
+        if line.startswith("```"):
+            fenced = not fenced
+            continue
+        m = re.match(r"^#{1,6}\s+(.*?)\s*$", line)
+        if fenced or m is None:
+            continue
+        text = re.sub(r"[`*]", "", m.group(1)).lower()
+        slug = re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+        n = seen.get(slug, 0)
+        seen[slug] = n + 1
+        out.add(slug if n == 0 else f"{slug}-{n}")
+    return out
+
+
 def test_progress_lines(quick):
     _, _, lines = quick
     n = len(xp.EXPERIMENTS) + 1
@@ -99,6 +121,22 @@ def test_every_figure_referenced_exists_and_is_png(quick):
     for link in links:
         assert "/" not in link  # relative, next to report.md
         assert (out / link).read_bytes()[:8] == PNG
+
+
+def test_every_internal_link_of_the_report_resolves(quick):
+    out, data, _ = quick
+    md = (out / "report.md").read_text(encoding="utf-8")
+    anchors = _github_anchors(md)
+    targets = re.findall(r"\]\(([^)\s]+)\)", md)
+    internal = [t for t in targets if t.startswith("#")]
+    # the contents list links every experiment's section
+    assert len(internal) >= len(data["experiments"])
+    for target in targets:
+        assert "://" not in target, target  # the report links nothing outside its directory
+        if target.startswith("#"):
+            assert target[1:] in anchors, target
+        else:
+            assert (out / target).is_file(), target
 
 
 def test_json_parses_and_holds_every_thesis_number(quick):
@@ -214,9 +252,13 @@ def test_cli_quick_writes_into_dir_and_keeps_other_files(tmp_path, capsys, quick
     for link in _links(md):
         assert (out / link).read_bytes()[:8] == PNG
     assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no temporary directory left
-    # reruns give identical numbers
+    # reruns give identical numbers, a byte-identical report.md and identical figures
     js = json.loads((out / "reproduce.json").read_text(encoding="utf-8"))
     assert _without_timing(js) == _without_timing(quick[1])
+    first = quick[0]
+    assert md == (first / "report.md").read_text(encoding="utf-8")
+    for link in _links(md):
+        assert (out / link).read_bytes() == (first / link).read_bytes(), link
 
 
 def test_cli_creates_a_new_dir(tmp_path, monkeypatch, capsys):

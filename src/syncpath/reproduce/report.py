@@ -62,8 +62,10 @@ def _table(columns: list[str], rows: list[list[Any]]) -> list[str]:
 
 
 def _anchor(title: str) -> str:
-    keep = "".join(ch for ch in title.lower() if ch.isalnum() or ch in " -")
-    return keep.strip().replace(" ", "-")
+    """The anchor GitHub gives a heading: lower case, characters other than letters, digits,
+    ``_``, ``-`` and spaces removed, spaces turned into ``-``."""
+    keep = "".join(ch for ch in title.strip().lower() if ch.isalnum() or ch in " -_")
+    return keep.replace(" ", "-")
 
 
 def _changed(rec: Mapping[str, Any]) -> str:
