@@ -441,6 +441,65 @@ def test_curve_621_reachable_with_some_wrist_setpoint(arm: Arm4) -> None:
     assert np.min(np.abs(arm.task_jacobian_det(q))) > 1e-3
 
 
+def test_feasible_wrist_intervals_of_curve_621_exact_and_against_a_dense_grid(arm: Arm4) -> None:
+    _, pts, s = _sample(curve_621)  # 4001 samples: t = pi/2 and t = 0 are among them
+    margin = 0.01
+    got = arm.feasible_wrist_intervals(pts, margin=margin)
+    # Closed form: the curve's distance from the shoulder spans [0.3, sqrt(0.45)] m, so the
+    # shell |l2 - l34| + margin <= 0.3, l2 + l34 - margin >= sqrt(0.45) holds for l34 in
+    # [sqrt(0.45) + margin - l2, l2 + 0.3 - margin], l34^2 = l3^2 + l4^2 + 2 l3 l4 cos q4
+    # (the determinant condition does not bind on this curve).
+    l2, l3, l4 = arm.lengths
+    lo = math.acos(((l2 + 0.3 - margin) ** 2 - l3**2 - l4**2) / (2 * l3 * l4))
+    hi = math.acos(((math.sqrt(0.45) + margin - l2) ** 2 - l3**2 - l4**2) / (2 * l3 * l4))
+    assert len(got) == 2
+    # Brent's method to xtol 1e-12 on a function with slope ~0.3 m/rad: 1e-10 rad is loose
+    for (a, b), (ea, eb) in zip(got, [(-hi, -lo), (lo, hi)], strict=True):
+        assert a == pytest.approx(ea, abs=1e-10) and b == pytest.approx(eb, abs=1e-10)
+    assert lo == pytest.approx(0.737183, abs=1e-6) and hi == pytest.approx(2.056893, abs=1e-6)
+    # the check itself flips at the ends (1e-9 rad: far beyond xtol, far below any grid)
+    for a, b in got:
+        assert arm.check_reachable(pts, s, a + 1e-9, margin=margin) == []
+        assert arm.check_reachable(pts, s, b - 1e-9, margin=margin) == []
+        assert arm.check_reachable(pts, s, a - 1e-9, margin=margin) != []
+        assert arm.check_reachable(pts, s, b + 1e-9, margin=margin) != []
+    # and a dense grid of set points agrees with the intervals everywhere
+    grid = np.linspace(-np.pi, np.pi, 1801)
+    inside = np.array([any(a <= q <= b for a, b in got) for q in grid])
+    passes = np.array([arm.check_reachable(pts, s, float(q), margin=margin) == [] for q in grid])
+    np.testing.assert_array_equal(passes, inside)
+    np.testing.assert_array_equal(arm.feasible_wrist_setpoints(pts, s, grid), grid[inside])
+
+
+def test_feasible_wrist_intervals_edge_cases(arm: Arm4) -> None:
+    _, pts, _ = _sample(curve_622)
+    (iv,) = arm.feasible_wrist_intervals(pts)
+    assert iv[0] < 0.0 < iv[1]  # reachable with the wrist locked (and symmetric in q4)
+    assert iv[0] == pytest.approx(-iv[1], abs=1e-10)
+    axis = np.array([[0.3, 0.0, 0.5], [0.0, 0.0, 0.5]])  # through the base axis
+    assert arm.feasible_wrist_intervals(axis) == []
+    far = np.array([[1.2, 0.0, 0.07]])  # beyond l2 + l3 + l4
+    assert arm.feasible_wrist_intervals(far) == []
+    with pytest.raises(ValueError, match="shape"):
+        arm.feasible_wrist_intervals(np.zeros((3, 2)))
+
+
+def test_joint_positions(odd_arm: Arm4) -> None:
+    q = RNG.uniform(-np.pi, np.pi, size=(7, 4))
+    P = odd_arm.joint_positions(q)
+    assert P.shape == (7, 5, 3)
+    np.testing.assert_array_equal(P[:, 0], 0.0)
+    np.testing.assert_allclose(P[:, 1], np.tile([0.0, 0.0, odd_arm.d1], (7, 1)), atol=0)
+    np.testing.assert_allclose(P[:, 4], odd_arm.forward_kinematics(q), atol=1e-15)
+    links = np.linalg.norm(np.diff(P[:, 1:], axis=1), axis=2)
+    np.testing.assert_allclose(links, np.tile(odd_arm.lengths, (7, 1)), rtol=1e-14)
+    # links 2-4 lie in the vertical plane of azimuth q1
+    horiz = P[:, 2:, :2] - P[:, 1:2, :2]
+    normal = np.column_stack([-np.sin(q[:, 0]), np.cos(q[:, 0])])
+    np.testing.assert_allclose(np.einsum("nkc,nc->nk", horiz, normal), 0.0, atol=1e-15)
+    assert odd_arm.joint_positions(q[0]).shape == (5, 3)
+
+
 def test_curve_622_nonlinear_reachable_with_locked_wrist(arm: Arm4) -> None:
     _, pts, s = _sample(curve_622)
     assert arm.check_reachable(pts, s, 0.0) == []

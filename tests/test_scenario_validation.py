@@ -422,7 +422,8 @@ def test_unreachable_arm_suggests_wrist_setpoints(no_simulation):
     msg = str(info.value)
     # the 6.2.1 curve comes within 0.30 m of the shoulder; q4 = 0 reaches 0.335 m
     assert "outside the reachable shell [0.335, 1.005] m" in msg
-    assert "wrist_setpoint in [-2.025, -0.768] or [0.768, 2.025] rad" in msg
+    # the exact feasible set is |q4| in [0.737183, 2.056893] rad, shown rounded inwards
+    assert "wrist_setpoint in [-2.056, -0.738] or [0.738, 2.056] rad" in msg
     m = re.search(r"arc length in \[([0-9.]+), ([0-9.]+)\] m", msg)
     assert m is not None and 0.55 < float(m.group(1)) < float(m.group(2)) < 1.0
 

@@ -289,6 +289,39 @@ class Arm4(EulerLagrangeSystem):
         z = self.d1 + l2 * np.sin(t2) + l3 * np.sin(t3) + l4 * np.sin(t4)
         return np.stack([np.cos(q[..., 0]) * rho, np.sin(q[..., 0]) * rho, z], axis=-1)
 
+    def joint_positions(self, q: Any) -> FloatArray:
+        """Positions of the base, the joints and the end effector (3.11), for drawing the arm.
+
+        Parameters
+        ----------
+        q : array-like, shape (..., 4)
+            Joint angles (rad).
+
+        Returns
+        -------
+        ndarray, shape (..., 5, 3)
+            In order: the base ``(0, 0, 0)``, the shoulder (joint 2) ``(0, 0, d1)``, the
+            elbow (joint 3) at ``l2`` along link 2, the wrist (joint 4) at ``l3`` further
+            along link 3, and the end effector at ``l4`` further along link 4, which is
+            :meth:`forward_kinematics` (m).
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape[-1:] != (4,):
+            raise ValueError(f"expected q of shape (..., 4), got {q.shape}")
+        l2, l3, l4 = self.lengths
+        t2 = q[..., 1]
+        t3 = t2 + q[..., 2]
+        t4 = t3 + q[..., 3]
+        c1, s1 = np.cos(q[..., 0]), np.sin(q[..., 0])
+        out = np.zeros((*q.shape[:-1], 5, 3))
+        out[..., 1, 2] = self.d1
+        for k, (length, angle) in enumerate(((l2, t2), (l3, t3), (l4, t4)), start=2):
+            rho = length * np.cos(angle)
+            out[..., k, 0] = out[..., k - 1, 0] + c1 * rho
+            out[..., k, 1] = out[..., k - 1, 1] + s1 * rho
+            out[..., k, 2] = out[..., k - 1, 2] + length * np.sin(angle)
+        return out
+
     def jacobian(self, q: Any) -> FloatArray:
         """Task Jacobian ``dy/dq`` (3, 4) at ``q`` (4,) (same as :meth:`task_jacobian`)."""
         return self.task_jacobian(q)
@@ -545,6 +578,104 @@ class Arm4(EulerLagrangeSystem):
             if not self.check_reachable(points, arclength, float(c), margin=margin, det_tol=det_tol)
         ]
         return np.asarray(ok, dtype=float)
+
+    def feasible_wrist_intervals(
+        self,
+        points: Any,
+        *,
+        margin: float = 0.01,
+        det_tol: float | None = None,
+        n_grid: int = 3601,
+        xtol: float = 1e-12,
+    ) -> list[tuple[float, float]]:
+        """The wrist set points (rad) for which a sampled curve passes :meth:`check_reachable`.
+
+        Where :meth:`feasible_wrist_setpoints` tests given candidates, this returns the
+        feasible set itself, as intervals of ``q4_ref`` in ``[-pi, pi]`` whose ends are
+        found by root-finding rather than read off a grid. With the wrist held at ``q4``
+        every sample must satisfy, as in :meth:`check_reachable`,
+
+        * ``r_min(q4) + margin <= r <= r_max(q4) - margin`` (distance ``r`` from the
+          shoulder, shell of :meth:`reachable_shell`),
+        * ``rho >= margin`` (horizontal distance from the base axis; independent of ``q4``),
+        * ``|det J| >= det_tol(q4)`` (:meth:`task_jacobian_det`).
+
+        The smallest of these margins over the samples (the determinant's divided by
+        ``l2 l34`` to make it a length) is a continuous function ``g(q4)``, and the feasible
+        set is ``g >= 0``. ``g`` is evaluated on ``n_grid`` points of ``[-pi, pi]`` to find its
+        sign changes, and each is refined by Brent's method to ``xtol``.
+
+        Parameters
+        ----------
+        points : array-like, shape (n, 3)
+            Samples of the curve (m). The result is exact for these samples; sample the
+            curve densely enough for its extremes of distance to be resolved.
+        margin : float
+            Distance margin (m) to the shell boundary and to the base axis, as in
+            :meth:`check_reachable`.
+        det_tol : float, optional
+            Threshold on ``|det J|`` (m^3); default ``1e-3 l2 l34 (l2 + l34)``, as in
+            :meth:`check_reachable`.
+        n_grid : int
+            Points of the bracketing grid over ``[-pi, pi]`` (default: every 0.1 degree).
+            A feasible or infeasible stretch narrower than its spacing can be missed.
+        xtol : float
+            Absolute tolerance (rad) of the interval ends.
+
+        Returns
+        -------
+        list of (float, float)
+            Disjoint intervals ``(lo, hi)`` (rad), increasing; empty if no set point works.
+            An interval that reaches ``-pi`` or ``pi`` is cut there (``q4 = +-pi`` is one
+            set point; the two ends are not merged).
+        """
+        from scipy.optimize import brentq
+
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] == 0:
+            raise ValueError(f"expected points of shape (n, 3), got {pts.shape}")
+        if margin < 0.0:
+            raise ValueError(f"expected margin >= 0, got {margin!r}")
+        if n_grid < 3:
+            raise ValueError(f"expected n_grid >= 3, got {n_grid!r}")
+        rho = np.hypot(pts[:, 0], pts[:, 1])
+        if float(rho.min()) < margin:
+            return []  # a sample near the base axis fails for every set point
+        r = np.hypot(rho, pts[:, 2] - self.d1)
+        l2 = self.lengths[0]
+
+        def g(q4: float) -> float:
+            l34, _ = self.wrist_link(q4)
+            r_min, r_max = abs(l2 - l34), l2 + l34
+            tol = 1e-3 * l2 * l34 * (l2 + l34) if det_tol is None else det_tol
+            cos_psi = np.clip((r**2 - l2**2 - l34**2) / (2.0 * l2 * l34), -1.0, 1.0)
+            sin_psi = np.sqrt(1.0 - cos_psi**2)
+            return float(min(np.min(r - r_min - margin), np.min(r_max - margin - r),
+                             np.min(rho * sin_psi - tol / (l2 * l34))))
+
+        grid = np.linspace(-np.pi, np.pi, int(n_grid))
+        vals = np.array([g(float(q)) for q in grid])
+        ok = vals >= 0.0
+
+        def edge(i: int) -> float:
+            """The root of g between grid[i] and grid[i + 1] (where ok changes)."""
+            a, b = float(grid[i]), float(grid[i + 1])
+            if vals[i] == 0.0 or vals[i + 1] == 0.0:
+                return a if vals[i] == 0.0 else b
+            return float(brentq(g, a, b, xtol=xtol, rtol=4.0 * np.finfo(float).eps))
+
+        out: list[tuple[float, float]] = []
+        idx = np.flatnonzero(ok)
+        if idx.size == 0:
+            return out
+        breaks = np.flatnonzero(np.diff(idx) > 1)
+        starts = np.concatenate([[idx[0]], idx[breaks + 1]])
+        ends = np.concatenate([idx[breaks], [idx[-1]]])
+        for a, b in zip(starts, ends, strict=True):
+            lo = float(grid[0]) if a == 0 else edge(int(a) - 1)
+            hi = float(grid[-1]) if b == grid.size - 1 else edge(int(b))
+            out.append((lo, hi))
+        return out
 
     # -- actuator map T0 ---------------------------------------------------------------------
 

@@ -4,12 +4,13 @@ One builder per model (:data:`BUILDERS`); each returns the agent and an
 :class:`~syncpath.scenario.checks.AgentInfo` with what its checks found.
 """
 
+import math
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from .checks import AgentInfo, agent_curve, check_start, fmt_point, grid_runs, keyed
+from .checks import AgentInfo, agent_curve, check_start, fmt_point, keyed
 from .schema import (
     Arm4Spec,
     ScenarioError,
@@ -77,10 +78,12 @@ def build_arm4(name: str, spec: Arm4Spec, warns: list[str]) -> tuple[Any, AgentI
     try:
         arm.require_reachable(pts, s, q4_ref=q4)
     except ReachabilityError as exc:
-        grid = np.linspace(-np.pi, np.pi, 181)
-        ok = arm.feasible_wrist_setpoints(pts, s, grid)
-        if ok.size:
-            runs = grid_runs(ok, grid[1] - grid[0])
+        # the exact feasible set, its ends rounded inwards to 1e-3 rad so that every value
+        # shown works
+        runs = [(math.ceil(a * 1e3) / 1e3, math.floor(b * 1e3) / 1e3)
+                for a, b in arm.feasible_wrist_intervals(pts)]
+        runs = [(a, b) for a, b in runs if b >= a]
+        if runs:
             hint = "; the curve is reachable with wrist_setpoint in " + " or ".join(
                 f"[{a:.3f}, {b:.3f}]" if b > a else f"{a:.3f}" for a, b in runs) + " rad"
         else:
