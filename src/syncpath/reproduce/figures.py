@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 __all__ = [
     "DPI",
     "FIGSIZE",
+    "arm_instants",
     "curve_points",
     "inputs_figure",
     "new_figure",
@@ -29,7 +30,9 @@ __all__ = [
     "output_path",
     "pair_figure",
     "phase_portrait_figure",
+    "plane_frame",
     "save",
+    "switch_window",
     "unicycle_comparison_figure",
 ]
 
@@ -38,6 +41,8 @@ FIGSIZE = (8.0, 5.0)
 #: Size (in) of a 2 x 2 figure.
 FIGSIZE_GRID = (11.0, 8.0)
 DPI = 120
+#: Height / width of a panel of a 2 x 2 figure (the equal-scale arm panel is shaped to it).
+PANEL_ASPECT = 0.68
 #: Samples used to draw an assigned curve.
 CURVE_SAMPLES = 2000
 #: Smallest magnitude drawn on a log axis (values below are clipped to it).
@@ -108,24 +113,107 @@ def _planar_path(ax: Any, curve: Any, paths: Sequence[tuple[np.ndarray, str, str
     ax.legend(loc="best", fontsize="small")
 
 
-def _spatial_path(ax: Any, curve: Any, Y: np.ndarray, title: str,
-                  shoulder: np.ndarray | None = None) -> None:
+def plane_frame(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The best-fitting plane of ``points`` (n, 3) and an orthonormal frame in it.
+
+    The plane is the least-squares fit through the centroid: its normal ``n`` is the
+    singular vector of the centred points with the smallest singular value, taken pointing
+    upwards (``n_z >= 0``); ``u`` is the direction of largest spread and ``v = n x u``, so
+    that ``(u, v)`` are right and up for a viewer on the side ``n`` points to.
+
+    Returns
+    -------
+    centre, u, v, n : ndarray, shape (3,)
+        The centroid (m) and the unit vectors.
+    """
+    P = np.asarray(points, dtype=float)
+    centre = P.mean(axis=0)
+    _, _, vt = np.linalg.svd(P - centre, full_matrices=False)
+    n = vt[2] / np.linalg.norm(vt[2])
+    u = vt[0] / np.linalg.norm(vt[0])
+    if n[2] < 0.0:
+        n = -n
+    if u[int(np.argmax(np.abs(u)))] < 0.0:
+        u = -u
+    return centre, u, np.cross(n, u), n
+
+
+def arm_instants(t: np.ndarray, eta: np.ndarray, length: float,
+                 fractions: Sequence[float] = (0.25, 0.5, 0.75)) -> list[float]:
+    """The first times (s) the arm has travelled ``fractions`` of its curve's length.
+
+    ``eta`` is the wrapped arc length (m); it is unwrapped before the distance travelled is
+    measured. Fractions not reached within the run are left out.
+    """
+    e = np.unwrap(np.asarray(eta, dtype=float), period=length)
+    run = np.abs(e - e[0])
+    out = []
+    for f in fractions:
+        k = np.flatnonzero(run >= f * length)
+        if k.size:
+            out.append(float(t[k[0]]))
+    return out
+
+
+def _vec(x: np.ndarray) -> str:
+    return "(" + ", ".join(f"{0.0 if abs(c) < 5e-3 else c:.2f}" for c in x) + ")"
+
+
+def _arm_plane_panel(ax: Any, curve: Any, Y: np.ndarray, title: str, *, plant: Any = None,
+                     t: np.ndarray | None = None, q: np.ndarray | None = None,
+                     instants: Sequence[float] = ()) -> None:
+    """The arm seen along the normal of its curve's best-fitting plane (a 2-D panel).
+
+    Everything is projected orthogonally onto that plane, in coordinates ``(u, v)`` (m)
+    about the curve's centroid (:func:`plane_frame`): the assigned curve (in true shape for
+    a planar curve), the end effector's path and the arm's links at the start (black; dots:
+    the base and joints 2-4, from ``plant.joint_positions``) and at ``instants`` (s).
+    """
     C = curve_points(curve)
-    ax.plot(C[:, 0], C[:, 1], C[:, 2], color="0.6", lw=3.0, label="assigned curve")
-    ax.plot(Y[:, 0], Y[:, 1], Y[:, 2], color=COLORS["arm"], lw=1.2, label="end effector")
-    ax.scatter(*Y[0], color=COLORS["arm"], edgecolor="k", s=45, depthshade=False,
-               label="start")
-    pts = np.vstack([C, Y])
-    if shoulder is not None:
-        ax.scatter(*shoulder, color="k", marker="^", s=40, depthshade=False, label="shoulder")
-        pts = np.vstack([pts, shoulder])
-    span = np.ptp(pts, axis=0)
-    ax.set_box_aspect(np.maximum(span, 0.05 * float(span.max())))
-    ax.set_xlabel("y1 (m)")
-    ax.set_ylabel("y2 (m)")
-    ax.set_zlabel("y3 (m)")
-    ax.set_title(title)
-    ax.legend(loc="upper left", fontsize="small")
+    centre, u, v, n = plane_frame(C)
+
+    def uv(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        D = np.asarray(P, dtype=float) - centre
+        return D @ u, D @ v
+
+    ax.plot(*uv(C), color="0.6", lw=3.0, label="assigned curve", zorder=1)
+    ax.plot(*uv(Y), color=COLORS["arm"], lw=1.2, label="end effector", zorder=2)
+    if plant is not None and q is not None and t is not None:
+        postures = [(0, "k", "arm, t = 0 (dots: base, joints)", 2.2)]
+        for k, tk in enumerate(instants):
+            i = int(np.argmin(np.abs(t - tk)))
+            postures.append((i, f"C{k + 2}", f"arm, t = {t[i]:.1f} s", 1.5))
+        for i, color, label, lw in postures:
+            pu, pv = uv(plant.joint_positions(q[i]))
+            ax.plot(pu, pv, "-", color=color, lw=lw, label=label, zorder=4)
+            ax.plot(pu[:4], pv[:4], "o", color=color, mec="k", ms=5, zorder=5)
+    y0u, y0v = uv(Y[:1])
+    ax.plot(y0u, y0v, "o", color=COLORS["arm"], mec="k", ms=7, label="its start", zorder=6)
+    # equal scales; the legend gets a band of its own above the data, and the limits are
+    # widened to the panel's shape (height / width = PANEL_ASPECT) so that it is filled
+    xy = np.vstack([np.column_stack(ln.get_data()) for ln in ax.get_lines()])
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    pad = 0.06 * float(np.max(hi - lo))
+    x0, x1 = lo[0] - pad, hi[0] + pad
+    y0, y1 = lo[1] - pad, hi[1] + pad
+    y1 += 0.45 * (y1 - y0)
+    w, h = x1 - x0, y1 - y0
+    if h / w < PANEL_ASPECT:
+        grow = 0.5 * (PANEL_ASPECT * w - h)
+        y0, y1 = y0 - grow, y1 + grow
+    else:
+        grow = 0.5 * (h / PANEL_ASPECT - w)
+        x0, x1 = x0 - grow, x1 + grow
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel(f"u (m), along {_vec(u)}")
+    ax.set_ylabel(f"v (m), along {_vec(v)}")
+    ax.set_title(f"{title}\nseen along the normal {_vec(n)} of the curve's plane",
+                 fontsize="medium")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper center", ncol=3, fontsize="x-small", framealpha=0.85,
+              columnspacing=1.0, handlelength=1.5)
 
 
 def unicycle_comparison_figure(out_dir: Path, name: str, reg: Any, sing: Any, curve: Any,
@@ -226,21 +314,24 @@ Panel = Callable[[Any], None]
 
 def pair_figure(out_dir: Path, name: str, res: Any, panel_c: Panel, panel_d: Panel,
                 title: str, vehicle_marks: Sequence[tuple[np.ndarray, str, str]] = ()) -> str:
-    """A 2 x 2 figure of a vehicle-arm run: both paths, then two custom panels."""
-    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
+    """A 2 x 2 figure of a vehicle-arm run: both paths, then two custom panels.
 
+    The arm's panel is seen along the normal of its curve's plane and draws the arm at the
+    start and when it has gone a quarter, a half and three quarters of its curve
+    (:func:`arm_instants`)."""
     fig = new_figure(FIGSIZE_GRID)
     a = fig.add_subplot(2, 2, 1)
-    b = fig.add_subplot(2, 2, 2, projection="3d")
+    b = fig.add_subplot(2, 2, 2)
     c = fig.add_subplot(2, 2, 3)
     d = fig.add_subplot(2, 2, 4)
     veh, arm = _agent(res, "vehicle"), _agent(res, "arm")
     _planar_path(a, veh.curve, [(output_path(res, "vehicle"), "vehicle", COLORS["vehicle"])],
                  f"(a) vehicle (L_u = {veh.length:.6f} m)", marks=vehicle_marks)
-    shoulder = getattr(arm.plant, "shoulder", None)
-    _spatial_path(b, arm.curve, output_path(res, "arm"),
-                  f"(b) arm end effector (L_r = {arm.length:.6f} m)",
-                  None if shoulder is None else np.asarray(shoulder, dtype=float))
+    sig = res.signals
+    q = np.column_stack([sig[f"arm.q{i}"] for i in range(1, 5)])
+    _arm_plane_panel(b, arm.curve, output_path(res, "arm"),
+                     f"(b) arm (L_r = {arm.length:.6f} m)", plant=arm.plant, t=res.t, q=q,
+                     instants=arm_instants(res.t, sig["arm.eta"], arm.length))
     panel_c(c)
     panel_d(d)
     for ax in (c, d):
@@ -256,38 +347,95 @@ def _switch_lines(ax: Any, t_switch: Sequence[float], label: bool = True) -> Non
                    label="chart switch" if (label and k == 0) else None)
 
 
+def switch_window(t: np.ndarray, t_switch: Sequence[float], pad: float = 0.3
+                  ) -> tuple[float, float]:
+    """The time window (s) of a zoom on the chart switches: from ``pad`` (s, or a quarter of
+    the switches' span if larger) before the first to as much after the last; the whole run
+    if there is no switch."""
+    if not len(t_switch):
+        return float(t[0]), float(t[-1])
+    lo, hi = float(min(t_switch)), float(max(t_switch))
+    p = max(pad, 0.25 * (hi - lo))
+    return max(float(t[0]), lo - p), min(float(t[-1]), hi + p)
+
+
+def _singular_spans(ax: Any, t: np.ndarray, chart: np.ndarray, label: bool) -> None:
+    """Shade the sample intervals in which the singular chart is active."""
+    on = np.asarray(chart) == 1
+    idx = np.flatnonzero(on)
+    if idx.size == 0:
+        return
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    starts = np.concatenate([[idx[0]], idx[breaks + 1]])
+    ends = np.concatenate([idx[breaks], [idx[-1]]])
+    for k, (a, b) in enumerate(zip(starts, ends, strict=True)):
+        t1 = t[min(b + 1, t.size - 1)]
+        ax.axvspan(t[a], t1, color=COLORS["chart"], alpha=0.18, lw=0,
+                   label="singular chart active" if (label and k == 0) else None)
+
+
 def on_manifold_transversal_figure(out_dir: Path, name: str, res: Any,
-                                   t_switch: Sequence[float], band: float,
+                                   t_switch: Sequence[float], band: float, hysteresis: float,
                                    title: str) -> str:
-    """Figures 6.4 and 6.7: the vehicle's xi1, xi1_dot (log) and its chart and speed."""
-    fig = new_figure((9.0, 7.0))
-    top, bottom = fig.subplots(2, 1, sharex=True)
+    """Figures 6.4 and 6.7: the vehicle's transversal state and speed, over the run and zoomed
+    on the chart switches.
+
+    Left, the whole run: (a) ``|xi1|``, ``|xi1_dot|`` (log scale) and (b) the speed ``x4``;
+    right, the same around the switches ((c), (d); :func:`switch_window`). The singular
+    chart's intervals are shaded; (b) and (d) mark the band ``|x4| <= delta`` where the
+    singular chart is entered and ``|x4| = hysteresis delta`` where it is left.
+    """
+    fig = new_figure((12.0, 8.5))
+    (a, c), (b, d) = fig.subplots(2, 2)
     t = res.t
     sig = res.signals
-    _log(top, t, sig["vehicle.xi1"], color="C0", label="|xi1| (m)")
-    _log(top, t, sig["vehicle.xi1_dot"], color="C1", label="|xi1_dot| (m/s)")
-    _log(top, t, sig["vehicle.dist"], color="0.4", lw=0.8, ls="--",
-         label="distance to the curve (m)")
-    _switch_lines(top, t_switch)
-    top.set_ylabel("vehicle transversal state")
-    top.set_title("(a) transversal state of the vehicle (log scale; it starts at 0)")
-    top.legend(loc="best", fontsize="small")
-    bottom.plot(t, sig["vehicle.x4"], color="C0", lw=1.2, label="x4, speed (m/s)")
-    for s in (-band, band):
-        bottom.axhline(s, color="C0", ls=":", lw=0.8)
-    bottom.set_ylabel("x4 (m/s)")
-    tw = bottom.twinx()
-    tw.plot(t, sig["vehicle.chart"], drawstyle="steps-post", color=COLORS["chart"], lw=1.5,
-            label="chart (0 regular (2.7), 1 singular (2.9))")
-    tw.set_ylim(-0.1, 1.1)
-    tw.set_yticks([0, 1])
-    tw.set_ylabel("chart")
-    lines = bottom.get_lines()[:1] + tw.get_lines()[:1]
-    bottom.legend(lines, [ln.get_label() for ln in lines], loc="best", fontsize="small")
-    bottom.set_title(f"(b) speed and active chart (band |x4| <= {band:g} m/s)")
-    bottom.set_xlabel("t (s)")
-    for ax in (top, bottom):
+    chart = np.asarray(sig["vehicle.chart"])
+    lo, hi = switch_window(t, t_switch)
+    keep = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+    xi1, xid, dist = sig["vehicle.xi1"], sig["vehicle.xi1_dot"], sig["vehicle.dist"]
+    # xi1 is the signed distance unless the curve has an implicit override (1e-12 m: far
+    # below any distance that matters, far above the rounding of either)
+    dist_differs = not np.allclose(np.abs(xi1), dist, rtol=1e-6, atol=1e-12)
+    for ax, m, zoom in ((a, slice(None), False), (c, keep, True)):
+        _log(ax, t[m], xi1[m], color="C0", lw=1.2,
+             label="|xi1| (m)" if dist_differs else "|xi1| = distance to the path (m)")
+        _log(ax, t[m], xid[m], color="C1", lw=1.2, label="|xi1_dot| (m/s)")
+        if dist_differs:
+            _log(ax, t[m], dist[m], color="0.4", lw=0.8, ls="--",
+                 label="distance to the path (m)")
+        _singular_spans(ax, t[m] if zoom else t, chart[m] if zoom else chart, label=True)
+        top = max(float(np.max(np.abs(xi1[m]))), float(np.max(np.abs(xid[m]))), LOG_FLOOR)
+        ax.set_ylim(LOG_FLOOR / 3.0, top * 1e4)  # headroom for the legend
+        ax.set_ylabel("vehicle transversal state")
+        ax.legend(loc="upper left", ncol=2, fontsize="small", framealpha=0.9)
+    a.axvspan(lo, hi, color="0.5", alpha=0.15, lw=0)
+    a.set_title("(a) whole run: xi1 and xi1_dot (log scale; they start at 0)")
+    c.set_title(f"(c) zoom on the chart switches, {lo:.2f}-{hi:.2f} s (log scale)")
+    for ax, m, zoom in ((b, slice(None), False), (d, keep, True)):
+        ax.plot(t[m], sig["vehicle.x4"][m], color="C0", lw=1.4, label="x4 (m/s)")
+        for k, sgn in enumerate((1.0, -1.0)):
+            ax.axhline(sgn * band, color="C3", ls=":", lw=1.0,
+                       label=f"+-delta = +-{band:g} m/s (enter)" if k == 0 else None)
+            ax.axhline(sgn * hysteresis * band, color="C3", ls="-.", lw=0.9,
+                       label=f"+-{hysteresis:g} delta (leave)" if k == 0 else None)
+        _singular_spans(ax, t[m] if zoom else t, chart[m] if zoom else chart, label=True)
+        if zoom:
+            for ts in t_switch:
+                ax.axvline(ts, color=COLORS["chart"], ls="-", lw=0.8)
+        y = np.asarray(sig["vehicle.x4"][m], dtype=float)
+        ymin = min(float(y.min()), -hysteresis * band)
+        ymax = max(float(y.max()), hysteresis * band)
+        ax.set_ylim(ymin - 0.05 * (ymax - ymin), ymax + 0.6 * (ymax - ymin))
+        ax.set_ylabel("x4 (m/s)")
+        ax.legend(loc="upper left", ncol=2, fontsize="small", framealpha=0.9)
+    b.axvspan(lo, hi, color="0.5", alpha=0.15, lw=0)
+    b.set_title("(b) whole run: speed (shaded grey: the zoom window)")
+    d.set_title(f"(d) zoom: speed; {len(t_switch)} chart switches (green lines)")
+    for ax in (a, b, c, d):
         ax.grid(True, which="both", alpha=0.3)
+        ax.set_xlabel("t (s)")
+    c.set_xlim(lo, hi)
+    d.set_xlim(lo, hi)
     fig.suptitle(title)
     return save(fig, out_dir, name)
 

@@ -133,18 +133,26 @@ def e1_panel(res: Any, label: str, wraps_at: Sequence[float] = ()) -> Callable[[
 
 
 def on_manifold_figures(out_dir: Path, res: Any, om: dict[str, Any], n1: str, n2: str,
-                         what: str) -> list[dict[str, str]]:
+                        what: str) -> list[dict[str, str]]:
+    """Figures 6.4/6.5 or 6.7/6.8 of an on-manifold run (files ``n1``, ``n2``), captioned."""
     band = float(res.system.agents[0].singular.band)
+    hysteresis = float(res.system.agents[0].singular.hysteresis)
     f1 = rf.on_manifold_transversal_figure(
-        out_dir, n1, res, om["t_switch"], band,
+        out_dir, n1, res, om["t_switch"], band, hysteresis,
         f"Figure {n1[4:7].replace('_', '.')}: {what}, started on the paths: chart switches")
     f2 = rf.on_manifold_error_figure(
         out_dir, n2, res, om["t_switch"],
         f"Figure {n2[4:7].replace('_', '.')}: {what}: e1 is continuous across the switches")
+    lo, hi = rf.switch_window(res.t, om["t_switch"])
     return [
-        {"file": f1, "caption": f"(a) |xi1|, |xi1_dot| and the distance of the vehicle to its "
-                                f"path (log scale); (b) its speed x4 with the band +-{band:g} "
-                                "m/s and the active chart. Dotted: chart switches."},
+        {"file": f1, "caption": "The vehicle's transversal state |xi1|, |xi1_dot| (log scale; "
+                                "xi1 is its signed distance to the path) and its speed x4, "
+                                "over the whole run ((a), (b)) and zoomed on the chart switches, "
+                                f"{lo:.2f}-{hi:.2f} s ((c), (d)). Shaded green: the singular "
+                                "chart (2.9) with (5.2) is active; it is entered when |x4| falls "
+                                f"to delta = {band:g} m/s and left when |x4| rises to "
+                                f"{hysteresis:g} delta = {hysteresis * band:g} m/s "
+                                "(singular_hysteresis; the thesis leaves it at delta)."},
         {"file": f2, "caption": "(a) |e1| over the run (log scale); (b) e1 at every output "
                                 "sample around the switches (linear scale)."},
     ]

@@ -28,16 +28,6 @@ __all__ = ["velocity_sync"]
 # --------------------------------------------------------------------------- 6.2.1
 
 
-def _arc_runs(values: np.ndarray, step: float) -> list[list[float]]:
-    out: list[list[float]] = []
-    for v in np.sort(np.asarray(values, dtype=float)):
-        if out and v - out[-1][1] <= 1.5 * step:
-            out[-1][1] = float(v)
-        else:
-            out.append([float(v), float(v)])
-    return out
-
-
 def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
     """Section 6.2.1 (Figure 6.2): velocity synchronization (5.4) of the vehicle and the arm.
 
@@ -70,8 +60,7 @@ def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
     at0 = intervals(0.0, 0.01)
     at0_nomargin = intervals(0.0, 0.0)
     at_ref = intervals(q4_ref, 0.01)
-    grid = np.linspace(-np.pi, np.pi, 181)
-    feasible = _arc_runs(arm.feasible_wrist_setpoints(pts, s, grid), float(grid[1] - grid[0]))
+    feasible = [[lo, hi] for lo, hi in arm.feasible_wrist_intervals(pts)]
     bad, _ = variant("velocity-sync", "rejected", {"agents.arm.wrist_setpoint": 0.0})
     try:
         from ..scenario.build import build
@@ -143,7 +132,7 @@ def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                         "Figure 6.2: velocity synchronized path following (5.4), (5.1)")
     iv_txt = ", ".join(f"[{iv['start']:.3f}, {iv['end']:.3f}] m" for iv in at0_nomargin)
     iv_txt_m = ", ".join(f"[{iv['start']:.3f}, {iv['end']:.3f}] m" for iv in at0)
-    feas_txt = " and ".join(f"[{a:.3f}, {b:.3f}] rad" for a, b in feasible)
+    feas_txt = " and ".join(f"[{a:.6f}, {b:.6f}] rad" for a, b in feasible)
     summary = (
         "The bundled velocity-sync scenario runs (5.4) with K_vs1 = K_vs2 = -1 between the "
         "vehicle on (0.6 cos l, 0.3 sin l) and the arm on (0.6 cos l, 0.3 sin l, 0.3 cos l + "
@@ -170,8 +159,9 @@ def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                                      "at rest",
                           wrist_reason=f"the curve is unreachable at q4 = 0 ({iv_txt_m} with "
                                        "the checker's 0.01 m margin; MATH_NOTES.md 5); "
-                                       f"feasible set points: {feas_txt}; {q4_ref:g} is near "
-                                       "the middle of the positive range"),
+                                       "feasible set points (their exact ends, root-found by "
+                                       f"Arm4.feasible_wrist_intervals): {feas_txt}; "
+                                       f"{q4_ref:g} is near the middle of the positive range"),
             {"choice": "gains", "value": f"K_vs = {K}, transversal K1 = K2 = -1",
              "reason": "the thesis gives no values for this experiment; those of section 5.2"},
             {"choice": "horizon", "value": f"{T:g} s", "reason": "the bundled scenario's"
