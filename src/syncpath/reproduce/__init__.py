@@ -1,5 +1,7 @@
 """``syncpath reproduce``: every experiment of thesis chapters 5 and 6, beside the thesis.
 
+Also the curves of chapter 6 (their lengths) and of Figure 4.2 (Assumption 3).
+
 >>> from pathlib import Path
 >>> import syncpath.reproduce as rp
 >>> out = Path("out/reproduce"); out.mkdir(parents=True, exist_ok=True)   # doctest: +SKIP
@@ -9,8 +11,9 @@
 :func:`run` writes ``report.md``, ``reproduce.json`` and the figures into a directory;
 :func:`main` is the command line (``syncpath reproduce [--out DIR] [--quick]``), which runs
 into a temporary directory next to DIR and moves the files into DIR only on success. The
-experiments are in :mod:`.experiments` (one function each), the thesis's numbers in
-:mod:`.thesis_values`, the writers in :mod:`.report`. See ``docs/reproduce.md``.
+experiments are listed in :mod:`.experiments` (one module per thesis section), the
+thesis's numbers in :mod:`.thesis_values`, the writers in :mod:`.report`. See
+``docs/reproduce.md``.
 """
 
 from __future__ import annotations
@@ -96,7 +99,7 @@ def run(out_dir: Path, *, quick: bool = False,
                 progress(f"[{i}/{steps}] {label} ... {dt:.1f} s")
         t0 = time.perf_counter()
         data: dict[str, Any] = {
-            "title": "syncpath reproduce: thesis chapters 5 and 6",
+            "title": "syncpath reproduce: thesis chapters 5 and 6 and Figure 4.2",
             "syncpath_version": __version__,
             "quick": bool(quick),
             "horizon_factor": xp.QUICK_FACTOR if quick else 1.0,
@@ -135,7 +138,8 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> _Parser:
     p = _Parser(prog="syncpath reproduce",
-                description="Run every experiment of the thesis's chapters 5 and 6 and write "
+                description="Run every experiment of the thesis's chapters 5 and 6 (and check "
+                            "the curves of Figure 4.2) and write "
                             "DIR/report.md, DIR/reproduce.json and the figures they refer to: "
                             "the thesis's numbers beside this project's, with the differences "
                             "explained.")

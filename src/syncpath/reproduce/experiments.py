@@ -36,8 +36,10 @@ compared.
 The experiments live in one module per thesis section: :mod:`.path_following` (5.2),
 :mod:`.phase_portrait` (Figure 5.6), :mod:`.velocity_sync` (6.2.1),
 :mod:`.linear_constraint` and :mod:`.nonlinear_constraint` (6.2.2, with the helpers they
-share in :mod:`.position_sync`) and :mod:`.lengths`; the metrics are in :mod:`.metrics` and
-the shared scenario and formatting helpers in :mod:`.common`. This module lists them
+share in :mod:`.position_sync`), :mod:`.lengths` and :mod:`.limacons` (Figure 4.2); the
+search for what produces the thesis's Table 5.1/5.2 settling times is :mod:`.settling_search`,
+the metrics are in :mod:`.metrics` and the shared scenario and formatting helpers in
+:mod:`.common`. This module lists them
 (:data:`EXPERIMENTS`) and re-exports their public names.
 """
 
@@ -48,6 +50,7 @@ from typing import Any
 
 from .common import BAND, HORIZONS, QUICK_FACTOR, horizon
 from .lengths import curve_lengths
+from .limacons import limacons
 from .linear_constraint import linear_constraint
 from .metrics import analytic_settling_time, settling_time, steady_state
 from .nonlinear_constraint import nonlinear_constraint
@@ -63,6 +66,7 @@ __all__ = [
     "analytic_settling_time",
     "curve_lengths",
     "horizon",
+    "limacons",
     "linear_constraint",
     "nonlinear_constraint",
     "path_following",
@@ -80,4 +84,5 @@ EXPERIMENTS: tuple[tuple[str, Callable[..., dict[str, Any]]], ...] = (
     ("linear position constraint (6.2.2)", linear_constraint),
     ("nonlinear position constraint (6.2.2)", nonlinear_constraint),
     ("curve lengths (6.2.2)", curve_lengths),
+    ("limacons of Figure 4.2 (4.2)", limacons),
 )

@@ -19,10 +19,12 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 __all__ = [
+    "ARM_PANEL",
     "DPI",
     "FIGSIZE",
     "arm_instants",
     "curve_points",
+    "fmt_vector",
     "inputs_figure",
     "new_figure",
     "on_manifold_error_figure",
@@ -30,6 +32,7 @@ __all__ = [
     "output_path",
     "pair_figure",
     "phase_portrait_figure",
+    "plane_coordinates",
     "plane_frame",
     "save",
     "switch_window",
@@ -43,6 +46,10 @@ FIGSIZE_GRID = (11.0, 8.0)
 DPI = 120
 #: Height / width of a panel of a 2 x 2 figure (the equal-scale arm panel is shaped to it).
 PANEL_ASPECT = 0.68
+#: How captions describe the arm panel of :func:`pair_figure`.
+ARM_PANEL = ("the arm seen along the normal of its curve's plane, with its curve, the end "
+             "effector's path and the arm's links (dots: base and joints) at the start and "
+             "after a quarter, half and three quarters of a lap")
 #: Samples used to draw an assigned curve.
 CURVE_SAMPLES = 2000
 #: Smallest magnitude drawn on a log axis (values below are clipped to it).
@@ -138,6 +145,15 @@ def plane_frame(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     return centre, u, np.cross(n, u), n
 
 
+def plane_coordinates(points: np.ndarray, frame: tuple[np.ndarray, ...]
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The coordinates ``(u, v)`` (m) of ``points`` (n, 3) projected onto the plane of
+    ``frame = (centre, u, v, n)`` (:func:`plane_frame`)."""
+    centre, u, v, _ = frame
+    D = np.asarray(points, dtype=float) - centre
+    return D @ u, D @ v
+
+
 def arm_instants(t: np.ndarray, eta: np.ndarray, length: float,
                  fractions: Sequence[float] = (0.25, 0.5, 0.75)) -> list[float]:
     """The first times (s) the arm has travelled ``fractions`` of its curve's length.
@@ -155,7 +171,8 @@ def arm_instants(t: np.ndarray, eta: np.ndarray, length: float,
     return out
 
 
-def _vec(x: np.ndarray) -> str:
+def fmt_vector(x: np.ndarray) -> str:
+    """A unit vector as ``(0.89, 0.00, 0.45)`` (components below 5e-3 as 0.00)."""
     return "(" + ", ".join(f"{0.0 if abs(c) < 5e-3 else c:.2f}" for c in x) + ")"
 
 
@@ -170,11 +187,11 @@ def _arm_plane_panel(ax: Any, curve: Any, Y: np.ndarray, title: str, *, plant: A
     the base and joints 2-4, from ``plant.joint_positions``) and at ``instants`` (s).
     """
     C = curve_points(curve)
-    centre, u, v, n = plane_frame(C)
+    frame = plane_frame(C)
+    _, u, v, n = frame
 
     def uv(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        D = np.asarray(P, dtype=float) - centre
-        return D @ u, D @ v
+        return plane_coordinates(P, frame)
 
     ax.plot(*uv(C), color="0.6", lw=3.0, label="assigned curve", zorder=1)
     ax.plot(*uv(Y), color=COLORS["arm"], lw=1.2, label="end effector", zorder=2)
@@ -207,9 +224,9 @@ def _arm_plane_panel(ax: Any, curve: Any, Y: np.ndarray, title: str, *, plant: A
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel(f"u (m), along {_vec(u)}")
-    ax.set_ylabel(f"v (m), along {_vec(v)}")
-    ax.set_title(f"{title}\nseen along the normal {_vec(n)} of the curve's plane",
+    ax.set_xlabel(f"u (m), along {fmt_vector(u)}")
+    ax.set_ylabel(f"v (m), along {fmt_vector(v)}")
+    ax.set_title(f"{title}\nseen along the normal {fmt_vector(n)} of the curve's plane",
                  fontsize="medium")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper center", ncol=3, fontsize="x-small", framealpha=0.85,

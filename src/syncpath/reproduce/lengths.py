@@ -72,6 +72,7 @@ def curve_lengths(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
     by_label = {r["curve"]: r for r in rows}
     arm621 = by_label["6.2.1 velocity sync, arm"]["length"]
     nl_arm = by_label["6.2.2 nonlinear constraint, arm (L_r)"]
+    wrong = float(nl_arm["stated"])
     table = [[r["curve"], f"{r['length']:.6f}", f"{r['quadrature']:.9f}",
               "(not stated)" if r["stated"] is None else f"{r['stated']:.4f}",
               "-" if r["difference"] is None else f"{r['difference']:+.6f}"] for r in rows]
@@ -85,8 +86,8 @@ def curve_lengths(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
             f"The six curves of chapter 6 were measured. {len(agree)} of the "
             f"{len(tv.STATED_LENGTHS)} stated lengths agree with the computed ones to their "
             "four decimals; the stated "
-            f"L_r = 3.1622 of the nonlinear experiment does not: that curve is "
-            f"{nl_arm['length']:.6f} m long, and 3.1622 is the length of the 6.2.1 arm curve "
+            f"L_r = {wrong:.4f} of the nonlinear experiment does not: that curve is "
+            f"{nl_arm['length']:.6f} m long, and {wrong:.4f} is the length of the 6.2.1 arm curve "
             f"({arm621:.6f} m)."),
         "scenarios": [],
         "design_choices": [
@@ -103,16 +104,16 @@ def curve_lengths(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                     "columns": ["curve", "syncpath", "quadrature", "stated in the thesis",
                                 "syncpath - stated"],
                     "rows": table,
-                    "note": "Section 6.2.1 states no length. 3.1622 belongs to the 6.2.1 arm "
+                    "note": f"Section 6.2.1 states no length. {wrong:.4f} belongs to the 6.2.1 arm "
                             f"curve ({arm621:.6f} m)."}],
         "differences": [
-            {"topic": "L_r = 3.1622 of the nonlinear constraint",
+            {"topic": f"L_r = {wrong:.4f} of the nonlinear constraint",
              "explanation":
                 f"The curve printed with it, (0.4 cos l, 0.4 sin l, 0.2 cos l + 0.07), is "
                 f"{nl_arm['length']:.6f} m long (difference {nl_arm['difference']:+.4f} m). "
-                f"3.1622 is the length of the 6.2.1 arm curve (0.6 cos l, 0.3 sin l, 0.3 cos l "
-                f"+ 0.07), {arm621:.6f} m, rounded: the value was carried over from the other "
-                "experiment. The other three stated lengths are right to four decimals."},
+                f"{wrong:.4f} is the length of the 6.2.1 arm curve (0.6 cos l, 0.3 sin l, "
+                f"0.3 cos l + 0.07), {arm621:.6f} m, rounded: the value was carried over from "
+                "the other experiment. The other three stated lengths are right to four decimals."},
         ],
         "figures": [],
         "warnings": [],

@@ -14,6 +14,8 @@ from .position_sync import (
     SWITCH_COLS,
     e1_panel,
     eta_panel,
+    hysteresis_choice,
+    leave_at_delta,
     on_manifold_figures,
     on_manifold_metrics,
     position_sync_metrics,
@@ -78,6 +80,8 @@ def linear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
     pos = position_sync_metrics(res)
     pos2 = position_sync_metrics(res2)
     om = on_manifold_metrics(res2, pos2)
+    band = float(res2.system.agents[0].singular.band)
+    leave = leave_at_delta(data2, om, res2)
     stated = {s.symbol: s.value for s in tv.STATED_LENGTHS
               if s.experiment == "6.2.2 linear constraint"}
     node = cross["crossings"][0] if cross["crossings"] else None
@@ -87,8 +91,8 @@ def linear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                         "Figure 6.3: position synchronization, eta_r = (L_r / L_u) eta_u, "
                         "linear law (5.12)", vehicle_marks=marks)
     figs = [{"file": fig, "caption": "Figure 6.3. (a) vehicle on its limacon (crossing "
-                                     "marked), (b) arm, (c) |e1| (log scale), (d) eta_u, eta_r "
-                                     "and f(eta_u)."}]
+                                     "marked), (b) " + rf.ARM_PANEL + ", (c) |e1| (log "
+                                     "scale), (d) eta_u, eta_r and f(eta_u)."}]
     figs += on_manifold_figures(out_dir, res2, om, "fig_6_4.png", "fig_6_5.png",
                                  "linear constraint")
     figs[1]["caption"] = "Figure 6.4. " + figs[1]["caption"]
@@ -140,10 +144,11 @@ def linear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
             {"choice": "on-manifold run (Figures 6.4, 6.5)",
              "value": f"vehicle x(0) = {data2['agents']['vehicle']['initial_state']} (on the "
                       "path at l = pi/2, backing up at 0.05 m/s), arm on its curve at l = 0, "
-                      "e1(0) = " + f"{e1m2['initial']:+.3f} m; singular band 0.01 m/s, "
-                      "hysteresis 2",
+                      "e1(0) = " + f"{e1m2['initial']:+.3f} m; singular band delta = "
+                      f"{band:g} m/s (thesis: {tv.SINGULAR_BAND:g})",
              "reason": "the thesis does not give the starts; backing up makes the vehicle stop "
                        "and reverse, so it passes through the singular chart as in Figure 6.4"},
+            hysteresis_choice(band, leave),
             {"choice": "horizon", "value": f"{T:g} s", "reason": "the bundled scenarios'"
                                                                   + (" / 10 (quick)" if quick
                                                                      else "")},
@@ -159,57 +164,60 @@ def linear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
         "results": {"horizon": T, "self_intersection": cross, "projection": proj,
                     "sync": public(pos), "on_manifold": {"sync": public(pos2),
                                                           **{k: v for k, v in om.items()
-                                                             if k != "t_switch"}}},
+                                                             if k != "t_switch"},
+                                                          "leave_at_delta": leave}},
         "thesis": {"L_u": stated.get("L_u"), "L_r": stated.get("L_r"),
-                   "singular_band": 0.01,
-                   "claims": ["the robots get on and follow their paths; e1 -> 0 (Figure 6.3)",
-                              "the jumps of e1 coincide with the robots passing their starting "
-                              "points and do not spoil its continuity",
-                              "started on the manifolds, xi1 and xi2 stay 0 through the "
-                              "switches (Figure 6.4) and e1 -> 0 (Figure 6.5)"]},
+                   "singular_band": tv.SINGULAR_BAND,
+                   "claims": [tv.CLAIMS[k]._asdict()
+                              for k in ("6.3_follow", "6.3_e1", "6.3_jumps", "6.4_invariant",
+                                        "6.5_e1", "6.5_paths", "6.5_continuous")]},
         "tables": [
             {"title": "Linear constraint (Figure 6.3)",
              "columns": ["quantity", "ours", "thesis"],
              "rows": [["L_u (m)", f"{pos['L_u']:.6f}", f"{stated.get('L_u', float('nan')):.4f}"],
                       ["L_r (m)", f"{pos['L_r']:.6f}", f"{stated.get('L_r', float('nan')):.4f}"],
-                      ["self-intersection of the vehicle's limacon", node_txt,
-                       "not mentioned (Assumption 1 requires Jordan curves)"],
+                      ["self-intersection of the vehicle's limacon", node_txt, "not stated"],
                       ["passes through the crossing / samples where the global projection "
                        "would pick another branch",
                        f"{proj['passes_through_the_crossing']} / "
-                       f"{proj['samples_where_global_differs']}", "-"],
+                       f"{proj['samples_where_global_differs']}", "not stated"],
                       ["e1(0) (m)", f"{e1m['initial']:+.4f}", "not stated"],
                       ["2% settling time of e1",
                        fmt_s(e1m["settling_time_initial_reference"], T), "not stated"],
-                      [f"e1 at {T:g} s (m)", fmt_e(e1m["steady_state"]["final"]), "-> 0"],
+                      [f"e1 at {T:g} s (m)", fmt_e(e1m["steady_state"]["final"]),
+                       tv.cell("6.3_e1")],
                       ["largest step of e1 between samples (m)", f"{pos['e1_max_step']:.1e}",
-                       "jumps at the start points"],
+                       tv.cell("6.3_jumps")],
                       ["wraps of eta_u / eta_r", f"{pos['wraps']['vehicle']} / "
-                                                 f"{pos['wraps']['arm']}", "-"],
+                                                 f"{pos['wraps']['arm']}", "not stated"],
                       ["final distance to the curve, vehicle / arm (m)",
                        f"{pos['dist_final']['vehicle']:.1e} / {pos['dist_final']['arm']:.1e}",
-                       "0"]],
-             "note": ""},
+                       tv.cell("6.3_follow")]],
+             "note": "The thesis column holds its stated lengths and quotes its text; "
+                     "'not stated' where it says nothing."},
             {"title": "Started on the paths (Figures 6.4, 6.5)",
              "columns": ["quantity", "ours", "thesis"],
-             "rows": [["chart switches", str(om["switches"]), "several (Figure 6.4)"],
+             "rows": [["singular band delta (m/s)", f"{band:g}", f"{tv.SINGULAR_BAND:g}"],
+                      ["chart switches", str(om["switches"]), "not stated"],
                       ["max |xi1| / |xi1_dot| of the vehicle over the run",
                        f"{om['max_abs']['xi1']:.1e} m / {om['max_abs']['xi1_dot']:.1e} m/s",
-                       "0"],
+                       tv.cell("6.4_invariant")],
                       ["max |l| / |theta_tilde| in the singular chart",
                        (f"{om['max_abs_in_singular_chart']['l']:.1e} m / "
                         f"{om['max_abs_in_singular_chart']['theta_tilde']:.1e} rad")
-                       if om["max_abs_in_singular_chart"] else "never in it", "0"],
+                       if om["max_abs_in_singular_chart"] else "never in it", "not stated"],
                       ["max distance of the arm to its curve (m)", f"{om['arm_max_dist']:.1e}",
-                       "0"],
+                       tv.cell("6.5_paths")],
                       ["e1(0) (m)", f"{e1m2['initial']:+.4f}", "not stated"],
                       ["2% settling time of e1",
                        fmt_s(e1m2["settling_time_initial_reference"], T), "not stated"],
-                      [f"e1 at {T:g} s (m)", fmt_e(e1m2["steady_state"]["final"]), "-> 0"]],
+                      [f"e1 at {T:g} s (m)", fmt_e(e1m2["steady_state"]["final"]),
+                       tv.cell("6.5_e1")]],
              "note": ""},
             {"title": "e1 across the chart switches", "columns": SWITCH_COLS,
              "rows": switch_rows(om),
-             "note": "A jump of e1 would show as a step much larger than e2 dt."},
+             "note": "A jump of e1 would show as a step much larger than e2 dt. The thesis: "
+                     + tv.cell("6.5_continuous") + "."},
         ],
         "differences": [
             {"topic": "the vehicle's path is not a Jordan curve",
@@ -219,11 +227,14 @@ def linear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                 "Assumption 1 fails for its own example. The global closest-point map jumps "
                 "between branches there. syncpath tracks the projection (warm start, window "
                 f"P/16): the vehicle passes the crossing {proj['passes_through_the_crossing']} "
-                "times and stays on its branch; at "
-                f"{proj['samples_where_global_differs']} of {proj['samples']} samples (at the "
-                "node itself) the global projection would have returned the other branch, "
-                f"{proj['max_parameter_difference']:.2f} rad of parameter away. The scenario "
-                "check warns about the crossing."},
+                "times and stays on its branch; "
+                + (f"at {proj['samples_where_global_differs']} of {proj['samples']} samples "
+                   "(at the node itself) the global projection would have returned the other "
+                   f"branch, {proj['max_parameter_difference']:.2f} rad of parameter away"
+                   if proj["samples_where_global_differs"] else
+                   f"the global projection agrees with it at all {proj['samples']} samples of "
+                   "this run")
+                + ". The scenario check warns about the crossing."},
             {"topic": "jumps of e1",
              "explanation":
                 "The thesis's e1 jumps whenever a robot passes its starting point, because it "
@@ -235,13 +246,15 @@ def linear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
             {"topic": "lengths",
              "explanation":
                 f"The computed L_u = {pos['L_u']:.6f} m and L_r = {pos['L_r']:.6f} m agree with "
-                "the stated 2.1010 and 1.6891 to their four decimals; the constraint uses the "
+                f"the stated {stated['L_u']:.4f} and {stated['L_r']:.4f} to their four "
+                "decimals; the constraint uses the "
                 "computed values."},
             {"topic": "the on-manifold run",
              "explanation":
                 "The thesis does not give the starts of Figures 6.4 and 6.5. Here the vehicle "
-                "starts on its path backing up, stops and reverses; in the band |x4| <= 0.01 "
-                "m/s the singular chart's (5.2) keeps l and theta_tilde at their initial 0 "
+                "starts on its path backing up, stops and reverses; while the singular chart "
+                f"is active (from |x4| = {band:g} m/s through 0 to {leave['hysteresis']:g} "
+                "delta) its law (5.2) keeps l and theta_tilde at their initial 0 "
                 f"(max {om['max_abs']['xi1']:.1e} m off the path over the run), and "
                 f"{sw_txt}: e1 is continuous across the switches, as in Figure 6.5."},
         ],

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -59,6 +60,7 @@ def settling_time_initial(t: np.ndarray, signal: np.ndarray) -> float | None:
 
 
 def linear_solution(K1: float, K2: float, x0: float, v0: float) -> Callable[[Any], np.ndarray]:
+    """``t -> x(t)``, the exact solution of ``x'' = K2 x' + K1 x`` from ``(x0, v0)``."""
     from ..control.transversal import linear_response
 
     return lambda t: linear_response(K1, K2, x0, v0, t)
@@ -88,12 +90,22 @@ def analytic_settling_time(K1: float, K2: float, x0: float, v0: float, *, band: 
     float or None
         None for the zero solution or an unstable system.
     """
-    from scipy.optimize import brentq
-
     if derivative:
         x0, v0 = v0, K1 * x0 + K2 * v0
     if x0 == 0.0 and v0 == 0.0:
         return None
+    # the criterion is invariant under scaling the solution (sign included): solve for the
+    # start scaled to x0 = 1 (or v0 = 1), once per distinct ratio
+    scale = x0 if x0 != 0.0 else v0
+    return _analytic_settling_time(float(K1), float(K2), float(x0 / scale), float(v0 / scale),
+                                   float(band))
+
+
+@lru_cache(maxsize=256)
+def _analytic_settling_time(K1: float, K2: float, x0: float, v0: float,
+                            band: float) -> float | None:
+    from scipy.optimize import brentq
+
     poles = np.roots([1.0, -K2, -K1])
     sigma = -float(np.max(poles.real))
     if not sigma > 0.0:

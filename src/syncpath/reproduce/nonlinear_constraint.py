@@ -15,6 +15,8 @@ from .position_sync import (
     SWITCH_COLS,
     e1_panel,
     eta_panel,
+    hysteresis_choice,
+    leave_at_delta,
     on_manifold_figures,
     on_manifold_metrics,
     position_sync_metrics,
@@ -43,6 +45,8 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
     pos = position_sync_metrics(res)
     pos2 = position_sync_metrics(res2)
     om = on_manifold_metrics(res2, pos2)
+    band = float(res2.system.agents[0].singular.band)
+    leave = leave_at_delta(data2, om, res2)
     con = res.system.sync.constraint
     L1, L2 = pos["L_u"], pos["L_r"]
     f0, fp0, _ = con(0.0)
@@ -72,8 +76,9 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
                         "Figure 6.6: position synchronization, eta_r = L_r eta_u^2 / L_u^2, "
                         "linear law (5.12)")
     e2fig = _e2_figure(out_dir, "fig_6_6_e2.png", res, pos, jumps)
-    figs = [{"file": fig, "caption": "Figure 6.6. (a) vehicle, (b) arm, (c) |e1| (log scale; "
-                                     "dotted: wraps of eta_u), (d) eta_u, eta_r and f(eta_u)."},
+    figs = [{"file": fig, "caption": "Figure 6.6. (a) vehicle, (b) " + rf.ARM_PANEL
+                                     + ", (c) |e1| (log scale; dotted: wraps of eta_u), (d) "
+                                     "eta_u, eta_r and f(eta_u)."},
             {"file": e2fig, "caption": "The velocity error e2 = eta_r' - f'(eta_u) eta_u' "
                                        "jumps at every wrap of eta_u (not a thesis figure)."}]
     figs += on_manifold_figures(out_dir, res2, om, "fig_6_7.png", "fig_6_8.png",
@@ -95,7 +100,8 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
     sw_steps = [abs(j["e1_step"]) for j in om["e1_across_switches"]]
     summary = (
         f"Both nonlinear-constraint scenarios were run for {T:g} s. f(s) = L_r s^2 / L_u^2 "
-        f"with the computed L_u = {L1:.6f} m and L_r = {L2:.6f} m (not the stated 3.1622) "
+        f"with the computed L_u = {L1:.6f} m and L_r = {L2:.6f} m (not the stated "
+        f"{stated['L_r']:.4f}) "
         f"has f'(0) = {fp0:g} but f'(L_u) = {fpL:.4f}: it is not a circle map. {jump_txt}. "
         f"e1 stays continuous (largest step {pos['e1_max_step']:.1e} m)"
         + (", but it is kicked away from 0 at each wrap, so it does not converge"
@@ -125,9 +131,11 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
                                      "elbow up) of a point 0.02 m off the curve at l = 0.4"),
             {"choice": "on-manifold run (Figures 6.7, 6.8)",
              "value": f"vehicle x(0) = {data2['agents']['vehicle']['initial_state']}, arm on its "
-                      f"curve at l = pi/2, e1(0) = {e1m2['initial']:+.3f} m",
+                      f"curve at l = pi/2, e1(0) = {e1m2['initial']:+.3f} m; singular band "
+                      f"delta = {band:g} m/s (thesis: {tv.SINGULAR_BAND:g})",
              "reason": "the thesis does not give the starts; the pacer's coupling to e1 makes "
                        "the vehicle brake and reverse, through the singular chart"},
+            hysteresis_choice(band, leave),
             {"choice": "horizon", "value": f"{T:g} s", "reason": "the bundled scenarios'"
                                                                   + (" / 10 (quick)" if quick
                                                                      else "")},
@@ -147,33 +155,34 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
                                    "winding": int(con.winding)},
                     "e2_jumps": jumps, "sync": public(pos),
                     "on_manifold": {"sync": public(pos2), "e2_jumps": jumps2,
-                                    **{k: v for k, v in om.items() if k != "t_switch"}}},
+                                    **{k: v for k, v in om.items() if k != "t_switch"},
+                                    "leave_at_delta": leave}},
         "thesis": {"L_u": stated.get("L_u"), "L_r": stated.get("L_r"),
                    "printed_v_r": "u_e + 2 (L_r/L_u^2) eta_u'^2 + (L_r/L_u^2) eta_u v_u",
-                   "claims": ["e1 converges to 0 (Figure 6.6(c))",
-                              "the jumps of e1 coincide with the eta_1 states passing their "
-                              "starting points",
-                              "started on the manifolds, the systems stay on their paths and "
-                              "synchronize through the switches (Figures 6.7, 6.8)"]},
+                   "singular_band": tv.SINGULAR_BAND,
+                   "claims": [tv.CLAIMS[k]._asdict()
+                              for k in ("6.6_f", "6.6_e1", "6.6_jumps", "6.7_paths",
+                                        "6.5_continuous")]},
         "tables": [
             {"title": "Nonlinear constraint (Figure 6.6)",
              "columns": ["quantity", "ours", "thesis"],
              "rows": [["L_u (m)", f"{L1:.6f}", f"{stated.get('L_u', float('nan')):.4f}"],
                       ["L_r (m)", f"{L2:.6f}", f"{stated.get('L_r', float('nan')):.4f}"],
-                      ["f(L_u) - f(0) (m)", f"{fL - f0:.6f}", "L_r"],
-                      ["f'(0), f'(L_u)", f"{fp0:g}, {fpL:.4f}", "-"],
-                      ["circle map", str(bool(con.is_circle_map)), "assumed"],
+                      ["f(L_u) - f(0) (m)", f"{fL - f0:.6f}", "not stated"],
+                      ["f'(0), f'(L_u)", f"{fp0:g}, {fpL:.4f}", "not stated"],
+                      ["circle map", str(bool(con.is_circle_map)), tv.cell("6.6_f")],
                       ["e1(0) (m)", f"{e1m['initial']:+.4f}", "not stated"],
                       [f"max |e1| over the last 10% of {T:g} s (m)",
-                       fmt_e(e1m["steady_state"]["max_abs_tail"]), "-> 0"],
+                       fmt_e(e1m["steady_state"]["max_abs_tail"]), tv.cell("6.6_e1")],
                       ["largest step of e1 between samples (m)", f"{pos['e1_max_step']:.1e}",
-                       "jumps at the start points"],
+                       tv.cell("6.6_jumps")],
                       ["wraps of eta_u / eta_r", f"{pos['wraps']['vehicle']} / "
-                                                 f"{pos['wraps']['arm']}", "-"],
+                                                 f"{pos['wraps']['arm']}", "not stated"],
                       ["final distance to the curve, vehicle / arm (m)",
                        f"{pos['dist_final']['vehicle']:.1e} / {pos['dist_final']['arm']:.1e}",
-                       "0"]],
-             "note": ""},
+                       "not stated"]],
+             "note": "The thesis column holds its stated lengths and quotes its text; "
+                     "'not stated' where it says nothing."},
             {"title": "Jumps of e2 at the wraps of eta_u",
              "columns": ["run", "t (s)", "eta_u' (m/s)", "observed jump (m/s)",
                          "predicted -(f'(after) - f'(before)) eta_u' (m/s)"],
@@ -185,18 +194,19 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
                      "0.01 s output sample."},
             {"title": "Started on the paths (Figures 6.7, 6.8)",
              "columns": ["quantity", "ours", "thesis"],
-             "rows": [["chart switches", str(om["switches"]), "several (Figure 6.7)"],
+             "rows": [["singular band delta (m/s)", f"{band:g}", f"{tv.SINGULAR_BAND:g}"],
+                      ["chart switches", str(om["switches"]), "not stated"],
                       ["max |xi1| / |xi1_dot| of the vehicle over the run",
                        f"{om['max_abs']['xi1']:.1e} m / {om['max_abs']['xi1_dot']:.1e} m/s",
-                       "0"],
+                       tv.cell("6.7_paths")],
                       ["max distance of the arm to its curve (m)", f"{om['arm_max_dist']:.1e}",
-                       "0"],
+                       tv.cell("6.7_paths")],
                       ["e1(0) (m)", f"{e1m2['initial']:+.4f}", "not stated"],
                       [f"max |e1| over the last 10% of {T:g} s (m)",
-                       fmt_e(e1m2["steady_state"]["max_abs_tail"]), "-> 0"],
+                       fmt_e(e1m2["steady_state"]["max_abs_tail"]), "not stated"],
                       ["largest step of e1 at a switch / over the run (m)",
                        (f"{max(sw_steps):.1e}" if sw_steps else "no switch") +
-                       f" / {pos2['e1_max_step']:.1e}", "continuous"]],
+                       f" / {pos2['e1_max_step']:.1e}", tv.cell("6.5_continuous")]],
              "note": ""},
             {"title": "e1 across the chart switches (on the manifold)", "columns": SWITCH_COLS,
              "rows": switch_rows(om), "note": ""},
@@ -209,8 +219,9 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
                 f"L_r (k = 1) and f'' = {fppL:.4f} 1/m is constant, but f'(0) = 0 while "
                 f"f'(L_u) = 2 L_r / L_u = {fpL:.4f}. Each forward wrap of eta_u therefore "
                 f"changes e2 = eta_r' - f'(eta_u) eta_u' by +(2 L_r / L_u) eta_u': {jump_txt}. "
-                "The law then pulls e1 back, so e1 never converges to 0 as the thesis's Figure "
-                "6.6(c) suggests: it settles between wraps and is kicked again at the next one. "
+                "The law then pulls e1 back, so e1 does not converge to 0, where the thesis "
+                "writes " + tv.cell("6.6_e1") + ": it settles between wraps and is kicked "
+                "again at the next one. "
                 "The scenario check warns about this (MATH_NOTES.md 6)."},
             {"topic": "jumps of e1",
              "explanation":
@@ -221,9 +232,10 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
             {"topic": "the stated L_r",
              "explanation":
                 f"The arm's curve (0.4 cos l, 0.4 sin l, 0.2 cos l + 0.07) is {L2:.6f} m long; "
-                f"the stated 3.1622 is the length of the 6.2.1 arm curve ({arm_621:.6f} m). "
-                "With 3.1622 the constraint would map one lap of the vehicle onto "
-                f"{3.1622 / L2:.3f} laps of the arm and would not even be continuous on the "
+                f"the stated {stated['L_r']:.4f} is the length of the 6.2.1 arm curve "
+                f"({arm_621:.6f} m). With {stated['L_r']:.4f} the constraint would map one lap "
+                f"of the vehicle onto {stated['L_r'] / L2:.3f} laps of the arm and would not "
+                "even be continuous on the "
                 "circle; syncpath uses the computed length."},
             {"topic": "the printed tangential law",
              "explanation":

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from . import figures as rf
+from . import settling_search
 from . import thesis_values as tv
 from .common import BAND, fmt_e, fmt_s, fmt_signed, horizon, simulate, variant
 from .metrics import analytic_settling_time, error_metrics, linear_solution
@@ -60,6 +61,44 @@ def _unicycle_row(reg: Any, sing: Any, x0: Sequence[float], K1: float, K2: float
     }
 
 
+def _count(n: int) -> str:
+    """A small count in words (as the report's prose writes them)."""
+    return {1: "one", 2: "two", 3: "three", 4: "four", 5: "five"}.get(n, str(n))
+
+
+def _search_table(search: dict[str, Any]) -> dict[str, Any]:
+    """The table of :func:`.settling_search.candidates`, the thesis's numbers first."""
+
+    def t(x: float | None) -> str:
+        return "-" if x is None else f"{x:.2f}"
+
+    def final(xs: list[float | None]) -> str:
+        known = [x for x in xs if x is not None]
+        if not known:
+            return "-"
+        lo, hi = f"{min(known):+.1e}", f"{max(known):+.1e}"
+        return lo if lo == hi else f"{lo} to {hi}"
+
+    rows = [["thesis (Tables 5.1 / 5.2)",
+             *[f"{a.settling_regular:.2f} / {b.settling_regular:.2f}"
+               for a, b in zip(tv.TABLE_5_1, tv.TABLE_5_2, strict=True)],
+             tv.table_range(tv.TABLE_5_1, "steady_regular", "{:.2e}") + " (time not stated)"]]
+    rows += [[c["name"], *[f"{t(p)} / {t(o)}" for p, o in zip(c["path"], c["orientation"],
+                                                              strict=True)],
+              final(c["final_xi1"])] for c in search["candidates"]]
+    return {
+        "title": "What could produce the thesis's (5.1) settling times",
+        "columns": ["candidate", *[text for text, _ in tv.INITIAL_CONDITIONS],
+                    f"xi1 at {search['horizon']:g} s (m^2)"],
+        "rows": rows,
+        "note": "2% settling times (s) of the path error xi1 / the orientation error xi1_dot "
+                "under (5.1), from an independent model of the experiment "
+                "(syncpath.reproduce.settling_search), over "
+                f"{search['horizon']:g} s (also in a quick run); the first row is the "
+                "thesis's. Each candidate changes one thing from the exact response, the last "
+                "two; '-': not integrated."}
+
+
 def path_following(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
     """Section 5.2: the laws (5.1) and (5.2) on the unit circle; Tables 5.1, 5.2, Figs 5.1-5.3.
 
@@ -99,6 +138,9 @@ def path_following(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
         row = _unicycle_row(reg, sing, x0, K1, K2, T)
         row["initial_condition"] = text
         rows.append(row)
+
+    # what could produce the thesis's (5.1) settling times (an independent model)
+    search = settling_search.candidates([x0 for _, x0 in tv.INITIAL_CONDITIONS])
 
     # the singular-chart law linearized along the path at the regulated speed
     disc = math.sqrt(b_gain * b_gain - 4.0 * a_gain * speed * speed)
@@ -183,6 +225,7 @@ def path_following(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                  "starts have zero orientation error, so the band is 2% of the peak."},
         {"title": "Table 5.2, orientation error: steady-state error",
          "columns": ss_cols, "rows": t52e, "note": "As for Table 5.1."},
+        _search_table(search),
     ]
 
     # ---- differences
@@ -211,6 +254,47 @@ def path_following(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
         range_txt = (f"{len(sing_set) - len(sing_known)} of {len(sing_set)} runs not settled "
                      f"within the {T:g} s horizon")
         settles_txt = f"does not settle in every run ({range_txt})"
+    cands = {c["key"]: c for c in search["candidates"]}
+    thesis_path = [r.settling_regular for r in tv.TABLE_5_1]
+    thesis_orient = [r.settling_regular for r in tv.TABLE_5_2]
+    one = cands["band_0.01"]
+    gaps = [(abs(ours - th), table, text, th, ours)
+            for table, ours_list, th_list in (("5.1", one["path"], thesis_path),
+                                              ("5.2", one["orientation"], thesis_orient))
+            for (text, _), ours, th in zip(tv.INITIAL_CONDITIONS, ours_list, th_list,
+                                           strict=True)]
+    near = [g for g in gaps if g[0] <= 0.1]
+    mid = [g for g in gaps if 0.1 < g[0] <= 0.3]
+    far = [g for g in gaps if g[0] > 0.3]
+    far_txt = "; ".join(f"Table {tb}, {text}: the thesis's {th:.2f} s against {ours:.2f} s"
+                        for _, tb, text, th, ours in far)
+    loose = cands["loose_solver"]
+    loose1 = cands["loose_solver_band_0.01"]
+    zoh = cands["zoh"]
+    by_step = search["loose_solver_final_xi1_by_step"]
+    zero_idx = [k for k, r in enumerate(rows) if abs(r["xi1_dot_0"]) < 1e-12]
+    odd = next(k for k in range(len(rows)) if k not in zero_idx)
+    # starts with the same (xi1, xi1_dot), hence the same xi1(t) (rows 3 and 4 of the tables)
+    twins = next(([i, j] for i in range(len(rows)) for j in range(i + 1, len(rows))
+                  if abs(rows[i]["xi1_0"] - rows[j]["xi1_0"]) < 1e-12
+                  and abs(rows[i]["xi1_dot_0"] - rows[j]["xi1_dot_0"]) < 1e-12), [])
+    twin_txt = " and ".join(rows[k]["initial_condition"] for k in twins)
+    twin_thesis = " and ".join(f"{thesis_path[k]:.2f}" for k in twins)
+
+    finals = [(r["regular"]["path_error"]["steady_state"]["final"],
+               r["regular"]["path_error"]["analytic_value_at_horizon"]) for r in rows]
+    max_dev_final = max(abs(f - a) for f, a in finals)
+    floor_reached = max(abs(a) for _, a in finals) < 10.0 * max_dev_final
+
+    def span(xs: list[float | None]) -> str:
+        known = [x for x in xs if x is not None]
+        if not known:
+            return "-"
+        lo, hi = min(known), max(known)
+        return f"{lo:.2f}" if round(lo, 2) == round(hi, 2) else f"{lo:.2f}-{hi:.2f}"
+
+    need = [math.log(1.0 / BAND) / r.settling_singular / -slow for r in tv.TABLE_5_1]
+    need_lo, need_hi = min(need), max(need)
     differences = [
         {"topic": "settling times under (5.1) (Tables 5.1 and 5.2)",
          "explanation":
@@ -222,28 +306,71 @@ def path_following(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
             f"samples), and the simulated xi1 stays within {dev_traj:.1e} m^2 of the exact "
             f"response over the whole run. The starts {', '.join(zero_rate)} begin with "
             "xi1_dot = 0: their responses are scaled copies of each other and settle at the "
-            f"same {an_reg[0]:.2f} s, where the thesis reports four different values "
-            "(8.79-9.05 s); the fifth start gives "
-            f"{an_reg[1]:.2f} s against the thesis's 8.42 s. The orientation error xi1_dot "
-            "solves the same equation, from (xi1_dot(0), -xi1(0) - xi1_dot(0)); it settles in "
-            + ", ".join(f"{x:.2f}" for x in an_or_zero) + " s for the starts at rest in "
-            f"xi1_dot and {an_or[1]:.2f} s for the fifth, against the thesis's 7.87-10.13 s "
-            "(Table 5.2), which again differ where the exact responses coincide. The thesis's "
-            "numbers therefore "
-            "contain effects that are not part of the stated design: its on-curve "
-            "derivative of the projection (erratum 1) makes the normal form only "
-            "approximately linear off the path, and its solver, tolerances, output sampling "
-            "and band definition are not given. Nothing was tuned to match them."},
+            f"same {an_reg[zero_idx[0]]:.2f} s, where the thesis reports "
+            f"{_count(len({thesis_path[k] for k in zero_idx}))} different values "
+            f"({min(thesis_path[k] for k in zero_idx):.2f}-"
+            f"{max(thesis_path[k] for k in zero_idx):.2f} s); the remaining start, "
+            f"{rows[odd]['initial_condition']}, gives {an_reg[odd]:.2f} s against the "
+            f"thesis's {thesis_path[odd]:.2f} s. The orientation "
+            "error xi1_dot solves the same equation, from (xi1_dot(0), -xi1(0) - xi1_dot(0)); "
+            "it settles in " + ", ".join(f"{x:.2f}" for x in an_or_zero) + " s for the starts "
+            f"at rest in xi1_dot and {an_or[odd]:.2f} s for {rows[odd]['initial_condition']}, "
+            "against the thesis's "
+            f"{tv.table_range(tv.TABLE_5_2, 'settling_regular')} s (Table 5.2), which again "
+            "differ where the exact responses coincide. Nothing was tuned to match them."},
+        {"topic": "what reproduces the thesis's (5.1) settling times",
+         "explanation":
+            "The table 'What could produce the thesis's (5.1) settling times' recomputes the "
+            "five rows with an independent model of the experiment under candidate "
+            "explanations, each a change of how the thesis may have simulated or measured, "
+            "not of the design. (i) The thesis's on-curve tangential row (erratum 1) is not "
+            "the cause: the xi row of the decoupling matrix is exact either way, so with the "
+            "thesis's row the loop is as linear (xi1 within "
+            f"{search['max_deviation_thesis_row']:.1e} m^2 of the linear response) and the "
+            "settling times are those of the exact response ("
+            + " and ".join(sorted({f"{x:.2f}" for x in cands["thesis_row"]["path"]
+                                   if x is not None}, reverse=True))
+            + " s). (ii) Any criterion "
+            f"applied to xi1 alone gives equal times to {twin_txt}, which start with the same "
+            "(xi1, xi1_dot) and so have the same xi1(t), where the thesis has "
+            f"{twin_thesis} s: the thesis's times depend on something beyond the exact "
+            "xi1(t), such as its numerics. (iii) A 1% band instead of 2% comes closest: the exact "
+            f"response then settles in {span(one['path'])} s (path) and "
+            f"{span(one['orientation'])} s (orientation), within 0.1 s of {len(near)} of the "
+            f"thesis's {len(gaps)} (5.1) values and within 0.3 s of {len(near) + len(mid)}"
+            + (f" (the exception: {far_txt})" if far else "") + ". The thesis's '2% "
+            "settling time' may thus mean a band 2% wide, |e| within 1% of its peak. (iv) A "
+            "loose variable-step solver (rtol 1e-3, steps up to "
+            f"{settling_search.SOLVER_MAX_STEP:g} s) makes the {_count(len(zero_idx))} "
+            "starts with equal exact responses differ "
+            f"({span([loose['path'][k] for k in zero_idx])} s with a 2% band, "
+            f"{span([loose1['path'][k] for k in zero_idx])} s with 1%) and leaves a "
+            f"steady-state xi1 of {min(loose['final_xi1']):.2e} to "
+            f"{max(loose['final_xi1']):.2e} m^2 for every start, of the thesis's size and "
+            "sign "
+            f"({tv.table_range(tv.TABLE_5_1, 'steady_regular', '{:.2e}')}); the bias grows "
+            "with the step (" + ", ".join(f"{b['final_xi1']:.1e} m^2 at {b['max_step']:g} s"
+                                          for b in by_step) + "). (v) Other signals (l and "
+            "theta_tilde), a coarse output or a sampled controller do not reproduce the "
+            f"numbers; sampling (5.1) every {settling_search.ZOH_PERIOD:g} s even shortens "
+            f"the times ({span(zoh['path'])} s). The thesis states neither its band nor its "
+            "solver, tolerances, step size or horizon, so none of this can be confirmed."},
         {"topic": "steady-state errors under (5.1)",
          "explanation":
             f"After {T:g} s the exact response has decayed like exp(-t/2) to about "
             f"{max(abs(r['regular']['path_error']['analytic_value_at_horizon']) for r in rows):.0e}"
-            f"; our final values ({min(ss_reg):.1e}-{max(ss_reg):.1e} m^2) are the "
-            "integration and rounding floor (rtol 1e-10, atol 1e-12). The thesis's "
-            "1.85-1.88e-5 are almost the same for starts whose xi1(0) differs by a factor "
-            "2.3 and keep their sign when xi1(0) < 0, while the exact response is "
-            "proportional to its initial condition, sign included: they measure a bias or a "
-            "floor of the thesis's simulation at an undisclosed time, not the design."},
+            f"; our final values ({min(ss_reg):.1e}-{max(ss_reg):.1e} m^2) "
+            + ("are the integration and rounding floor (rtol 1e-10, atol 1e-12)"
+               if floor_reached else
+               f"follow it (to {max_dev_final:.1e} m^2): the response has not yet decayed "
+               "to the integration floor at this horizon")
+            + ". The thesis's "
+            f"{tv.table_range(tv.TABLE_5_1, 'steady_regular', '{:.2e}')} are almost the same "
+            f"for starts whose xi1(0) differs by a factor "
+            f"{max(abs(r['xi1_0']) for r in rows) / min(abs(r['xi1_0']) for r in rows):.1f} "
+            "and keep their sign when xi1(0) < 0, while the exact response is proportional to "
+            "its initial condition, sign included: they measure a bias of the thesis's "
+            "simulation, not the design. A loose solver leaves such a bias (see above)."},
         {"topic": "settling times under (5.2)",
          "explanation":
             "Linearized along the path at the regulated speed x4 = 0.2 m/s, (5.2) gives "
@@ -251,9 +378,12 @@ def path_following(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
             f"{slow:.4f} and {fast:.4f} 1/s: the slow mode has a time constant of "
             f"{lin52['slow_time_constant']:.1f} s and needs "
             f"{lin52['settling_time_of_slow_mode']:.0f} s to decay to 2%. Our settling times "
-            f"({range_txt}) follow from that; the thesis's 15.19-21.49 s cannot be obtained "
-            "with a = 1, b = sqrt(2) and v = 0.2 m/s (they would need a slow pole about six "
-            "times faster, e.g. a larger a or speed). The conclusion of section 5.2, that "
+            f"({range_txt}) follow from that; the thesis's "
+            f"{tv.table_range(tv.TABLE_5_1, 'settling_singular')} s cannot be obtained with "
+            "a = 1, b = sqrt(2) and v = 0.2 m/s: a slow mode settling in that time needs a "
+            f"pole {need_lo:.1f} to {need_hi:.1f} times faster (e.g. a larger a or speed), "
+            "and a 1% band would lengthen the times further. The conclusion of section 5.2, "
+            "that "
             "(5.1) converges faster than (5.2), is reproduced, by a wider margin. For the "
             "orientation error the reference of the 2% band is the peak |theta_tilde|; for "
             "the start (0.8, 0, pi/4, 0.2) that peak is the initial pi/4 and the band is "
@@ -263,7 +393,9 @@ def path_following(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
             f"At {T:g} s the slow mode still carries a residual of the initial offset's "
             f"sign ({min(ss_sing):+.1e} to {max(ss_sing):+.1e} m), decaying like "
             f"exp({slow:.4f} t): the value depends on the horizon, which the thesis does not "
-            "state. The thesis's values are all negative (-1.94e-4 to -3.87e-4) although "
+            "state. The thesis's values are all negative "
+            f"({max(r.steady_singular for r in tv.TABLE_5_1):.2e} to "
+            f"{min(r.steady_singular for r in tv.TABLE_5_1):.2e}) although "
             "two of the starts lie inside the circle and three outside; a decaying residual "
             "of this law has the sign of the start, so their common sign again points to a "
             "bias of that simulation."},
@@ -285,8 +417,11 @@ def path_following(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
         f"initial conditions of Tables 5.1 and 5.2 and from the start of Figure 5.1, over "
         f"{T:g} s each. The regular-chart law (5.1) settles the path error in "
         f"{min(an_reg):.2f}-{max(an_reg):.2f} s, exactly as the linear closed loop "
-        f"xi'' = -xi' - xi predicts (the thesis: 8.42-9.05 s), and to the integration floor; "
-        f"the singular-chart law (5.2) {settles_txt} (the thesis: 15.19-21.49 s), "
+        "xi'' = -xi' - xi predicts (the thesis: "
+        f"{tv.table_range(tv.TABLE_5_1, 'settling_regular')} s; a 1% band instead of 2% "
+        f"gives {span(one['path'])} s, the closest of the explanations tried), and to the "
+        f"integration floor; the singular-chart law (5.2) {settles_txt} (the thesis: "
+        f"{tv.table_range(tv.TABLE_5_1, 'settling_singular')} s), "
         f"limited by a slow pole at {slow:.4f} 1/s. Charts used: (5.1) runs {reg_charts}, "
         f"(5.2) runs {sing_charts} (0 regular, 1 singular)."
     )
@@ -348,7 +483,7 @@ def path_following(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
         "results": {"horizon": T, "rows": rows, "figure_start": figure_row,
                     "path_error_peak_is_initial": peak_is_initial,
                     "regular_poles": [[float(p.real), float(p.imag)] for p in reg_poles],
-                    "singular_linearization": lin52},
+                    "singular_linearization": lin52, "settling_search": search},
         "thesis": {
             "table_5_1": [r._asdict() for r in tv.TABLE_5_1],
             "table_5_2": [r._asdict() for r in tv.TABLE_5_2],

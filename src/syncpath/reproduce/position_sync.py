@@ -6,6 +6,7 @@ switches, and the panels and figures both experiments draw (Figures 6.3-6.8).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -13,13 +14,17 @@ from typing import Any
 import numpy as np
 
 from . import figures as rf
+from . import thesis_values as tv
 from .common import constraint_terms, t_switches, wraps
 from .metrics import error_metrics, steady_state
 
 __all__ = [
+    "NEAR_SINGLE_THRESHOLD",
     "SWITCH_COLS",
     "e1_panel",
     "eta_panel",
+    "hysteresis_choice",
+    "leave_at_delta",
     "on_manifold_figures",
     "on_manifold_metrics",
     "position_sync_metrics",
@@ -65,7 +70,69 @@ def public(m: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in m.items() if not k.startswith("_")}
 
 
+#: The return factor closest to the thesis's single threshold that the schema accepts
+#: (``singular_hysteresis`` must be > 1).
+NEAR_SINGLE_THRESHOLD = 1.0001
+
+
+def leave_at_delta(settings: dict[str, Any], om: dict[str, Any],
+                   res: Any) -> dict[str, Any]:
+    """The on-manifold run again with the singular chart left at (nearly) delta.
+
+    syncpath leaves the singular chart when ``|x4|`` rises to ``singular_hysteresis *
+    delta`` (2 delta by default), the thesis at delta. The run is repeated with
+    ``singular_hysteresis`` = :data:`NEAR_SINGLE_THRESHOLD` up to one second after the last
+    switch of the default run, and the switch times are compared.
+
+    Returns
+    -------
+    dict
+        ``hysteresis`` (the default run's factor), ``near_single`` (the factor used),
+        ``switch_times`` and ``switch_times_near_single`` (s, first samples after the
+        switches), ``t_final`` (s) of the repeated run.
+    """
+    from .common import simulate
+
+    hysteresis = float(res.system.agents[0].singular.hysteresis)
+    t_sw = list(om["switch_times"])
+    t_final = min(float(res.t[-1]), (max(t_sw) if t_sw else 0.0) + 1.0)
+    data = copy.deepcopy(settings)
+    data["name"] = f"{settings['name']}-leave-at-delta"
+    data["simulation"]["t_final"] = t_final
+    data["agents"]["vehicle"]["singular_hysteresis"] = NEAR_SINGLE_THRESHOLD
+    res2, _ = simulate(data)
+    _, t_sw2 = t_switches(res2.t, np.asarray(res2.signals["vehicle.chart"]))
+    return {"hysteresis": hysteresis, "near_single": NEAR_SINGLE_THRESHOLD,
+            "switch_times": t_sw, "switch_times_near_single": t_sw2, "t_final": t_final,
+            "max_abs_xi1_near_single": float(np.max(np.abs(res2.signals["vehicle.xi1"])))}
+
+
+def hysteresis_choice(band: float, cmp: dict[str, Any]) -> dict[str, str]:
+    """The design choice 'leaving the singular chart', with the comparison of
+    :func:`leave_at_delta`."""
+    h = cmp["hysteresis"]
+    a = ", ".join(f"{x:.2f}" for x in cmp["switch_times"]) or "none"
+    b = ", ".join(f"{x:.2f}" for x in cmp["switch_times_near_single"]) or "none"
+    same = len(cmp["switch_times"]) == len(cmp["switch_times_near_single"])
+    return {
+        "choice": "leaving the singular chart",
+        "value": f"when |x4| rises to {h:g} delta = {h * band:g} m/s (singular_hysteresis = "
+                 f"{h:g}, the default); it is entered when |x4| falls to delta = {band:g} m/s",
+        "reason": "the thesis switches at delta both ways: "
+                  + tv.cell("switching_rule") + ". With one threshold, a switch located as an "
+                  "event of the integrator leaves the state on the threshold, so the return "
+                  "event can fire at once and the chart can chatter without end (Zeno); a "
+                  "return threshold above delta separates the two events. Here the speed "
+                  "crosses the band without turning back: with singular_hysteresis = "
+                  f"{cmp['near_single']:g} (the schema requires > 1) the run switches at t = "
+                  f"{b} s instead of {a} s (first samples after the switches), "
+                  + ("as often" if same else "a different number of times")
+                  + f", with |xi1| <= {cmp['max_abs_xi1_near_single']:.1e} m",
+    }
+
+
 def on_manifold_metrics(res: Any, pos: dict[str, Any]) -> dict[str, Any]:
+    """Chart switches of an on-manifold run and the step of ``e1`` across each."""
     t = res.t
     sig = res.signals
     chart = np.asarray(sig["vehicle.chart"])

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from . import figures as rf
+from . import thesis_values as tv
 from .common import (
     BAND,
     REACH_SAMPLES,
@@ -175,11 +176,8 @@ def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                         "ln(50) / |K_vs1 + K_vs2|"},
         ],
         "results": results,
-        "thesis": {"claims": ["the vehicle and the arm follow their curves (Figure 6.2(a), (b))",
-                              "the velocities approach each other and e_v -> 0 (Figure 6.2(c), "
-                              "(d))",
-                              "since the curves are not unit-speed parametrized, the "
-                              "velocities approach the same but varying value"],
+        "thesis": {"claims": [tv.CLAIMS[k]._asdict()
+                              for k in ("6.2_follow", "6.2_ev", "6.2_speeds")],
                    "numbers": "none stated"},
         "tables": [
             {"title": "Reachability of the 6.2.1 arm curve",
@@ -196,20 +194,24 @@ def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                      f"wrist_setpoint = 0 fails with: {rejection}"},
             {"title": "Velocity synchronization",
              "columns": ["quantity", "ours", "closed form / expected", "thesis"],
-             "rows": [["e_v(0) (m/s)", f"{ev[0]:.4f}", "-", "-"],
+             "rows": [["e_v(0) (m/s)", f"{ev[0]:.4f}", "-", "not stated"],
                       ["2% settling time of e_v",
                        fmt_s(ev_metrics["settling_time_initial_reference"], T),
                        f"{analytic_settle:.2f} s", "not stated"],
-                      ["max |e_v - e_v(0) exp((K1+K2) t)| (m/s)", f"{dev:.1e}", "0", "-"],
-                      [f"e_v at {T:g} s (m/s)", fmt_e(ev[-1]), fmt_e(model[-1]), "-> 0"],
+                      ["max |e_v - e_v(0) exp((K1+K2) t)| (m/s)", f"{dev:.1e}", "0",
+                       "not stated"],
+                      [f"e_v at {T:g} s (m/s)", fmt_e(ev[-1]), fmt_e(model[-1]),
+                       tv.cell("6.2_ev")],
                       ["final speeds, vehicle / arm (m/s)",
                        f"{sig['vehicle.eta_dot'][-1]:.6f} / {sig['arm.eta_dot'][-1]:.6f}",
-                       f"{0.5 * total[0]:.6f} each (mean conserved)", "'same but varying'"],
+                       f"{0.5 * total[0]:.6f} each (mean conserved)", tv.cell("6.2_speeds")],
                       ["variation of eta_dot_u + eta_dot_r (m/s)", f"{np.ptp(total):.1e}", "0",
-                       "-"],
+                       "not stated"],
                       ["final distance to the curve, vehicle / arm (m)",
-                       f"{sig['vehicle.dist'][-1]:.1e} / {sig['arm.dist'][-1]:.1e}", "0", "-"]],
-             "note": ""},
+                       f"{sig['vehicle.dist'][-1]:.1e} / {sig['arm.dist'][-1]:.1e}", "0",
+                       tv.cell("6.2_follow")]],
+             "note": "The thesis states no number for this experiment; its column quotes the "
+                     "text (where nothing is said, 'not stated')."},
         ],
         "differences": [
             {"topic": "the arm curve with the wrist locked",
@@ -223,16 +225,16 @@ def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                 f"set point (v = -K1 (q4 - q4_ref) - K2 q4') and holds q4_ref = {q4_ref:g} rad, "
                 f"which shrinks the shell to [{shell_ref[0]:.3f}, {shell_ref[1]:.3f}] m and "
                 "makes the curve reachable away from singularities."},
-            {"topic": "speeds 'the same but varying'",
+            {"topic": "speeds that \"approach to same but varying\"",
              "explanation":
                 "The thesis attributes varying synchronized speeds to the curves not being "
                 "unit-speed parametrized. In syncpath eta is the arc length (eta = p(lam*)), so "
                 "eta'' = v_par holds exactly, (5.4) conserves eta_dot_u + eta_dot_r when K_vs1 = "
                 f"K_vs2 (it varies by {np.ptp(total):.1e} m/s over the run) and both speeds "
-                f"settle at the constant {0.5 * total[0]:.4f} m/s. Varying speeds would come "
-                "from using the parameter rate instead of the arc-length rate, or from the "
-                "on-curve projection derivative (erratum 1), which leaves the tangential and "
-                "transversal motions coupled off the path."},
+                f"settle at the constant {0.5 * total[0]:.4f} m/s. Speeds that keep varying "
+                "would come from synchronizing the parameter rates lam*' (then the arc-length "
+                "speeds |sigma'(lam*)| lam*' vary along the curves), and, only while the robots "
+                "are off their paths, from the on-curve projection derivative (erratum 1)."},
             {"topic": "initial conditions and gains",
              "explanation":
                 "The thesis gives no initial states, no K_vs and no inertias for this "
@@ -241,8 +243,8 @@ def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                 f"to {dev:.1e} m/s, from any start in the tubes (Remark 5.3.1)."},
         ],
         "figures": [{"file": fig, "caption":
-                     "Figure 6.2. (a) the vehicle and (b) the arm's end effector with their "
-                     "curves and starts; (c) arc-length rates; (d) |e_v| against the closed "
+                     "Figure 6.2. (a) the vehicle with its curve and start; (b) "
+                     + rf.ARM_PANEL + "; (c) arc-length rates; (d) |e_v| against the closed "
                      "form of Lemma 5.3.2 (log scale)."}],
         "warnings": warns,
     }
