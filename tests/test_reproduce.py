@@ -29,7 +29,7 @@ MATH_NOTES_LENGTHS = {
 }
 
 EXPERIMENT_KEYS = ["path_following", "phase_portrait", "velocity_sync", "linear_constraint",
-                   "nonlinear_constraint", "curve_lengths"]
+                   "nonlinear_constraint", "curve_lengths", "limacons"]
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +76,7 @@ def test_progress_lines(quick):
     assert len(lines) == n
     for k, line in enumerate(lines, start=1):
         assert re.fullmatch(rf"\[{k}/{n}\] .+ \.\.\. \d+\.\d s", line), line
-    assert lines[2].startswith("[3/7] velocity synchronization (6.2.1) ... ")
+    assert lines[2].startswith("[3/8] velocity synchronization (6.2.1) ... ")
 
 
 def test_report_has_a_section_per_experiment_and_the_tables(quick):
@@ -114,9 +114,9 @@ def test_every_figure_referenced_exists_and_is_png(quick):
     links = _links(md)
     assert len(links) == len(set(links)) >= 12
     assert set(links) == set(data["figures"])
-    for name in ("fig_5_1.png", "fig_5_2.png", "fig_5_3.png", "fig_5_6.png", "fig_6_2.png",
-                 "fig_6_3.png", "fig_6_4.png", "fig_6_5.png", "fig_6_6.png", "fig_6_7.png",
-                 "fig_6_8.png"):
+    for name in ("fig_4_2.png", "fig_5_1.png", "fig_5_2.png", "fig_5_3.png", "fig_5_6.png",
+                 "fig_6_2.png", "fig_6_3.png", "fig_6_4.png", "fig_6_5.png", "fig_6_6.png",
+                 "fig_6_7.png", "fig_6_8.png"):
         assert name in links
     for link in links:
         assert "/" not in link  # relative, next to report.md
@@ -243,7 +243,7 @@ def test_cli_quick_writes_into_dir_and_keeps_other_files(tmp_path, capsys, quick
     assert reproduce.main(["--out", str(out), "--quick"]) == 0
     cap = capsys.readouterr()
     assert "error:" not in cap.err
-    assert re.search(r"^\[3/7\] velocity synchronization \(6\.2\.1\) \.\.\. \d+\.\d s$", cap.err,
+    assert re.search(r"^\[3/8\] velocity synchronization \(6\.2\.1\) \.\.\. \d+\.\d s$", cap.err,
                      re.MULTILINE)
     assert cap.out.startswith(f"wrote {out}/report.md")
     assert (out / "notes.txt").read_text(encoding="utf-8") == "mine"
@@ -318,3 +318,158 @@ def test_cli_failure_leaves_dir_untouched(tmp_path, monkeypatch, capsys):
 def test_run_requires_an_existing_directory(tmp_path):
     with pytest.raises(NotADirectoryError):
         reproduce.run(tmp_path / "missing", quick=True, progress=None)
+
+
+# --------------------------------------------------------------------------- corrections
+
+
+def _experiment(data, key):
+    return data["experiments"][key]
+
+
+def _png_size(path: Path) -> tuple[int, int]:
+    head = path.read_bytes()[:24]
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
+def test_table_5_1_discussion_shows_what_reproduces_the_thesis(quick):
+    out, data, _ = quick
+    e = _experiment(data, "path_following")
+    search = e["results"]["settling_search"]
+    cands = {c["key"]: c for c in search["candidates"]}
+    rows = e["results"]["rows"]
+    # the thesis's on-curve tangential row leaves the loop exactly linear: the times are
+    # the analytic ones (1e-3 s: linear interpolation between 0.01 s samples of a loop that
+    # follows the linear response to 1e-10 m^2)
+    assert search["max_deviation_thesis_row"] < 1e-8
+    for k, r in enumerate(rows):
+        a = r["regular"]["path_error"]["analytic_settling_time"]
+        assert cands["thesis_row"]["path"][k] == pytest.approx(a, abs=1e-3)
+        assert cands["exact"]["path"][k] == pytest.approx(a, abs=1e-12)
+    # a 1% band: exact values of the analytic response (8.78 s / 8.17 s, 1e-2 s as printed)
+    assert cands["band_0.01"]["path"] == pytest.approx([8.78, 8.17, 8.78, 8.78, 8.78], abs=6e-3)
+    # the loose solver leaves a bias of the thesis's sign and size (thesis 1.85-1.88e-5) for
+    # every start; the exact loop decays to 0
+    assert all(1e-5 < x < 3e-5 for x in cands["loose_solver"]["final_xi1"])
+    # the sampled controller shortens the times (the opposite of the thesis)
+    assert all(z < a for z, a in zip(cands["zoh"]["path"], cands["exact"]["path"], strict=True))
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert "**What could produce the thesis's (5.1) settling times**" in md
+    texts = " ".join(d["explanation"] for d in e["differences"])
+    # the refuted cause is named as refuted, and no longer offered as the explanation
+    assert "erratum 1) is not the cause" in texts
+    assert "makes the normal form only approximately linear" not in md
+    first = next(t for t in e["tables"] if t["title"].startswith("What could produce"))["rows"][0]
+    assert first[1:6] == [f"{a.settling_regular:.2f} / {b.settling_regular:.2f}"
+                          for a, b in zip(tv.TABLE_5_1, tv.TABLE_5_2, strict=True)]
+
+
+def test_on_manifold_figures_zoom_on_the_switches(quick):
+    out, data, _ = quick
+    for key, name in (("linear_constraint", "fig_6_4.png"),
+                      ("nonlinear_constraint", "fig_6_7.png")):
+        e = _experiment(data, key)
+        om = e["results"]["on_manifold"]
+        fig = next(f for f in e["figures"] if f["file"] == name)
+        lo, hi = fig["zoom"]
+        t_end = e["results"]["horizon"]
+        assert om["switches"] >= 2
+        assert lo <= min(om["switch_times"]) and max(om["switch_times"]) <= hi
+        assert hi - lo < 0.5 * t_end  # a zoom, not the whole run (6 s in a quick run)
+        assert "zoomed on the chart switches" in fig["caption"]
+        assert _png_size(out / name) == (1440, 1020)  # 12 x 8.5 in at 120 dpi: 2 x 2 panels
+
+
+def test_arm_panels_draw_the_arm(quick):
+    _, data, _ = quick
+    for key, name in (("velocity_sync", "fig_6_2.png"), ("linear_constraint", "fig_6_3.png"),
+                      ("nonlinear_constraint", "fig_6_6.png")):
+        fig = next(f for f in _experiment(data, key)["figures"] if f["file"] == name)
+        assert fig["arm_postures_at"][0] == 0.0
+        assert "links (dots: base and joints)" in fig["caption"]
+
+
+def test_plane_view_of_the_621_arm_curve():
+    from syncpath import curve
+    from syncpath.reproduce import figures as rf
+
+    c = curve({"type": "expression",
+               "components": ["0.6*cos(t)", "0.3*sin(t)", "0.3*cos(t)+0.07"]})
+    centre, u, v, n = rf.plane_frame(rf.curve_points(c))
+    # y3 = y1 / 2 + 0.07: the normal is (-1, 0, 2) / sqrt 5 (SVD of exact points: 1e-12)
+    np.testing.assert_allclose(n, np.array([-1.0, 0.0, 2.0]) / math.sqrt(5.0), atol=1e-12)
+    np.testing.assert_allclose(np.cross(n, u), v, atol=1e-12)
+    np.testing.assert_allclose(centre, [0.0, 0.0, 0.07], atol=1e-12)
+    # projected, the curve is the ellipse of semi-axes 0.6 sqrt(1.25) and 0.3 (true shape)
+    pu, pv = rf.plane_coordinates(rf.curve_points(c), (centre, u, v, n))
+    assert np.ptp(pu) == pytest.approx(2 * 0.6 * math.sqrt(1.25), abs=1e-6)
+    assert np.ptp(pv) == pytest.approx(0.6, abs=1e-6)
+
+
+def test_report_gives_the_exact_wrist_interval(quick):
+    out, data, _ = quick
+    e = _experiment(data, "velocity_sync")
+    feasible = e["results"]["reachability"]["feasible_setpoints"]
+    # closed form of tests/test_plants_arm4.py (the ends are roots found to 1e-12 rad)
+    assert feasible == [pytest.approx([-2.056893, -0.737183], abs=1e-6),
+                        pytest.approx([0.737183, 2.056893], abs=1e-6)]
+    assert "[0.737183, 2.056893] rad" in (out / "report.md").read_text(encoding="utf-8")
+
+
+def test_singular_hysteresis_is_declared(quick):
+    _, data, _ = quick
+    for key in ("linear_constraint", "nonlinear_constraint"):
+        e = _experiment(data, key)
+        choice = next(d for d in e["design_choices"]
+                      if d["choice"] == "leaving the singular chart")
+        assert "2 delta" in choice["value"] and "singular_hysteresis = 2" in choice["value"]
+        assert tv.cell("switching_rule") in choice["reason"] and "Zeno" in choice["reason"]
+        leave = e["results"]["on_manifold"]["leave_at_delta"]
+        assert leave["hysteresis"] == 2.0 and leave["near_single"] == pytest.approx(1.0001)
+        # the speed crosses the band once each way: the same number of switches either way
+        assert len(leave["switch_times_near_single"]) == len(leave["switch_times"])
+        assert leave["max_abs_xi1_near_single"] < 1e-9  # still on the path
+
+
+def test_figure_4_2_limacon_violates_assumption_3(quick):
+    out, data, _ = quick
+    e = _experiment(data, "limacons")
+    a, b = e["results"]["curves"]["a"], e["results"]["curves"]["b"]
+    assert a["frenet"] is False and b["frenet"] is True
+    # the inflection points of r = 0.2 + 0.15 cos t: cos t = -17/18 (checker: 1e-9 rad)
+    t = math.acos(-17.0 / 18.0)
+    assert a["fails_at"] == pytest.approx([t, 2 * math.pi - t], abs=1e-9)
+    assert a["fails_at"] == pytest.approx([2.806696, 3.476489], abs=1e-6)
+    assert max(a["sin_angle_at_failures"]) < 1e-9
+    assert b["min_curvature"] > 1.0
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert "Figure 4.2(a) is not a Frenet curve" in md
+
+
+def _thesis_cells_allowed() -> set[str]:
+    allowed = {"not stated"} | {tv.cell(k) for k in tv.CLAIMS}
+    for r in (*tv.TABLE_5_1, *tv.TABLE_5_2):
+        allowed |= {f"{r.settling_regular:.2f} s", f"{r.settling_singular:.2f} s",
+                    f"{r.steady_regular:.2e}", f"{r.steady_singular:.2e}"}
+    allowed |= {f"{s.value:.4f}" for s in tv.STATED_LENGTHS}
+    allowed.add(f"{tv.SINGULAR_BAND:g}")
+    allowed |= {", ".join(f"{n} = {v:g}" for n, v in p.items()) for p in tv.FIGURE_4_2.values()}
+    return allowed
+
+
+def test_thesis_columns_hold_only_thesis_values(quick):
+    _, data, _ = quick
+    allowed = _thesis_cells_allowed()
+    checked = 0
+    for e in data["experiments"].values():
+        for table in e["tables"]:
+            cols = [k for k, c in enumerate(table["columns"]) if "thesis" in c.lower()]
+            for row in table["rows"]:
+                for k in cols:
+                    assert row[k] in allowed, (table["title"], row[0], row[k])
+                    checked += 1
+    assert checked > 60
+    assert tv.WHERE.keys() >= {"TABLE_5_1", "TABLE_5_2", "STATED_LENGTHS", "SINGULAR_BAND",
+                               "FIGURE_4_2", "FIGURE_5_6", "SECTION_5_2"}
+    assert all(q.text and q.where for q in tv.CLAIMS.values())
+

@@ -23,6 +23,7 @@ __all__ = [
     "DPI",
     "FIGSIZE",
     "arm_instants",
+    "arm_postures",
     "curve_points",
     "fmt_vector",
     "inputs_figure",
@@ -134,6 +135,8 @@ def plane_frame(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
         The centroid (m) and the unit vectors.
     """
     P = np.asarray(points, dtype=float)
+    if len(P) > 1 and np.allclose(P[0], P[-1], rtol=0.0, atol=1e-12 * float(np.ptp(P))):
+        P = P[:-1]  # a closed polyline repeats its first point: count it once
     centre = P.mean(axis=0)
     _, _, vt = np.linalg.svd(P - centre, full_matrices=False)
     n = vt[2] / np.linalg.norm(vt[2])
@@ -143,6 +146,12 @@ def plane_frame(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     if u[int(np.argmax(np.abs(u)))] < 0.0:
         u = -u
     return centre, u, np.cross(n, u), n
+
+
+def arm_postures(res: Any) -> list[float]:
+    """The times (s) at which :func:`pair_figure` draws the arm: 0 and :func:`arm_instants`."""
+    arm = _agent(res, "arm")
+    return [0.0, *arm_instants(res.t, res.signals["arm.eta"], arm.length)]
 
 
 def plane_coordinates(points: np.ndarray, frame: tuple[np.ndarray, ...]
@@ -330,12 +339,13 @@ Panel = Callable[[Any], None]
 
 
 def pair_figure(out_dir: Path, name: str, res: Any, panel_c: Panel, panel_d: Panel,
-                title: str, vehicle_marks: Sequence[tuple[np.ndarray, str, str]] = ()) -> str:
+                title: str, vehicle_marks: Sequence[tuple[np.ndarray, str, str]] = (),
+                instants: Sequence[float] | None = None) -> str:
     """A 2 x 2 figure of a vehicle-arm run: both paths, then two custom panels.
 
     The arm's panel is seen along the normal of its curve's plane and draws the arm at the
-    start and when it has gone a quarter, a half and three quarters of its curve
-    (:func:`arm_instants`)."""
+    start and at ``instants`` (s; default: when it has gone a quarter, a half and three
+    quarters of its curve, :func:`arm_instants`)."""
     fig = new_figure(FIGSIZE_GRID)
     a = fig.add_subplot(2, 2, 1)
     b = fig.add_subplot(2, 2, 2)
@@ -348,7 +358,8 @@ def pair_figure(out_dir: Path, name: str, res: Any, panel_c: Panel, panel_d: Pan
     q = np.column_stack([sig[f"arm.q{i}"] for i in range(1, 5)])
     _arm_plane_panel(b, arm.curve, output_path(res, "arm"),
                      f"(b) arm (L_r = {arm.length:.6f} m)", plant=arm.plant, t=res.t, q=q,
-                     instants=arm_instants(res.t, sig["arm.eta"], arm.length))
+                     instants=(arm_instants(res.t, sig["arm.eta"], arm.length)
+                               if instants is None else instants))
     panel_c(c)
     panel_d(d)
     for ax in (c, d):
@@ -393,12 +404,13 @@ def _singular_spans(ax: Any, t: np.ndarray, chart: np.ndarray, label: bool) -> N
 
 def on_manifold_transversal_figure(out_dir: Path, name: str, res: Any,
                                    t_switch: Sequence[float], band: float, hysteresis: float,
-                                   title: str) -> str:
+                                   title: str, window: tuple[float, float] | None = None
+                                   ) -> str:
     """Figures 6.4 and 6.7: the vehicle's transversal state and speed, over the run and zoomed
     on the chart switches.
 
     Left, the whole run: (a) ``|xi1|``, ``|xi1_dot|`` (log scale) and (b) the speed ``x4``;
-    right, the same around the switches ((c), (d); :func:`switch_window`). The singular
+    right, the same over ``window`` (s; default :func:`switch_window`) ((c), (d)). The singular
     chart's intervals are shaded; (b) and (d) mark the band ``|x4| <= delta`` where the
     singular chart is entered and ``|x4| = hysteresis delta`` where it is left.
     """
@@ -407,7 +419,7 @@ def on_manifold_transversal_figure(out_dir: Path, name: str, res: Any,
     t = res.t
     sig = res.signals
     chart = np.asarray(sig["vehicle.chart"])
-    lo, hi = switch_window(t, t_switch)
+    lo, hi = switch_window(t, t_switch) if window is None else window
     keep = (t >= lo - 1e-9) & (t <= hi + 1e-9)
     xi1, xid, dist = sig["vehicle.xi1"], sig["vehicle.xi1_dot"], sig["vehicle.dist"]
     # xi1 is the signed distance unless the curve has an implicit override (1e-12 m: far

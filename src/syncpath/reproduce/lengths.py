@@ -74,7 +74,7 @@ def curve_lengths(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
     nl_arm = by_label["6.2.2 nonlinear constraint, arm (L_r)"]
     wrong = float(nl_arm["stated"])
     table = [[r["curve"], f"{r['length']:.6f}", f"{r['quadrature']:.9f}",
-              "(not stated)" if r["stated"] is None else f"{r['stated']:.4f}",
+              "not stated" if r["stated"] is None else f"{r['stated']:.4f}",
               "-" if r["difference"] is None else f"{r['difference']:+.6f}"] for r in rows]
     agree = [r for r in rows if r["stated"] is not None and abs(r["difference"]) < 5e-5]
     return {

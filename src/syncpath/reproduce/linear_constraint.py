@@ -86,13 +86,15 @@ def linear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
               if s.experiment == "6.2.2 linear constraint"}
     node = cross["crossings"][0] if cross["crossings"] else None
     marks = ([(np.asarray(node["point"]), "self-intersection (0, 0)", "kx")] if node else [])
+    postures = rf.arm_postures(res)
     fig = rf.pair_figure(out_dir, "fig_6_3.png", res, e1_panel(res, "linear constraint"),
                         eta_panel(res, pos),
                         "Figure 6.3: position synchronization, eta_r = (L_r / L_u) eta_u, "
-                        "linear law (5.12)", vehicle_marks=marks)
-    figs = [{"file": fig, "caption": "Figure 6.3. (a) vehicle on its limacon (crossing "
-                                     "marked), (b) " + rf.ARM_PANEL + ", (c) |e1| (log "
-                                     "scale), (d) eta_u, eta_r and f(eta_u)."}]
+                        "linear law (5.12)", vehicle_marks=marks, instants=postures[1:])
+    figs = [{"file": fig, "arm_postures_at": postures,
+             "caption": "Figure 6.3. (a) vehicle on its limacon (crossing marked), (b) "
+                        + rf.ARM_PANEL + ", (c) |e1| (log scale), (d) eta_u, eta_r and "
+                        "f(eta_u)."}]
     figs += on_manifold_figures(out_dir, res2, om, "fig_6_4.png", "fig_6_5.png",
                                  "linear constraint")
     figs[1]["caption"] = "Figure 6.4. " + figs[1]["caption"]

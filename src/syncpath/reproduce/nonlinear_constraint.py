@@ -70,15 +70,16 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
     arm_621 = float(curve_length({"type": "expression", "components": [
         "0.6*cos(t)", "0.3*sin(t)", "0.3*cos(t)+0.07"]}))
 
+    postures = rf.arm_postures(res)
     fig = rf.pair_figure(out_dir, "fig_6_6.png", res, e1_panel(res, "nonlinear constraint",
                                                              wrap_times),
                         eta_panel(res, pos),
                         "Figure 6.6: position synchronization, eta_r = L_r eta_u^2 / L_u^2, "
-                        "linear law (5.12)")
+                        "linear law (5.12)", instants=postures[1:])
     e2fig = _e2_figure(out_dir, "fig_6_6_e2.png", res, pos, jumps)
-    figs = [{"file": fig, "caption": "Figure 6.6. (a) vehicle, (b) " + rf.ARM_PANEL
-                                     + ", (c) |e1| (log scale; dotted: wraps of eta_u), (d) "
-                                     "eta_u, eta_r and f(eta_u)."},
+    figs = [{"file": fig, "arm_postures_at": postures,
+             "caption": "Figure 6.6. (a) vehicle, (b) " + rf.ARM_PANEL + ", (c) |e1| (log "
+                        "scale; dotted: wraps of eta_u), (d) eta_u, eta_r and f(eta_u)."},
             {"file": e2fig, "caption": "The velocity error e2 = eta_r' - f'(eta_u) eta_u' "
                                        "jumps at every wrap of eta_u (not a thesis figure)."}]
     figs += on_manifold_figures(out_dir, res2, om, "fig_6_7.png", "fig_6_8.png",

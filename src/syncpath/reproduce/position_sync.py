@@ -204,15 +204,17 @@ def on_manifold_figures(out_dir: Path, res: Any, om: dict[str, Any], n1: str, n2
     """Figures 6.4/6.5 or 6.7/6.8 of an on-manifold run (files ``n1``, ``n2``), captioned."""
     band = float(res.system.agents[0].singular.band)
     hysteresis = float(res.system.agents[0].singular.hysteresis)
+    lo, hi = rf.switch_window(res.t, om["t_switch"])
     f1 = rf.on_manifold_transversal_figure(
         out_dir, n1, res, om["t_switch"], band, hysteresis,
-        f"Figure {n1[4:7].replace('_', '.')}: {what}, started on the paths: chart switches")
+        f"Figure {n1[4:7].replace('_', '.')}: {what}, started on the paths: chart switches",
+        window=(lo, hi))
     f2 = rf.on_manifold_error_figure(
         out_dir, n2, res, om["t_switch"],
         f"Figure {n2[4:7].replace('_', '.')}: {what}: e1 is continuous across the switches")
-    lo, hi = rf.switch_window(res.t, om["t_switch"])
     return [
-        {"file": f1, "caption": "The vehicle's transversal state |xi1|, |xi1_dot| (log scale; "
+        {"file": f1, "zoom": [lo, hi],
+         "caption": "The vehicle's transversal state |xi1|, |xi1_dot| (log scale; "
                                 "xi1 is its signed distance to the path) and its speed x4, "
                                 "over the whole run ((a), (b)) and zoomed on the chart switches, "
                                 f"{lo:.2f}-{hi:.2f} s ((c), (d)). Shaded green: the singular "

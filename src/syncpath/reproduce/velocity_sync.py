@@ -129,8 +129,10 @@ def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
         ax.set_title("(d) velocity error e_v = eta_dot_u - eta_dot_r (log scale)")
         ax.legend(loc="best", fontsize="small")
 
+    postures = rf.arm_postures(res)
     fig = rf.pair_figure(out_dir, "fig_6_2.png", res, panel_c, panel_d,
-                        "Figure 6.2: velocity synchronized path following (5.4), (5.1)")
+                        "Figure 6.2: velocity synchronized path following (5.4), (5.1)",
+                        instants=postures[1:])
     iv_txt = ", ".join(f"[{iv['start']:.3f}, {iv['end']:.3f}] m" for iv in at0_nomargin)
     iv_txt_m = ", ".join(f"[{iv['start']:.3f}, {iv['end']:.3f}] m" for iv in at0)
     feas_txt = " and ".join(f"[{a:.6f}, {b:.6f}] rad" for a, b in feasible)
@@ -242,7 +244,7 @@ def velocity_sync(out_dir: Path, *, quick: bool = False) -> dict[str, Any]:
                 "are listed above. e_v(t) = e_v(0) exp((K_vs1 + K_vs2) t) of Lemma 5.3.2 holds "
                 f"to {dev:.1e} m/s, from any start in the tubes (Remark 5.3.1)."},
         ],
-        "figures": [{"file": fig, "caption":
+        "figures": [{"file": fig, "arm_postures_at": postures, "caption":
                      "Figure 6.2. (a) the vehicle with its curve and start; (b) "
                      + rf.ARM_PANEL + "; (c) arc-length rates; (d) |e_v| against the closed "
                      "form of Lemma 5.3.2 (log scale)."}],
