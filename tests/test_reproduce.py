@@ -473,3 +473,30 @@ def test_thesis_columns_hold_only_thesis_values(quick):
                                "FIGURE_4_2", "FIGURE_5_6", "SECTION_5_2"}
     assert all(q.text and q.where for q in tv.CLAIMS.values())
 
+
+
+def test_settling_search_hold_is_the_exact_unicycle_motion():
+    from scipy.integrate import solve_ivp
+
+    from syncpath.reproduce import settling_search as ss
+
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        x0 = np.array([rng.normal(), rng.normal(), rng.uniform(-3, 3), rng.uniform(-0.5, 0.5)])
+        u1, u2 = rng.normal(size=2)
+        for u2_ in (u2, 1e-9):  # a turn and (nearly) straight: the closed form and the series
+            sol = solve_ivp(lambda t, x, u1=u1, u2_=u2_: [x[3] * math.cos(x[2]),
+                                                   x[3] * math.sin(x[2]), u2_, u1],
+                            (0.0, 0.3), x0, method="DOP853", rtol=1e-12, atol=1e-14)
+            # both are exact; 1e-11 m covers the integrator's error over 0.3 s
+            np.testing.assert_allclose(ss._hold(x0, u1, u2_, 0.3), sol.y[:, -1], atol=1e-11)
+
+
+def test_first_sample_settling_reads_samples():
+    from syncpath.reproduce.settling_search import first_sample_settling
+
+    t = np.arange(0.0, 10.0, 1.0)
+    y = np.array([1.0, 0.5, -0.3, 0.05, 0.01, 0.03, 0.015, 0.001, 0.0, 0.0])
+    # the last sample above 2% of the peak is t = 5 (0.03 > 0.02): settled at the next sample
+    assert first_sample_settling(t, y) == 6.0
+    assert first_sample_settling(t, np.ones(10)) is None

@@ -250,8 +250,10 @@ def nonlinear_constraint(out_dir: Path, *, quick: bool = False) -> dict[str, Any
                 f"its distance to the path stays below {om['max_abs']['dist']:.1e} m and e1 "
                 "is continuous across the switches "
                 + (f"(largest step at a switch {max(sw_steps):.1e} m)" if sw_steps else
-                   "(no switch within the horizon)") + ". The e2 jumps at the wraps occur here "
-                "too, so e1 does not converge to 0 either."},
+                   "(no switch within the horizon)") + ". "
+                + ("The e2 jumps at the wraps occur here too, so e1 does not converge to 0 "
+                   "either." if jumps2 else
+                   f"eta_u does not wrap within the {T:g} s horizon of this run.")},
         ],
         "figures": figs,
         "warnings": warns,
