@@ -1,0 +1,571 @@
+"""Compiled rigid-body algorithms for fixed-base kinematic trees (URDF arms).
+
+One set of numba kernels (``cache=True``) serves every robot: the tree is data, a flat
+float64 array ``params`` laid out as below, passed as the plant's ``params_array``. The
+kernels follow the calling convention of :mod:`syncpath.plants.euler_lagrange` and the
+cfuncs have the signatures of :mod:`syncpath.kernel_types`, so an arm read from a URDF
+plugs into the Euler-Lagrange normal form like the symbolic models do.
+
+Algorithms (all quantities in the world frame, spatial vectors as (angular, linear) at the
+world origin, so that no coordinate transforms are needed between bodies):
+
+* forward pass: joint frames ``R_k, o_k`` from the parent's and the fixed placement, joint
+  axis ``a_k``, motion subspace ``S_k = (a_k, o_k x a_k)`` (revolute) or ``(0, a_k)``
+  (prismatic), body velocity ``V_k = V_parent + S_k dq_k`` and velocity-product
+  acceleration ``A_k = A_parent + (V_k x S_k) dq_k`` (``qdd = 0``); the body's spatial
+  inertia at the origin from its mass ``m``, first moment ``h = m c`` and rotational inertia
+  about the origin ``I_O = R I_c R^T + m (|c|^2 1 - c c^T)``;
+* recursive Newton-Euler (RNEA) for ``b = C(q, dq) dq + G(q) + D dq``: body forces
+  ``f_k = I_k (A_k + a_g) + V_k x* (I_k V_k)`` with the gravity acceleration
+  ``a_g = (0, -g)``, summed from the leaves, ``b_k = S_k . F_k``;
+* composite rigid-body algorithm (CRBA) for ``M(q)``: composite inertias summed from the
+  leaves, ``M_ij = S_j . (I^c_i S_i)`` for ``j`` an ancestor of ``i``;
+* end-effector point ``e = o_b + R_b r`` of body ``b``: Jacobian columns ``a_j x (e - o_j)``
+  (revolute) or ``a_j`` (prismatic) over the ancestors of ``b``, and
+  ``Jdot dq = A_v + A_w x e + w x (v + w x e)`` with ``(w, v) = V_b``, ``(A_w, A_v) = A_b``;
+* the Coriolis matrix in the Christoffel form by polarization of the quadratic form
+  ``c(v) = C(q, v) v`` (RNEA without gravity): ``C[:, j] = (c(dq + s e_j) - c(dq - s e_j)) /
+  (4 s)``, exact for a quadratic form; ``dM/dt = C + C^T``.
+
+Parameter layout
+----------------
+``params[0:HEADER]`` = ``(LAYOUT_VERSION, N, total length, gx, gy, gz, ee body, rx, ry,
+rz)``: number of joints (= bodies), gravity vector (m/s^2), the body carrying the end
+effector and the point's position ``r`` in that body's joint frame (m). Then one block of
+``BLOCK`` numbers per body, bodies in topological order (every parent before its
+children)::
+
+    parent (-1: the fixed base), q index (position in the state), joint type (0 revolute,
+    1 prismatic), R (3x3 row-major) and p (3): the joint frame's placement in the parent's
+    joint frame at q = 0, axis (3, unit, joint frame), mass (kg), centre of mass (3, joint
+    frame, m), inertia about the centre of mass (xx, xy, xz, yy, yz, zz; kg m^2), viscous
+    joint damping (N m s/rad or N s/m)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import carray, cfunc, njit
+
+from ..kernel_types import PLANT_CFGJET_SIG, PLANT_DYN_SIG, PLANT_OUTJET_SIG
+
+__all__ = [
+    "BLOCK",
+    "HEADER",
+    "LAYOUT_VERSION",
+    "config_jet",
+    "dynamics",
+    "energy",
+    "fill_mdot",
+    "fill_terms",
+    "output",
+    "output_jet",
+]
+
+#: Version of the parameter layout (``params[0]``).
+LAYOUT_VERSION = 1.0
+#: Length of the header.
+HEADER = 10
+#: Numbers per body.
+BLOCK = 29
+# offsets inside a block
+_PARENT, _QI, _TYPE, _ROT, _POS, _AXIS, _MASS, _COM, _INER, _DAMP = (
+    0, 1, 2, 3, 12, 15, 18, 19, 22, 28)
+
+
+# --------------------------------------------------------------------------- forward pass
+
+
+@njit(cache=True)
+def _forward(p, x, N, R, o, S, V, A, m, h, IO):
+    """Frames, motion subspaces, velocities, qdd = 0 accelerations, world inertias."""
+    for k in range(N):
+        base = HEADER + k * BLOCK
+        par = int(p[base + _PARENT])
+        qi = int(p[base + _QI])
+        prism = p[base + _TYPE] != 0.0
+        th = x[qi]
+        dth = x[N + qi]
+        # placement frame Rq = R_par Rpl, oq = o_par + R_par ppl
+        Rq = np.empty((3, 3))
+        oq = np.empty(3)
+        for r in range(3):
+            for c in range(3):
+                s = 0.0
+                if par < 0:
+                    s = p[base + _ROT + 3 * r + c]
+                else:
+                    for l in range(3):
+                        s += R[par, r, l] * p[base + _ROT + 3 * l + c]
+                Rq[r, c] = s
+            if par < 0:
+                oq[r] = p[base + _POS + r]
+            else:
+                s = o[par, r]
+                for l in range(3):
+                    s += R[par, r, l] * p[base + _POS + l]
+                oq[r] = s
+        ax = np.empty(3)
+        for r in range(3):
+            ax[r] = (Rq[r, 0] * p[base + _AXIS] + Rq[r, 1] * p[base + _AXIS + 1]
+                     + Rq[r, 2] * p[base + _AXIS + 2])
+        if prism:
+            for r in range(3):
+                for c in range(3):
+                    R[k, r, c] = Rq[r, c]
+                o[k, r] = oq[r] + ax[r] * th
+            S[k, 0] = 0.0
+            S[k, 1] = 0.0
+            S[k, 2] = 0.0
+            S[k, 3] = ax[0]
+            S[k, 4] = ax[1]
+            S[k, 5] = ax[2]
+        else:
+            # R_k = Rot(ax, th) Rq (Rodrigues, world axis)
+            st = math.sin(th)
+            vt = 1.0 - math.cos(th)
+            K = np.empty((3, 3))
+            K[0, 0] = 0.0
+            K[0, 1] = -ax[2]
+            K[0, 2] = ax[1]
+            K[1, 0] = ax[2]
+            K[1, 1] = 0.0
+            K[1, 2] = -ax[0]
+            K[2, 0] = -ax[1]
+            K[2, 1] = ax[0]
+            K[2, 2] = 0.0
+            E = np.empty((3, 3))
+            for r in range(3):
+                for c in range(3):
+                    k2 = 0.0
+                    for l in range(3):
+                        k2 += K[r, l] * K[l, c]
+                    E[r, c] = (1.0 if r == c else 0.0) + st * K[r, c] + vt * k2
+            for r in range(3):
+                for c in range(3):
+                    R[k, r, c] = E[r, 0] * Rq[0, c] + E[r, 1] * Rq[1, c] + E[r, 2] * Rq[2, c]
+                o[k, r] = oq[r]
+            S[k, 0] = ax[0]
+            S[k, 1] = ax[1]
+            S[k, 2] = ax[2]
+            S[k, 3] = oq[1] * ax[2] - oq[2] * ax[1]
+            S[k, 4] = oq[2] * ax[0] - oq[0] * ax[2]
+            S[k, 5] = oq[0] * ax[1] - oq[1] * ax[0]
+        # velocity and velocity-product acceleration
+        for r in range(6):
+            V[k, r] = (0.0 if par < 0 else V[par, r]) + S[k, r] * dth
+            A[k, r] = 0.0 if par < 0 else A[par, r]
+        w0, w1, w2 = V[k, 0], V[k, 1], V[k, 2]
+        v0, v1, v2 = V[k, 3], V[k, 4], V[k, 5]
+        s0, s1, s2 = S[k, 0], S[k, 1], S[k, 2]
+        t0, t1, t2 = S[k, 3], S[k, 4], S[k, 5]
+        # V x S = (w x s, w x t + v x s)
+        A[k, 0] += (w1 * s2 - w2 * s1) * dth
+        A[k, 1] += (w2 * s0 - w0 * s2) * dth
+        A[k, 2] += (w0 * s1 - w1 * s0) * dth
+        A[k, 3] += (w1 * t2 - w2 * t1 + v1 * s2 - v2 * s1) * dth
+        A[k, 4] += (w2 * t0 - w0 * t2 + v2 * s0 - v0 * s2) * dth
+        A[k, 5] += (w0 * t1 - w1 * t0 + v0 * s1 - v1 * s0) * dth
+        # world inertia at the origin
+        mk = p[base + _MASS]
+        m[k] = mk
+        c = np.empty(3)
+        for r in range(3):
+            c[r] = (o[k, r] + R[k, r, 0] * p[base + _COM] + R[k, r, 1] * p[base + _COM + 1]
+                    + R[k, r, 2] * p[base + _COM + 2])
+            h[k, r] = mk * c[r]
+        Ic = np.empty((3, 3))
+        Ic[0, 0] = p[base + _INER]
+        Ic[0, 1] = p[base + _INER + 1]
+        Ic[0, 2] = p[base + _INER + 2]
+        Ic[1, 1] = p[base + _INER + 3]
+        Ic[1, 2] = p[base + _INER + 4]
+        Ic[2, 2] = p[base + _INER + 5]
+        Ic[1, 0] = Ic[0, 1]
+        Ic[2, 0] = Ic[0, 2]
+        Ic[2, 1] = Ic[1, 2]
+        cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+        for r in range(3):
+            for cl in range(3):
+                s = 0.0
+                for l in range(3):
+                    t = 0.0
+                    for n in range(3):
+                        t += Ic[l, n] * R[k, cl, n]
+                    s += R[k, r, l] * t
+                IO[k, r, cl] = s + mk * ((cc if r == cl else 0.0) - c[r] * c[cl])
+
+
+@njit(cache=True, inline="always")
+def _inertia_times(m, h, IO, k, w0, w1, w2, v0, v1, v2, f):
+    """f <- I_k (w, v): (I_O w + h x v, m v - h x w)."""
+    h0, h1, h2 = h[k, 0], h[k, 1], h[k, 2]
+    f[0] = IO[k, 0, 0] * w0 + IO[k, 0, 1] * w1 + IO[k, 0, 2] * w2 + h1 * v2 - h2 * v1
+    f[1] = IO[k, 1, 0] * w0 + IO[k, 1, 1] * w1 + IO[k, 1, 2] * w2 + h2 * v0 - h0 * v2
+    f[2] = IO[k, 2, 0] * w0 + IO[k, 2, 1] * w1 + IO[k, 2, 2] * w2 + h0 * v1 - h1 * v0
+    f[3] = m[k] * v0 - (h1 * w2 - h2 * w1)
+    f[4] = m[k] * v1 - (h2 * w0 - h0 * w2)
+    f[5] = m[k] * v2 - (h0 * w1 - h1 * w0)
+
+
+@njit(cache=True)
+def _rnea(p, N, dqv, S, V, A, m, h, IO, gscale, vel, damp, out):
+    """out[q index] <- S . F: C dq (if vel) + gscale * G + (D dq if damp)."""
+    g0 = -gscale * p[3]
+    g1 = -gscale * p[4]
+    g2 = -gscale * p[5]
+    F = np.zeros((N, 6))
+    f = np.empty(6)
+    fv = np.empty(6)
+    for k in range(N):
+        if vel:
+            a0, a1, a2, a3, a4, a5 = A[k, 0], A[k, 1], A[k, 2], A[k, 3] + g0, A[k, 4] + g1, \
+                A[k, 5] + g2
+        else:
+            a0, a1, a2, a3, a4, a5 = 0.0, 0.0, 0.0, g0, g1, g2
+        _inertia_times(m, h, IO, k, a0, a1, a2, a3, a4, a5, f)
+        if vel:
+            w0, w1, w2, v0, v1, v2 = V[k, 0], V[k, 1], V[k, 2], V[k, 3], V[k, 4], V[k, 5]
+            _inertia_times(m, h, IO, k, w0, w1, w2, v0, v1, v2, fv)
+            # V x* fv = (w x L + v x P, w x P)
+            f[0] += w1 * fv[2] - w2 * fv[1] + v1 * fv[5] - v2 * fv[4]
+            f[1] += w2 * fv[0] - w0 * fv[2] + v2 * fv[3] - v0 * fv[5]
+            f[2] += w0 * fv[1] - w1 * fv[0] + v0 * fv[4] - v1 * fv[3]
+            f[3] += w1 * fv[5] - w2 * fv[4]
+            f[4] += w2 * fv[3] - w0 * fv[5]
+            f[5] += w0 * fv[4] - w1 * fv[3]
+        for r in range(6):
+            F[k, r] += f[r]
+    for k in range(N - 1, -1, -1):
+        base = HEADER + k * BLOCK
+        par = int(p[base + _PARENT])
+        qi = int(p[base + _QI])
+        s = 0.0
+        for r in range(6):
+            s += S[k, r] * F[k, r]
+        if damp:
+            s += p[base + _DAMP] * dqv[qi]
+        out[qi] = s
+        if par >= 0:
+            for r in range(6):
+                F[par, r] += F[k, r]
+
+
+@njit(cache=True)
+def _crba(p, N, S, m, h, IO, M):
+    """M (N, N) by composite inertias (indexed by q index)."""
+    cm = m.copy()
+    ch = h.copy()
+    cI = IO.copy()
+    for k in range(N - 1, -1, -1):
+        par = int(p[HEADER + k * BLOCK + _PARENT])
+        if par >= 0:
+            cm[par] += cm[k]
+            for r in range(3):
+                ch[par, r] += ch[k, r]
+                for c in range(3):
+                    cI[par, r, c] += cI[k, r, c]
+    f = np.empty(6)
+    for i in range(N):
+        base = HEADER + i * BLOCK
+        qi = int(p[base + _QI])
+        _inertia_times(cm, ch, cI, i, S[i, 0], S[i, 1], S[i, 2], S[i, 3], S[i, 4], S[i, 5], f)
+        j = i
+        while j >= 0:
+            qj = int(p[HEADER + j * BLOCK + _QI])
+            s = 0.0
+            for r in range(6):
+                s += S[j, r] * f[r]
+            M[qi, qj] = s
+            M[qj, qi] = s
+            j = int(p[HEADER + j * BLOCK + _PARENT])
+
+
+@njit(cache=True)
+def _end_effector(p, N, R, o, S, V, A, y, J, Jdq):
+    """y (3,), J (3, N) and Jdot dq (3,) of the end-effector point."""
+    b = int(p[6])
+    for r in range(3):
+        y[r] = (o[b, r] + R[b, r, 0] * p[7] + R[b, r, 1] * p[8] + R[b, r, 2] * p[9])
+    for r in range(3):
+        for c in range(N):
+            J[r, c] = 0.0
+    j = b
+    while j >= 0:
+        base = HEADER + j * BLOCK
+        qj = int(p[base + _QI])
+        # column = (S_v + S_w x e)
+        J[0, qj] = S[j, 3] + S[j, 1] * y[2] - S[j, 2] * y[1]
+        J[1, qj] = S[j, 4] + S[j, 2] * y[0] - S[j, 0] * y[2]
+        J[2, qj] = S[j, 5] + S[j, 0] * y[1] - S[j, 1] * y[0]
+        j = int(p[base + _PARENT])
+    w0, w1, w2, v0, v1, v2 = V[b, 0], V[b, 1], V[b, 2], V[b, 3], V[b, 4], V[b, 5]
+    # point velocity ed = v + w x e
+    e0 = v0 + w1 * y[2] - w2 * y[1]
+    e1 = v1 + w2 * y[0] - w0 * y[2]
+    e2 = v2 + w0 * y[1] - w1 * y[0]
+    Jdq[0] = A[b, 3] + A[b, 1] * y[2] - A[b, 2] * y[1] + w1 * e2 - w2 * e1
+    Jdq[1] = A[b, 4] + A[b, 2] * y[0] - A[b, 0] * y[2] + w2 * e0 - w0 * e2
+    Jdq[2] = A[b, 5] + A[b, 0] * y[1] - A[b, 1] * y[0] + w0 * e1 - w1 * e0
+
+
+@njit(cache=True)
+def _alloc(N):
+    return (np.empty((N, 3, 3)), np.empty((N, 3)), np.empty((N, 6)), np.empty((N, 6)),
+            np.empty((N, 6)), np.empty(N), np.empty((N, 3)), np.empty((N, 3, 3)))
+
+
+@njit(cache=True)
+def _chol_solve(A, Rhs):
+    """Solve A X = Rhs in place for SPD A (n, n); A <- its Cholesky factor, Rhs <- X."""
+    n = A.shape[0]
+    k = Rhs.shape[1]
+    for j in range(n):
+        s = A[j, j]
+        for l in range(j):
+            s -= A[j, l] * A[j, l]
+        if not s > 0.0:
+            raise ValueError("mass matrix is not positive definite")
+        d = math.sqrt(s)
+        A[j, j] = d
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for l in range(j):
+                s -= A[i, l] * A[j, l]
+            A[i, j] = s / d
+    for c in range(k):
+        for i in range(n):
+            s = Rhs[i, c]
+            for l in range(i):
+                s -= A[i, l] * Rhs[l, c]
+            Rhs[i, c] = s / A[i, i]
+        for i in range(n - 1, -1, -1):
+            s = Rhs[i, c]
+            for l in range(i + 1, n):
+                s -= A[l, i] * Rhs[l, c]
+            Rhs[i, c] = s / A[i, i]
+
+
+# --------------------------------------------------------------------------- kernels
+
+
+@njit(cache=True)
+def config_jet(x, p, aq, bq):
+    """qdd = aq + bq @ tau with aq = -M^-1 (C dq + G + D dq), bq = M^-1 (B = I)."""
+    N = int(p[1])
+    R, o, S, V, A, m, h, IO = _alloc(N)
+    _forward(p, x, N, R, o, S, V, A, m, h, IO)
+    M = np.empty((N, N))
+    _crba(p, N, S, m, h, IO, M)
+    bias = np.empty(N)
+    _rnea(p, N, x[N:], S, V, A, m, h, IO, 1.0, True, True, bias)
+    Rhs = np.zeros((N, N + 1))
+    for i in range(N):
+        Rhs[i, 0] = -bias[i]
+        Rhs[i, i + 1] = 1.0
+    _chol_solve(M, Rhs)
+    for i in range(N):
+        aq[i] = Rhs[i, 0]
+        for j in range(N):
+            bq[i, j] = Rhs[i, j + 1]
+
+
+@njit(cache=True)
+def output_jet(x, p, y, ydot, a, b):
+    """y = e(q), ydot = J dq, yddot = a + b @ tau."""
+    N = int(p[1])
+    R, o, S, V, A, m, h, IO = _alloc(N)
+    _forward(p, x, N, R, o, S, V, A, m, h, IO)
+    M = np.empty((N, N))
+    _crba(p, N, S, m, h, IO, M)
+    bias = np.empty(N)
+    _rnea(p, N, x[N:], S, V, A, m, h, IO, 1.0, True, True, bias)
+    J = np.empty((3, N))
+    Jdq = np.empty(3)
+    _end_effector(p, N, R, o, S, V, A, y, J, Jdq)
+    # solve M X = [-bias, J^T]: then a = J X0 + Jdq, b = J M^-1 = X1^T (M symmetric)
+    Rhs = np.empty((N, 4))
+    for i in range(N):
+        Rhs[i, 0] = -bias[i]
+        for r in range(3):
+            Rhs[i, r + 1] = J[r, i]
+    _chol_solve(M, Rhs)
+    for r in range(3):
+        s = Jdq[r]
+        sd = 0.0
+        for i in range(N):
+            s += J[r, i] * Rhs[i, 0]
+            sd += J[r, i] * x[N + i]
+            b[r, i] = Rhs[i, r + 1]
+        a[r] = s
+        ydot[r] = sd
+
+
+@njit(cache=True)
+def dynamics(x, u, p, xdot):
+    """xdot = (dq, M^-1 (u - C dq - G - D dq))."""
+    N = int(p[1])
+    R, o, S, V, A, m, h, IO = _alloc(N)
+    _forward(p, x, N, R, o, S, V, A, m, h, IO)
+    M = np.empty((N, N))
+    _crba(p, N, S, m, h, IO, M)
+    bias = np.empty(N)
+    _rnea(p, N, x[N:], S, V, A, m, h, IO, 1.0, True, True, bias)
+    Rhs = np.empty((N, 1))
+    for i in range(N):
+        Rhs[i, 0] = u[i] - bias[i]
+    _chol_solve(M, Rhs)
+    for i in range(N):
+        xdot[i] = x[N + i]
+        xdot[N + i] = Rhs[i, 0]
+
+
+@njit(cache=True)
+def output(x, p, y):
+    """y = e(q), the end-effector position (m)."""
+    N = int(p[1])
+    R, o, S, V, A, m, h, IO = _alloc(N)
+    _forward(p, x, N, R, o, S, V, A, m, h, IO)
+    J = np.empty((3, N))
+    Jdq = np.empty(3)
+    _end_effector(p, N, R, o, S, V, A, y, J, Jdq)
+
+
+@njit(cache=True)
+def _coriolis(p, x, N, out):
+    """C(q, dq) (N, N), Christoffel form, by polarization of RNEA's quadratic form."""
+    s = 1.0
+    for i in range(N):
+        s = max(s, abs(x[N + i]))
+    R, o, S, V, A, m, h, IO = _alloc(N)
+    xp = x.copy()
+    cp = np.empty(N)
+    cn = np.empty(N)
+    for j in range(N):
+        for sign in (1.0, -1.0):
+            for i in range(N):
+                xp[N + i] = x[N + i]
+            xp[N + j] += sign * s
+            _forward(p, xp, N, R, o, S, V, A, m, h, IO)
+            _rnea(p, N, xp[N:], S, V, A, m, h, IO, 0.0, True, False, cp if sign > 0 else cn)
+        for i in range(N):
+            out[i, j] = (cp[i] - cn[i]) / (4.0 * s)
+
+
+@njit(cache=True)
+def fill_terms(x, p, M, C, G, B, h_out, J, Jd):
+    """All terms at x = (q, dq): M, C (Christoffel), G, B = I, e(q), J, Jdot.
+
+    The viscous damping ``D dq`` is not part of ``C``; see :func:`config_jet`.
+    """
+    N = int(p[1])
+    R, o, S, V, A, m, h, IO = _alloc(N)
+    _forward(p, x, N, R, o, S, V, A, m, h, IO)
+    _crba(p, N, S, m, h, IO, M)
+    _rnea(p, N, x[N:], S, V, A, m, h, IO, 1.0, False, False, G)
+    Jdq = np.empty(3)
+    _end_effector(p, N, R, o, S, V, A, h_out, J, Jdq)
+    for i in range(N):
+        for j in range(N):
+            B[i, j] = 1.0 if i == j else 0.0
+    # Jdot columns: revolute d/dt (a_j x (e - o_j)) = (w_j x a_j) x (e - o_j)
+    #   + a_j x (ed - od_j); prismatic d/dt a_j = w_j x a_j
+    b = int(p[6])
+    w0, w1, w2 = V[b, 0], V[b, 1], V[b, 2]
+    ed = np.empty(3)
+    ed[0] = V[b, 3] + w1 * h_out[2] - w2 * h_out[1]
+    ed[1] = V[b, 4] + w2 * h_out[0] - w0 * h_out[2]
+    ed[2] = V[b, 5] + w0 * h_out[1] - w1 * h_out[0]
+    for r in range(3):
+        for c in range(N):
+            Jd[r, c] = 0.0
+    j = b
+    while j >= 0:
+        base = HEADER + j * BLOCK
+        qj = int(p[base + _QI])
+        wj0, wj1, wj2 = V[j, 0], V[j, 1], V[j, 2]
+        if p[base + _TYPE] != 0.0:
+            a0, a1, a2 = S[j, 3], S[j, 4], S[j, 5]
+            Jd[0, qj] = wj1 * a2 - wj2 * a1
+            Jd[1, qj] = wj2 * a0 - wj0 * a2
+            Jd[2, qj] = wj0 * a1 - wj1 * a0
+        else:
+            a0, a1, a2 = S[j, 0], S[j, 1], S[j, 2]
+            ad0 = wj1 * a2 - wj2 * a1
+            ad1 = wj2 * a0 - wj0 * a2
+            ad2 = wj0 * a1 - wj1 * a0
+            r0 = h_out[0] - o[j, 0]
+            r1 = h_out[1] - o[j, 1]
+            r2 = h_out[2] - o[j, 2]
+            # velocity of o_j as a point of body j
+            od0 = V[j, 3] + wj1 * o[j, 2] - wj2 * o[j, 1]
+            od1 = V[j, 4] + wj2 * o[j, 0] - wj0 * o[j, 2]
+            od2 = V[j, 5] + wj0 * o[j, 1] - wj1 * o[j, 0]
+            d0 = ed[0] - od0
+            d1 = ed[1] - od1
+            d2 = ed[2] - od2
+            Jd[0, qj] = ad1 * r2 - ad2 * r1 + a1 * d2 - a2 * d1
+            Jd[1, qj] = ad2 * r0 - ad0 * r2 + a2 * d0 - a0 * d2
+            Jd[2, qj] = ad0 * r1 - ad1 * r0 + a0 * d1 - a1 * d0
+        j = int(p[base + _PARENT])
+    _coriolis(p, x, N, C)
+
+
+@njit(cache=True)
+def fill_mdot(x, p, Md):
+    """dM/dt = C + C^T (N, N) at x = (q, dq)."""
+    N = int(p[1])
+    C = np.empty((N, N))
+    _coriolis(p, x, N, C)
+    for i in range(N):
+        for j in range(N):
+            Md[i, j] = C[i, j] + C[j, i]
+
+
+@njit(cache=True)
+def energy(x, p, e):
+    """e <- (T, V): kinetic 1/2 dq^T M dq and potential -sum m_k g . c_k (J)."""
+    N = int(p[1])
+    R, o, S, V, A, m, h, IO = _alloc(N)
+    _forward(p, x, N, R, o, S, V, A, m, h, IO)
+    M = np.empty((N, N))
+    _crba(p, N, S, m, h, IO, M)
+    T = 0.0
+    for i in range(N):
+        for j in range(N):
+            T += 0.5 * x[N + i] * M[i, j] * x[N + j]
+    Vp = 0.0
+    for k in range(N):
+        Vp -= h[k, 0] * p[3] + h[k, 1] * p[4] + h[k, 2] * p[5]
+    e[0] = T
+    e[1] = Vp
+
+
+# --------------------------------------------------------------------------- C callbacks
+
+
+@njit(cache=True, inline="always")
+def _sizes(pp):
+    head = carray(pp, (HEADER,))
+    return int(head[1]), int(head[2])
+
+
+@cfunc(PLANT_OUTJET_SIG, cache=True)
+def output_jet_cb(xp, pp, yp, ydp, ap, bp):
+    N, n = _sizes(pp)
+    output_jet(carray(xp, (2 * N,)), carray(pp, (n,)), carray(yp, (3,)), carray(ydp, (3,)),
+               carray(ap, (3,)), carray(bp, (3, N)))
+
+
+@cfunc(PLANT_CFGJET_SIG, cache=True)
+def config_jet_cb(xp, pp, ap, bp):
+    N, n = _sizes(pp)
+    config_jet(carray(xp, (2 * N,)), carray(pp, (n,)), carray(ap, (N,)), carray(bp, (N, N)))
+
+
+@cfunc(PLANT_DYN_SIG, cache=True)
+def dynamics_cb(xp, up, pp, xdp):
+    N, n = _sizes(pp)
+    dynamics(carray(xp, (2 * N,)), carray(up, (N,)), carray(pp, (n,)), carray(xdp, (2 * N,)))
