@@ -62,6 +62,7 @@ __all__ = [
     "fill_terms",
     "output",
     "output_jet",
+    "position_jacobian",
 ]
 
 #: Version of the parameter layout (``params[0]``).
@@ -81,6 +82,10 @@ _PARENT, _QI, _TYPE, _ROT, _POS, _AXIS, _MASS, _COM, _INER, _DAMP = (
 @njit(cache=True)
 def _forward(p, x, N, R, o, S, V, A, m, h, IO):
     """Frames, motion subspaces, velocities, qdd = 0 accelerations, world inertias."""
+    Rq = np.empty((3, 3))
+    E = np.empty((3, 3))
+    Ic = np.empty((3, 3))
+    T = np.empty((3, 3))
     for k in range(N):
         base = HEADER + k * BLOCK
         par = int(p[base + _PARENT])
@@ -89,74 +94,75 @@ def _forward(p, x, N, R, o, S, V, A, m, h, IO):
         th = x[qi]
         dth = x[N + qi]
         # placement frame Rq = R_par Rpl, oq = o_par + R_par ppl
-        Rq = np.empty((3, 3))
-        oq = np.empty(3)
-        for r in range(3):
-            for c in range(3):
-                s = 0.0
-                if par < 0:
-                    s = p[base + _ROT + 3 * r + c]
-                else:
-                    for l in range(3):
-                        s += R[par, r, l] * p[base + _ROT + 3 * l + c]
-                Rq[r, c] = s
-            if par < 0:
-                oq[r] = p[base + _POS + r]
-            else:
-                s = o[par, r]
-                for l in range(3):
-                    s += R[par, r, l] * p[base + _POS + l]
-                oq[r] = s
-        ax = np.empty(3)
-        for r in range(3):
-            ax[r] = (Rq[r, 0] * p[base + _AXIS] + Rq[r, 1] * p[base + _AXIS + 1]
-                     + Rq[r, 2] * p[base + _AXIS + 2])
+        if par < 0:
+            for r in range(3):
+                for c in range(3):
+                    Rq[r, c] = p[base + _ROT + 3 * r + c]
+            oq0 = p[base + _POS]
+            oq1 = p[base + _POS + 1]
+            oq2 = p[base + _POS + 2]
+        else:
+            for r in range(3):
+                for c in range(3):
+                    Rq[r, c] = (R[par, r, 0] * p[base + _ROT + c]
+                                + R[par, r, 1] * p[base + _ROT + 3 + c]
+                                + R[par, r, 2] * p[base + _ROT + 6 + c])
+            px, py, pz = p[base + _POS], p[base + _POS + 1], p[base + _POS + 2]
+            oq0 = o[par, 0] + R[par, 0, 0] * px + R[par, 0, 1] * py + R[par, 0, 2] * pz
+            oq1 = o[par, 1] + R[par, 1, 0] * px + R[par, 1, 1] * py + R[par, 1, 2] * pz
+            oq2 = o[par, 2] + R[par, 2, 0] * px + R[par, 2, 1] * py + R[par, 2, 2] * pz
+        b0, b1, b2 = p[base + _AXIS], p[base + _AXIS + 1], p[base + _AXIS + 2]
+        a0 = Rq[0, 0] * b0 + Rq[0, 1] * b1 + Rq[0, 2] * b2
+        a1 = Rq[1, 0] * b0 + Rq[1, 1] * b1 + Rq[1, 2] * b2
+        a2 = Rq[2, 0] * b0 + Rq[2, 1] * b1 + Rq[2, 2] * b2
         if prism:
             for r in range(3):
                 for c in range(3):
                     R[k, r, c] = Rq[r, c]
-                o[k, r] = oq[r] + ax[r] * th
+            o[k, 0] = oq0 + a0 * th
+            o[k, 1] = oq1 + a1 * th
+            o[k, 2] = oq2 + a2 * th
             S[k, 0] = 0.0
             S[k, 1] = 0.0
             S[k, 2] = 0.0
-            S[k, 3] = ax[0]
-            S[k, 4] = ax[1]
-            S[k, 5] = ax[2]
+            S[k, 3] = a0
+            S[k, 4] = a1
+            S[k, 5] = a2
         else:
-            # R_k = Rot(ax, th) Rq (Rodrigues, world axis)
+            # R_k = Rot(a, th) Rq with Rot = cos 1 + sin [a]x + (1 - cos) a a^T (Rodrigues)
             st = math.sin(th)
-            vt = 1.0 - math.cos(th)
-            K = np.empty((3, 3))
-            K[0, 0] = 0.0
-            K[0, 1] = -ax[2]
-            K[0, 2] = ax[1]
-            K[1, 0] = ax[2]
-            K[1, 1] = 0.0
-            K[1, 2] = -ax[0]
-            K[2, 0] = -ax[1]
-            K[2, 1] = ax[0]
-            K[2, 2] = 0.0
-            E = np.empty((3, 3))
-            for r in range(3):
-                for c in range(3):
-                    k2 = 0.0
-                    for l in range(3):
-                        k2 += K[r, l] * K[l, c]
-                    E[r, c] = (1.0 if r == c else 0.0) + st * K[r, c] + vt * k2
+            ct = math.cos(th)
+            vt = 1.0 - ct
+            E[0, 0] = ct + vt * a0 * a0
+            E[0, 1] = vt * a0 * a1 - st * a2
+            E[0, 2] = vt * a0 * a2 + st * a1
+            E[1, 0] = vt * a1 * a0 + st * a2
+            E[1, 1] = ct + vt * a1 * a1
+            E[1, 2] = vt * a1 * a2 - st * a0
+            E[2, 0] = vt * a2 * a0 - st * a1
+            E[2, 1] = vt * a2 * a1 + st * a0
+            E[2, 2] = ct + vt * a2 * a2
             for r in range(3):
                 for c in range(3):
                     R[k, r, c] = E[r, 0] * Rq[0, c] + E[r, 1] * Rq[1, c] + E[r, 2] * Rq[2, c]
-                o[k, r] = oq[r]
-            S[k, 0] = ax[0]
-            S[k, 1] = ax[1]
-            S[k, 2] = ax[2]
-            S[k, 3] = oq[1] * ax[2] - oq[2] * ax[1]
-            S[k, 4] = oq[2] * ax[0] - oq[0] * ax[2]
-            S[k, 5] = oq[0] * ax[1] - oq[1] * ax[0]
+            o[k, 0] = oq0
+            o[k, 1] = oq1
+            o[k, 2] = oq2
+            S[k, 0] = a0
+            S[k, 1] = a1
+            S[k, 2] = a2
+            S[k, 3] = oq1 * a2 - oq2 * a1
+            S[k, 4] = oq2 * a0 - oq0 * a2
+            S[k, 5] = oq0 * a1 - oq1 * a0
         # velocity and velocity-product acceleration
-        for r in range(6):
-            V[k, r] = (0.0 if par < 0 else V[par, r]) + S[k, r] * dth
-            A[k, r] = 0.0 if par < 0 else A[par, r]
+        if par < 0:
+            for r in range(6):
+                V[k, r] = S[k, r] * dth
+                A[k, r] = 0.0
+        else:
+            for r in range(6):
+                V[k, r] = V[par, r] + S[k, r] * dth
+                A[k, r] = A[par, r]
         w0, w1, w2 = V[k, 0], V[k, 1], V[k, 2]
         v0, v1, v2 = V[k, 3], V[k, 4], V[k, 5]
         s0, s1, s2 = S[k, 0], S[k, 1], S[k, 2]
@@ -171,12 +177,13 @@ def _forward(p, x, N, R, o, S, V, A, m, h, IO):
         # world inertia at the origin
         mk = p[base + _MASS]
         m[k] = mk
-        c = np.empty(3)
-        for r in range(3):
-            c[r] = (o[k, r] + R[k, r, 0] * p[base + _COM] + R[k, r, 1] * p[base + _COM + 1]
-                    + R[k, r, 2] * p[base + _COM + 2])
-            h[k, r] = mk * c[r]
-        Ic = np.empty((3, 3))
+        r0, r1, r2 = p[base + _COM], p[base + _COM + 1], p[base + _COM + 2]
+        c0 = o[k, 0] + R[k, 0, 0] * r0 + R[k, 0, 1] * r1 + R[k, 0, 2] * r2
+        c1 = o[k, 1] + R[k, 1, 0] * r0 + R[k, 1, 1] * r1 + R[k, 1, 2] * r2
+        c2 = o[k, 2] + R[k, 2, 0] * r0 + R[k, 2, 1] * r1 + R[k, 2, 2] * r2
+        h[k, 0] = mk * c0
+        h[k, 1] = mk * c1
+        h[k, 2] = mk * c2
         Ic[0, 0] = p[base + _INER]
         Ic[0, 1] = p[base + _INER + 1]
         Ic[0, 2] = p[base + _INER + 2]
@@ -186,16 +193,19 @@ def _forward(p, x, N, R, o, S, V, A, m, h, IO):
         Ic[1, 0] = Ic[0, 1]
         Ic[2, 0] = Ic[0, 2]
         Ic[2, 1] = Ic[1, 2]
-        cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+        # T = Ic R^T, IO = R T + m (|c|^2 1 - c c^T)
         for r in range(3):
-            for cl in range(3):
-                s = 0.0
-                for l in range(3):
-                    t = 0.0
-                    for n in range(3):
-                        t += Ic[l, n] * R[k, cl, n]
-                    s += R[k, r, l] * t
-                IO[k, r, cl] = s + mk * ((cc if r == cl else 0.0) - c[r] * c[cl])
+            for c in range(3):
+                T[r, c] = Ic[r, 0] * R[k, c, 0] + Ic[r, 1] * R[k, c, 1] + Ic[r, 2] * R[k, c, 2]
+        cc = c0 * c0 + c1 * c1 + c2 * c2
+        for r in range(3):
+            cr = c0 if r == 0 else (c1 if r == 1 else c2)
+            for c in range(r, 3):
+                cl = c0 if c == 0 else (c1 if c == 1 else c2)
+                s = R[k, r, 0] * T[0, c] + R[k, r, 1] * T[1, c] + R[k, r, 2] * T[2, c]
+                s += mk * ((cc if r == c else 0.0) - cr * cl)
+                IO[k, r, c] = s
+                IO[k, c, r] = s
 
 
 @njit(cache=True, inline="always")
@@ -569,3 +579,13 @@ def config_jet_cb(xp, pp, ap, bp):
 def dynamics_cb(xp, up, pp, xdp):
     N, n = _sizes(pp)
     dynamics(carray(xp, (2 * N,)), carray(up, (N,)), carray(pp, (n,)), carray(xdp, (2 * N,)))
+
+
+@njit(cache=True)
+def position_jacobian(x, p, y, J):
+    """y <- end-effector position (3,), J <- its Jacobian (3, N) at q = x[:N]."""
+    N = int(p[1])
+    R, o, S, V, A, m, h, IO = _alloc(N)
+    _forward(p, x, N, R, o, S, V, A, m, h, IO)
+    Jdq = np.empty(3)
+    _end_effector(p, N, R, o, S, V, A, y, J, Jdq)
