@@ -15,6 +15,7 @@ from .schema import (
     ScenarioError,
     UnicycleSpec,
 )
+from .urdf_builder import build_urdf
 
 __all__ = ["BUILDERS", "build_arm4", "build_unicycle"]
 
@@ -137,4 +138,5 @@ def build_arm4(name: str, spec: Arm4Spec, warns: list[str]) -> tuple[Any, AgentI
 BUILDERS: dict[str, Callable[[str, Any, list[str]], tuple[Any, AgentInfo]]] = {
     "unicycle": build_unicycle,
     "arm4": build_arm4,
+    "urdf": build_urdf,
 }

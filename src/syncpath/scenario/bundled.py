@@ -11,7 +11,7 @@ from functools import lru_cache
 from importlib import resources
 from typing import Any
 
-__all__ = ["DEFAULT", "describe", "names", "read", "text"]
+__all__ = ["DEFAULT", "describe", "folder", "names", "read", "text"]
 
 #: The scenario of ``syncpath run`` without an argument.
 DEFAULT = "default"
@@ -19,6 +19,15 @@ DEFAULT = "default"
 
 def _files():
     return resources.files("syncpath.scenario").joinpath("bundled")
+
+
+def folder() -> str | None:
+    """The folder of the bundled scenarios on disk (relative file names in them resolve
+    against it), or None when the package is not installed as files."""
+    from pathlib import Path
+
+    path = Path(str(_files()))
+    return str(path) if path.is_dir() else None
 
 
 @lru_cache(maxsize=1)

@@ -35,6 +35,7 @@ from .scenario import (
     sampling_rates,
 )
 from .sync import FINITE_TIME_DEFAULT_RATE, SyncSpec
+from .urdf import PlantSpec, UrdfSpec
 
 __all__ = [
     "CURVE_TYPES",
@@ -48,11 +49,13 @@ __all__ = [
     "CurveSpec",
     "EllipseCurve",
     "ExpressionCurveSpec",
+    "PlantSpec",
     "Scenario",
     "ScenarioError",
     "SimulationSpec",
     "SyncSpec",
     "UnicycleSpec",
+    "UrdfSpec",
     "WaypointsCurve",
     "curve_dict",
     "did_you_mean",

@@ -28,9 +28,10 @@ from .fields import (
     _Table,
     _vector,
 )
+from .urdf import UrdfSpec
 
 #: Agent models.
-MODELS: tuple[str, ...] = ("unicycle", "arm4")
+MODELS: tuple[str, ...] = ("unicycle", "arm4", "urdf")
 
 # --------------------------------------------------------------------------- agents
 
@@ -103,5 +104,5 @@ class Arm4Spec(_Table):
         return self
 
 
-AgentSpec = Annotated[UnicycleSpec | Arm4Spec, Field(discriminator="model")]
+AgentSpec = Annotated[UnicycleSpec | Arm4Spec | UrdfSpec, Field(discriminator="model")]
 

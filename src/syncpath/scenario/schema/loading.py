@@ -70,8 +70,11 @@ def _message(err: Mapping[str, Any]) -> tuple[str, str]:
     return key, f"{err.get('msg', 'invalid value')}, got {show(value)}"
 
 
-def validate_scenario(data: Any) -> Scenario:
+def validate_scenario(data: Any, base_dir: str | os.PathLike[str] | None = None) -> Scenario:
     """Validate a dict of the scenario file's shape.
+
+    ``base_dir`` is the folder that relative file names in the scenario (a URDF) are
+    resolved against; None means the current directory.
 
     Raises
     ------
@@ -83,7 +86,7 @@ def validate_scenario(data: Any) -> Scenario:
     if not isinstance(data, Mapping):
         raise ScenarioError(f"expected a scenario table (a dict), got {show(data)}")
     try:
-        return Scenario.model_validate(data)
+        return Scenario.model_validate(data, context={"base_dir": base_dir})
     except ValidationError as exc:
         errors = exc.errors(include_url=False)
         key, message = _message(errors[0])
@@ -143,9 +146,9 @@ def load_scenario(source: Any) -> Scenario:
     path = Path(source)
     text = os.fspath(source)
     if path.is_file():
-        return validate_scenario(read_toml(path))
+        return validate_scenario(read_toml(path), base_dir=path.resolve().parent)
     if isinstance(source, str) and text in bundled.names():
-        return validate_scenario(bundled.read(text))
+        return validate_scenario(bundled.read(text), base_dir=bundled.folder())
     if path.exists():
         return validate_scenario(read_toml(path))  # a directory: reported by read_toml
     looks_like_path = isinstance(source, os.PathLike) or text.endswith(".toml") or any(
