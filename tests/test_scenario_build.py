@@ -28,6 +28,9 @@ LENGTHS = {
     "linear-constraint-on-manifold": {"vehicle": 2.101004, "arm": 1.689115},
     "nonlinear-constraint": {"vehicle": 2.906534, "arm": 2.663667},
     "nonlinear-constraint-on-manifold": {"vehicle": 2.906534, "arm": 2.663667},
+    # scipy.integrate.quad of |sigma'| over [0, 2 pi]
+    "panda": {"vehicle": 2.906534, "panda": 0.652744},
+    "ur5": {"vehicle": 2.906534, "ur5": 0.785712},
 }
 WARNINGS = {
     "linear-constraint": "self-intersecting: the curve crosses itself at point (0, 0)",
@@ -52,7 +55,7 @@ def test_bundled_scenario_loads_and_builds(name):
     assert isinstance(system, System) and system.name == name
     assert [a.name for a in system.agents] == list(sc.agents)
     for a in system.agents:
-        assert a.model == ("unicycle" if isinstance(a, UnicycleAgent) else "arm4")
+        assert a.model == sc.agents[a.name].model
         assert isinstance(a, UnicycleAgent | EulerLagrangeAgent)
         assert a.length == pytest.approx(LENGTHS[name][a.name], abs=1e-6)
     for info in b.agents.values():
