@@ -1,0 +1,161 @@
+"""The MuJoCo plant: the same URDF in an independent physics engine."""
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+pytest.importorskip("pinocchio")
+
+from syncpath.plants.mujoco_plant import MujocoPlant, run_continuous, run_zoh
+from syncpath.plants.urdf import ROBOTS, UrdfError, find_robot, load_urdf
+from syncpath.scenario import bundled
+from syncpath.scenario.build import build
+from syncpath.sim.integrate import integrate as integrate_held
+
+DATA = Path(__file__).parent / "data"
+
+
+def _robots() -> bool:
+    try:
+        find_robot("ur5")
+    except UrdfError:
+        return False
+    return True
+
+
+needs_robots = pytest.mark.skipif(not _robots(), reason="example-robot-data not installed")
+
+
+def _arm(robot):
+    _, ee, joints, locked = ROBOTS[robot]
+    return load_urdf(find_robot(robot), ee, list(joints), locked)
+
+
+@pytest.mark.parametrize(("robot", "tol"), [
+    # the thesis arm's rods and tool have zero principal inertias, which MuJoCo refuses:
+    # they get 1e-14 kg m^2 (MIN_INERTIA), which moves accelerations by about 1e-9
+    ("arm4", 1e-8),
+    # Panda and UR5: MuJoCo's own URDF import and dynamics against the kernels; observed
+    # about 1e-11 (rad/s^2, with torques of tens of N m)
+    pytest.param("panda", 1e-9, marks=needs_robots),
+    pytest.param("ur5", 1e-9, marks=needs_robots),
+])
+def test_mujoco_dynamics_equal_the_model(robot, tol):
+    if robot == "arm4":
+        arm = load_urdf(DATA / "arm4.urdf", "tool", ["q1", "q2", "q3", "q4"])
+    else:
+        arm = _arm(robot)
+    plant = MujocoPlant(arm)
+    rng = np.random.default_rng(2)
+    lo = np.where(np.isfinite(arm.lower), arm.lower, -np.pi)
+    hi = np.where(np.isfinite(arm.upper), arm.upper, np.pi)
+    for _ in range(30):
+        x = np.concatenate([rng.uniform(lo, hi), rng.uniform(-2, 2, arm.n_dof)])
+        u = rng.normal(size=arm.n_dof) * 5.0
+        np.testing.assert_allclose(plant.acceleration(x, u), arm.f(0.0, x, u)[arm.n_dof:],
+                                   rtol=0, atol=tol)
+
+
+def test_protocol_reset_advance_state():
+    arm = load_urdf(DATA / "arm4.urdf", "tool", ["q1", "q2", "q3", "q4"])
+    plant = MujocoPlant(arm)
+    x0 = np.array([0.3, 0.8, -1.2, 0.4, 0.1, -0.2, 0.3, 0.0])
+    plant.reset(x0)
+    np.testing.assert_array_equal(plant.state(), x0)
+    assert plant.dt == pytest.approx(1e-3)
+    # holding the gravity torque of a state at rest keeps it at rest (to RK4 accuracy)
+    xr = np.concatenate([x0[:4], np.zeros(4)])
+    plant.reset(xr)
+    plant.advance(arm.gravity_vector(x0[:4]), 0.0, 0.2)
+    np.testing.assert_allclose(plant.state(), xr, rtol=0, atol=1e-12)
+    # a span that is not a multiple of the step: against the adaptive integrator
+    # (DOP853 at rtol 1e-12) under the same held torque: 1e-8 (RK4 at 1 ms is far more
+    # accurate here; the difference is the 1e-14 kg m^2 inertia floor of the thesis arm's
+    # rods, ~1e-9 rad/s^2 in the accelerations of a motion reaching 7 rad/s)
+    u = np.array([0.1, 0.5, -0.2, 0.05])
+    plant.reset(x0)
+    plant.advance(u, 0.0, 0.0125)
+    plant.advance(u, 0.0125, 0.3)
+    agent_like = _held_agent(arm, x0)
+    x = x0.copy()
+    integrate_held(agent_like, 0.0, 0.3, x, u.copy(), 1e-12, 1e-14, 0.0,
+                   np.zeros(3, dtype=np.int64))
+    np.testing.assert_allclose(plant.state(), x, rtol=0, atol=1e-8)
+
+
+def _held_agent(arm, x0):
+    import syncpath
+    from syncpath.sim.agents import EulerLagrangeAgent
+
+    c = syncpath.curve({"type": "expression",
+                        "components": ["0.4*cos(t)", "0.4*sin(t)", "0.2*cos(t)+0.07"]})
+    return EulerLagrangeAgent("a", c, x0, plant=arm, extra_joints=[3]).held_record
+
+
+def _ur5_agent(payload=0.0, t_final=40.0):
+    d = tomllib.loads(bundled.text("ur5"))
+    ag = d["agents"]["ur5"]
+    ag["speed"] = 0.05
+    sc = {"name": "u", "simulation": {"t_final": t_final}, "agents": {"ur5": ag}}
+    return build(sc).system.agents[0]
+
+
+@needs_robots
+def test_continuous_loop_on_mujoco_reaches_the_path():
+    # the controller (Pinocchio-checked model) in continuous time on MuJoCo's dynamics:
+    # RK4 at 2 ms with the law at every stage; from 5 cm off, the transversal error decays
+    # as exp(-t/2) (gains -1, -1) to the integration accuracy
+    agent = _ur5_agent()
+    plant = MujocoPlant(agent.plant)
+    r = run_continuous(agent, plant, 40.0, dt=2e-3, every=50)
+    assert r["dist"][0] > 0.03
+    assert r["dist"][-1] < 1e-6
+
+
+@needs_robots
+def test_zero_order_hold_mujoco_equals_builtin_plant():
+    # the same zero-order hold at 1 kHz on MuJoCo (RK4, 1 ms) and on the built-in plant
+    # (DOP853, rtol 1e-10): the states agree to 1e-9 after 5 s (observed 4e-12 after 20 s);
+    # both carry the same sampled-data path error, of order the control period
+    agent = _ur5_agent()
+    plant = MujocoPlant(agent.plant)
+    r = run_zoh(agent, plant, 5.0, 1000.0)
+    x = agent.x0.copy()
+    par = agent.initial_par()
+    h = 0.0
+    st = np.zeros(3, dtype=np.int64)
+    for i in range(5000):
+        u, _, _, _ = agent.control(x, par)
+        h = integrate_held(agent.held_record, i * 1e-3, (i + 1) * 1e-3, x, u.copy(), 1e-10,
+                           1e-12, h, st)
+    np.testing.assert_allclose(r["x"][-1], x, rtol=0, atol=1e-9)
+
+
+@needs_robots
+def test_payload_error_keeps_a_bounded_path_error():
+    # a 20 % payload error: the controller's model carries 1.0 kg at the UR5's flange, the
+    # MuJoCo arm 1.2 kg. Exact linearization is then no longer exact: z_dd = v + delta(x),
+    # and the transversal error settles where the feedback balances delta, about
+    # |delta| / |K1|. With stiff gains (K = -25, -10) it settles at 1.6 cm (docs/urdf.md;
+    # 0.23 m with the default -1, -1, outside the tube); with the payload known exactly
+    # the same loop converges (1.4e-8 m at 30 s)
+    from syncpath.control import TransversalPD
+    from syncpath.sim.agents import EulerLagrangeAgent
+
+    base = _ur5_agent()
+    model = base.plant.with_payload(1.0)
+    agent = EulerLagrangeAgent("ur5", base.curve, base.x0, plant=model,
+                               transversal=TransversalPD(np.tile([-25.0, -10.0], (2, 1))),
+                               extra_joints=base.extra_joints,
+                               extra_setpoints=base.extra_setpoints, extra_gains=(25.0, 10.0),
+                               speed=0.05)
+    tails = []
+    for truth in (1.0, 1.2):
+        r = run_continuous(agent, MujocoPlant(base.plant, payload=truth), 30.0, dt=2e-3,
+                           every=50)
+        tails.append(float(r["dist"][r["t"] >= 27.0].max()))
+    assert tails[0] < 1e-6
+    assert 5e-3 < tails[1] < 0.03
