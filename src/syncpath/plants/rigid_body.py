@@ -82,10 +82,11 @@ _PARENT, _QI, _TYPE, _ROT, _POS, _AXIS, _MASS, _COM, _INER, _DAMP = (
 @njit(cache=True)
 def _forward(p, x, N, R, o, S, V, A, m, h, IO):
     """Frames, motion subspaces, velocities, qdd = 0 accelerations, world inertias."""
-    Rq = np.empty((3, 3))
-    E = np.empty((3, 3))
-    Ic = np.empty((3, 3))
-    T = np.empty((3, 3))
+    tmp = np.empty(36)
+    Rq = tmp[0:9].reshape((3, 3))
+    E = tmp[9:18].reshape((3, 3))
+    Ic = tmp[18:27].reshape((3, 3))
+    T = tmp[27:36].reshape((3, 3))
     for k in range(N):
         base = HEADER + k * BLOCK
         par = int(p[base + _PARENT])
@@ -226,9 +227,10 @@ def _rnea(p, N, dqv, S, V, A, m, h, IO, gscale, vel, damp, out):
     g0 = -gscale * p[3]
     g1 = -gscale * p[4]
     g2 = -gscale * p[5]
-    F = np.zeros((N, 6))
-    f = np.empty(6)
-    fv = np.empty(6)
+    tmp = np.zeros(6 * N + 12)
+    F = tmp[: 6 * N].reshape((N, 6))
+    f = tmp[6 * N : 6 * N + 6]
+    fv = tmp[6 * N + 6 :]
     for k in range(N):
         if vel:
             a0, a1, a2, a3, a4, a5 = A[k, 0], A[k, 1], A[k, 2], A[k, 3] + g0, A[k, 4] + g1, \
@@ -266,9 +268,13 @@ def _rnea(p, N, dqv, S, V, A, m, h, IO, gscale, vel, damp, out):
 @njit(cache=True)
 def _crba(p, N, S, m, h, IO, M):
     """M (N, N) by composite inertias (indexed by q index)."""
-    cm = m.copy()
-    ch = h.copy()
-    cI = IO.copy()
+    tmp = np.empty(13 * N + 6)
+    cm = tmp[:N]
+    ch = tmp[N : 4 * N].reshape((N, 3))
+    cI = tmp[4 * N : 13 * N].reshape((N, 3, 3))
+    cm[:] = m
+    ch[:, :] = h
+    cI[:, :, :] = IO
     for k in range(N - 1, -1, -1):
         par = int(p[HEADER + k * BLOCK + _PARENT])
         if par >= 0:
@@ -277,7 +283,7 @@ def _crba(p, N, S, m, h, IO, M):
                 ch[par, r] += ch[k, r]
                 for c in range(3):
                     cI[par, r, c] += cI[k, r, c]
-    f = np.empty(6)
+    f = tmp[13 * N :]
     for i in range(N):
         base = HEADER + i * BLOCK
         qi = int(p[base + _QI])
@@ -323,8 +329,12 @@ def _end_effector(p, N, R, o, S, V, A, y, J, Jdq):
 
 @njit(cache=True)
 def _alloc(N):
-    return (np.empty((N, 3, 3)), np.empty((N, 3)), np.empty((N, 6)), np.empty((N, 6)),
-            np.empty((N, 6)), np.empty(N), np.empty((N, 3)), np.empty((N, 3, 3)))
+    """Work arrays of the forward pass, carved from one allocation."""
+    w = np.empty(43 * N)
+    return (w[: 9 * N].reshape((N, 3, 3)), w[9 * N : 12 * N].reshape((N, 3)),
+            w[12 * N : 18 * N].reshape((N, 6)), w[18 * N : 24 * N].reshape((N, 6)),
+            w[24 * N : 30 * N].reshape((N, 6)), w[30 * N : 31 * N],
+            w[31 * N : 34 * N].reshape((N, 3)), w[34 * N : 43 * N].reshape((N, 3, 3)))
 
 
 @njit(cache=True)
@@ -367,11 +377,12 @@ def config_jet(x, p, aq, bq):
     N = int(p[1])
     R, o, S, V, A, m, h, IO = _alloc(N)
     _forward(p, x, N, R, o, S, V, A, m, h, IO)
-    M = np.empty((N, N))
+    w = np.zeros(N * N + N + N * (N + 1))
+    M = w[: N * N].reshape((N, N))
     _crba(p, N, S, m, h, IO, M)
-    bias = np.empty(N)
+    bias = w[N * N : N * N + N]
     _rnea(p, N, x[N:], S, V, A, m, h, IO, 1.0, True, True, bias)
-    Rhs = np.zeros((N, N + 1))
+    Rhs = w[N * N + N :].reshape((N, N + 1))
     for i in range(N):
         Rhs[i, 0] = -bias[i]
         Rhs[i, i + 1] = 1.0
@@ -388,15 +399,16 @@ def output_jet(x, p, y, ydot, a, b):
     N = int(p[1])
     R, o, S, V, A, m, h, IO = _alloc(N)
     _forward(p, x, N, R, o, S, V, A, m, h, IO)
-    M = np.empty((N, N))
+    w = np.empty(N * N + N + 3 * N + 3 + 4 * N)
+    M = w[: N * N].reshape((N, N))
     _crba(p, N, S, m, h, IO, M)
-    bias = np.empty(N)
+    bias = w[N * N : N * N + N]
     _rnea(p, N, x[N:], S, V, A, m, h, IO, 1.0, True, True, bias)
-    J = np.empty((3, N))
-    Jdq = np.empty(3)
+    J = w[N * N + N : N * N + 4 * N].reshape((3, N))
+    Jdq = w[N * N + 4 * N : N * N + 4 * N + 3]
     _end_effector(p, N, R, o, S, V, A, y, J, Jdq)
     # solve M X = [-bias, J^T]: then a = J X0 + Jdq, b = J M^-1 = X1^T (M symmetric)
-    Rhs = np.empty((N, 4))
+    Rhs = w[N * N + 4 * N + 3 :].reshape((N, 4))
     for i in range(N):
         Rhs[i, 0] = -bias[i]
         for r in range(3):
