@@ -178,6 +178,7 @@ def test_every_key_is_documented():
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "scenarios.md").read_text()
     models = (schema.Scenario, schema.SimulationSpec, schema.UnicycleSpec, schema.Arm4Spec,
+              schema.UrdfSpec,
               schema.SyncSpec, schema.CircleCurve, schema.EllipseCurve,
               schema.ExpressionCurveSpec, schema.WaypointsCurve)
     for model in models:
