@@ -28,14 +28,25 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
+#: CPU seconds (time.process_time) of the last timed() call, per call: (min, median).
+CPU: list[tuple[float, float]] = []
+
+
 def timed(fn, *, batch: int, repeats: int = 9) -> tuple[float, float]:
-    """(min, median) seconds per call over ``repeats`` batches of ``batch`` calls."""
-    per = []
+    """(min, median) wall seconds per call over ``repeats`` batches of ``batch`` calls.
+
+    The process's CPU time per call is appended to :data:`CPU` (it excludes the time the
+    process waits for a core, so it is less disturbed by other load on a shared machine).
+    """
+    per, cpu = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
+        c0 = time.process_time()
         for _ in range(batch):
             fn()
+        cpu.append((time.process_time() - c0) / batch)
         per.append((time.perf_counter() - t0) / batch)
+    CPU.append((min(cpu), statistics.median(cpu)))
     return min(per), statistics.median(per)
 
 
@@ -133,14 +144,23 @@ def main() -> int:
     rows.append(("Panda Pinocchio crba + rnea + frame Jacobian (Python calls)", lo, med))
 
     width = max(len(r[0]) for r in rows)
-    print(f"{'benchmark':{width}}  {'min (us)':>9}  {'median (us)':>11}")
-    for label, lo, med in rows:
-        print(f"{label:{width}}  {lo * 1e6:9.2f}  {med * 1e6:11.2f}")
+    print(f"{'benchmark':{width}}  {'min (us)':>9}  {'median (us)':>11}  {'cpu min':>8}  "
+          f"{'cpu median':>10}")
+    scale = [1.0] * len(rows)
+    for i, (label, _, _) in enumerate(rows):
+        if "inside compiled" in label or "kernel" in label:
+            scale[i] = 1.0 / n
+    table = {}
+    for (label, lo, med), (clo, cmed), k in zip(rows, CPU, scale, strict=True):
+        print(f"{label:{width}}  {lo * 1e6:9.2f}  {med * 1e6:11.2f}  {clo * k * 1e6:8.2f}  "
+              f"{cmed * k * 1e6:10.2f}")
+        table[label] = {"min_us": lo * 1e6, "median_us": med * 1e6,
+                        "cpu_min_us": clo * k * 1e6, "cpu_median_us": cmed * k * 1e6}
+    with open("/proc/loadavg") as fh:
+        print(f"load average: {fh.read().split()[0]} on {__import__('os').cpu_count()} cores")
     out = ROOT / "out"
     out.mkdir(exist_ok=True)
-    (out / "bench_urdf.json").write_text(json.dumps(
-        {label: {"min_us": lo * 1e6, "median_us": med * 1e6} for label, lo, med in rows},
-        indent=1))
+    (out / "bench_urdf.json").write_text(json.dumps(table, indent=1))
     return 0
 
 
