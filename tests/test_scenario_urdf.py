@@ -223,3 +223,20 @@ def test_dict_scenarios_resolve_against_the_current_directory(monkeypatch):
     data = {"name": "d", "simulation": {"t_final": 1.0}, "agents": {"arm": dict(GOOD)}}
     b = build(data)
     assert b.system.agents[0].plant.urdf == DATA / "arm4.urdf"
+
+
+def test_initial_position_by_inverse_kinematics(monkeypatch):
+    # sigma(pi/2) of the default arm curve, from a guess on the elbow-up branch: the joints
+    # of Arm4's closed-form inverse kinematics (Newton to 1e-10 m: joints to ~1e-9 rad)
+    from syncpath.plants.arm4 import Arm4
+
+    monkeypatch.chdir(DATA)
+    target = [0.0, 0.4, 0.07]
+    data = {"name": "d", "simulation": {"t_final": 1.0},
+            "agents": {"arm": {**GOOD, "initial_joints": [1.5, 1.0, -1.5, 0.3],
+                               "initial_position": target}}}
+    b = build(data)
+    q0 = b.system.agents[0].x0[:4]
+    np.testing.assert_allclose(q0, Arm4().inverse_kinematics(np.array(target), 0.0, "up"),
+                               rtol=0, atol=1e-8)
+    assert b.agents["arm"].start_distance < 1e-9

@@ -70,6 +70,20 @@ def build_urdf(name: str, spec: UrdfSpec, warns: list[str]) -> tuple[Any, AgentI
     dq0 = (np.zeros(arm.n_dof) if spec.initial_joint_rates is None
            else np.asarray(spec.initial_joint_rates, dtype=float))
     qkey = f"{base}.initial_joints"
+    if spec.initial_position is not None:
+        # the start position, by inverse kinematics of the moving joints from initial_joints
+        # (the seed, which picks the branch) with the extra joints at their set points
+        seed = q0.copy()
+        seed[extra] = setpoints
+        target = np.asarray(spec.initial_position, dtype=float)
+        q0, ok = ws.ik_point(arm, target, seed, extra)
+        qkey = f"{base}.initial_position"
+        if not ok:
+            raise ScenarioError(
+                f"{fmt_point(target)} m is not reached by inverse kinematics from "
+                f"initial_joints with extra_joint_setpoints = "
+                f"{_fmt_setpoints(extra_names, setpoints)} (out of reach, or try another "
+                "initial_joints as the starting guess)", qkey)
     y0 = arm.forward_kinematics(q0)
     # the start: not singular, inside the tube
     tol = 1e-3 * ws.arm_scale(arm)

@@ -27,6 +27,7 @@ from .fields import (
     _choice,
     _err,
     _Table,
+    _vector,
     did_you_mean,
     show,
 )
@@ -147,6 +148,11 @@ class UrdfSpec(_Table):
                                           "dimension {joint = value}")
     initial_joints: Annotated[tuple[float, ...], BeforeValidator(_floats)] = Field(
         description=_JOINTS_DOC)
+    initial_position: Annotated[
+        tuple[float, float, float] | None,
+        _vector(3, "three finite numbers [x, y, z] (m)", optional=True),
+    ] = Field(None, description="three finite numbers [x, y, z] (m): the end effector's start, "
+                                "reached by inverse kinematics from initial_joints")
     initial_joint_rates: Annotated[tuple[float, ...] | None, BeforeValidator(
         lambda v: v if v is None else _floats(v))] = Field(
         None, description=_JOINTS_DOC + " (per second)")
