@@ -29,6 +29,7 @@ from .fields import (
     _Table,
     _vector,
 )
+from .urdf import UrdfSpec
 
 _PHASE_DOC = ('the phase of a leaderless position graph, a circle map of the curve onto '
               'R mod 1: an expression in s and L (default "s/L")')
@@ -37,7 +38,7 @@ Phase = Annotated[str | None, _expression(["s", "L"], 'an expression string in s
                                                       'e.g. "s/L"', optional=True)]
 
 #: Agent models.
-MODELS: tuple[str, ...] = ("unicycle", "arm4")
+MODELS: tuple[str, ...] = ("unicycle", "arm4", "urdf")
 
 # --------------------------------------------------------------------------- agents
 
@@ -112,5 +113,5 @@ class Arm4Spec(_Table):
         return self
 
 
-AgentSpec = Annotated[UnicycleSpec | Arm4Spec, Field(discriminator="model")]
+AgentSpec = Annotated[UnicycleSpec | Arm4Spec | UrdfSpec, Field(discriminator="model")]
 
