@@ -68,7 +68,7 @@ def main() -> int:
 
     from syncpath.plants import rigid_body as rb
     from syncpath.plants.urdf import ROBOTS, find_robot, load_urdf
-    from syncpath.sim import kernels as sk
+    from syncpath.agent import kernels as ak
 
     rows: list[tuple[str, float, float]] = []
     agent = _panda_agent()
@@ -84,18 +84,18 @@ def main() -> int:
     rows.append(("for comparison: Arm4 (symbolic) agent.control from Python", lo, med))
 
     @numba.njit
-    def control_loop(A, x, par, n):
+    def control_loop(r, x, par, n):
         N = x.shape[0] // 2
         u, z, zd, info = np.empty(N), np.empty(N), np.empty(N), np.empty(2)
         for _ in range(n):
             x[0] += 1e-12
-            sk.agent_control(A, x, par, u, z, zd, info)
+            ak.control(r, x, par, u, z, zd, info)
         return u[0]
 
     xc = x.copy()
-    control_loop(agent.record, xc, par, 1)
+    control_loop(agent.packed, xc, par, 1)
     n = 2000
-    lo, med = timed(lambda: control_loop(agent.record, xc, par, n), batch=1)
+    lo, med = timed(lambda: control_loop(agent.packed, xc, par, n), batch=1)
     rows.append(("Panda agent_control inside compiled code", lo / n, med / n))
 
     @numba.njit

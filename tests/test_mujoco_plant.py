@@ -88,7 +88,7 @@ def test_protocol_reset_advance_state():
 
 def _held_agent(arm, x0):
     import syncpath
-    from syncpath.sim.agents import EulerLagrangeAgent
+    from syncpath.agent.definitions import EulerLagrangeAgent
 
     c = syncpath.curve({"type": "expression",
                         "components": ["0.4*cos(t)", "0.4*sin(t)", "0.2*cos(t)+0.07"]})
@@ -143,7 +143,7 @@ def test_payload_error_keeps_a_bounded_path_error():
     # 0.23 m with the default -1, -1, outside the tube); with the payload known exactly
     # the same loop converges (1.4e-8 m at 30 s)
     from syncpath.control import TransversalPD
-    from syncpath.sim.agents import EulerLagrangeAgent
+    from syncpath.agent.definitions import EulerLagrangeAgent
 
     base = _ur5_agent()
     model = base.plant.with_payload(1.0)
