@@ -66,9 +66,9 @@ def build_default_arm():
 def main() -> int:
     import numba
 
+    from syncpath.agent import kernels as ak
     from syncpath.plants import rigid_body as rb
     from syncpath.plants.urdf import ROBOTS, find_robot, load_urdf
-    from syncpath.agent import kernels as ak
 
     rows: list[tuple[str, float, float]] = []
     agent = _panda_agent()

@@ -13,7 +13,8 @@ from syncpath.plants.mujoco_plant import MujocoPlant, run_continuous, run_zoh
 from syncpath.plants.urdf import ROBOTS, UrdfError, find_robot, load_urdf
 from syncpath.scenario import bundled
 from syncpath.scenario.build import build
-from syncpath.sim.integrate import integrate as integrate_held
+from syncpath.sim.integrate import integrate, new_stats
+from syncpath.sim.systems import held_record
 
 DATA = Path(__file__).parent / "data"
 
@@ -79,10 +80,9 @@ def test_protocol_reset_advance_state():
     plant.reset(x0)
     plant.advance(u, 0.0, 0.0125)
     plant.advance(u, 0.0125, 0.3)
-    agent_like = _held_agent(arm, x0)
+    agent = _held_agent(arm, x0)
     x = x0.copy()
-    integrate_held(agent_like, 0.0, 0.3, x, u.copy(), 1e-12, 1e-14, 0.0,
-                   np.zeros(3, dtype=np.int64))
+    _integrate_held(agent, 0.0, 0.3, x, u.copy(), 1e-12, 1e-14, 0.0, new_stats(10**8))
     np.testing.assert_allclose(plant.state(), x, rtol=0, atol=1e-8)
 
 
@@ -92,7 +92,15 @@ def _held_agent(arm, x0):
 
     c = syncpath.curve({"type": "expression",
                         "components": ["0.4*cos(t)", "0.4*sin(t)", "0.2*cos(t)+0.07"]})
-    return EulerLagrangeAgent("a", c, x0, plant=arm, extra_joints=[3]).held_record
+    return EulerLagrangeAgent("a", c, x0, plant=arm, extra_joints=[3])
+
+
+def _integrate_held(agent, t0, t1, x, u, rtol, atol, h, stats):
+    """The agent's plant under the held input u from t0 to t1 (the simulator's mode 2)."""
+    none = np.zeros((0, 1))
+    h, _, _ = integrate(held_record(agent.packed), t0, t1, x, u, rtol, atol, h, stats,
+                        np.zeros(0), none, none, 0)
+    return h
 
 
 def _ur5_agent(payload=0.0, t_final=40.0):
@@ -126,11 +134,10 @@ def test_zero_order_hold_mujoco_equals_builtin_plant():
     x = agent.x0.copy()
     par = agent.initial_par()
     h = 0.0
-    st = np.zeros(3, dtype=np.int64)
+    st = new_stats(10**8)
     for i in range(5000):
         u, _, _, _ = agent.control(x, par)
-        h = integrate_held(agent.held_record, i * 1e-3, (i + 1) * 1e-3, x, u.copy(), 1e-10,
-                           1e-12, h, st)
+        h = _integrate_held(agent, i * 1e-3, (i + 1) * 1e-3, x, u.copy(), 1e-10, 1e-12, h, st)
     np.testing.assert_allclose(r["x"][-1], x, rtol=0, atol=1e-9)
 
 
@@ -142,8 +149,8 @@ def test_payload_error_keeps_a_bounded_path_error():
     # |delta| / |K1|. With stiff gains (K = -25, -10) it settles at 1.6 cm (docs/urdf.md;
     # 0.23 m with the default -1, -1, outside the tube); with the payload known exactly
     # the same loop converges (1.4e-8 m at 30 s)
-    from syncpath.control import TransversalPD
     from syncpath.agent.definitions import EulerLagrangeAgent
+    from syncpath.control import TransversalPD
 
     base = _ur5_agent()
     model = base.plant.with_payload(1.0)
@@ -159,3 +166,41 @@ def test_payload_error_keeps_a_bounded_path_error():
         tails.append(float(r["dist"][r["t"] >= 27.0].max()))
     assert tails[0] < 1e-6
     assert 5e-3 < tails[1] < 0.03
+
+
+def _ur5_scenario(**plant):
+    d = tomllib.loads(bundled.text("ur5"))
+    d["simulation"]["t_final"] = 12.0
+    d["agents"]["ur5"].update(plant=plant, transversal_gains=[-4.0, -4.0],
+                              extra_joint_gains=[4.0, 4.0])
+    return d
+
+
+@needs_robots
+def test_scenario_on_mujoco_continuous_control_reaches_the_path():
+    # syncpath run with [agents.ur5] plant = {engine = "mujoco"} and no control_rate: the
+    # law at every RK4 stage (1 ms) on MuJoCo's forward dynamics, synchronized with the
+    # vehicle; from 5 cm off with poles at -2 the path error falls below 1e-6 well within
+    # 12 s (observed 5e-11; the floor is MuJoCo's 1e-14 kg m^2 inertia floor and RK4)
+    import syncpath
+
+    res = syncpath.simulate(_ur5_scenario(engine="mujoco"))
+    assert res.signals["ur5.dist"][0] > 0.03
+    assert res.summary["agents"]["ur5"]["dist_final"] < 1e-6
+    assert abs(res.summary["sync"]["error_final"]) < 1e-6
+
+
+@needs_robots
+def test_scenario_on_mujoco_sampled_equals_the_builtin_plant_sampled():
+    # with control_rate both plants get the same held torques: MuJoCo (RK4, 1 ms) and the
+    # built-in plant (DOP853, rtol 1e-10) agree to 1e-9 over 5 s (observed 3e-13 at 20 s),
+    # and both carry the sampled-data path error of order the control period
+    import syncpath
+
+    out = []
+    for engine in ("mujoco", "builtin"):
+        d = _ur5_scenario(engine=engine)
+        d["simulation"].update(t_final=5.0, control_rate=1000.0)
+        out.append(syncpath.simulate(d))
+    for k in ("ur5.q1", "ur5.q2", "ur5.dq3", "ur5.dist"):
+        np.testing.assert_allclose(out[0].signals[k], out[1].signals[k], rtol=0, atol=1e-9)

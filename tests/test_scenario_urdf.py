@@ -65,8 +65,14 @@ def test_thesis_arm_as_urdf_reproduces_arm4_summaries(name):
     # the same scenario with the arm as URDF: the compiled rigid-body kernels agree with the
     # symbolic model to ~1e-13 per evaluation, so the adaptive integration takes the same
     # steps and every summary figure agrees to 1e-9 (observed: about 1e-13). 15 s of each
-    # scenario (the transients; the full horizons are in docs/urdf.md).
+    # scenario (the transients; the full horizons are in docs/urdf.md). Stepped from output
+    # to output (interpolate = false): with long interpolated steps an accept/reject or an
+    # event location near its threshold can branch on a 1e-15 difference of the models,
+    # and the two runs then differ at the integration tolerance (4.6e-9 in the sync error
+    # of nonlinear-constraint-on-manifold), which says nothing about the models.
     a_data, u_data = _arm4_as_urdf(name, t_final=15.0)
+    for d in (a_data, u_data):
+        d["simulation"]["interpolate"] = False
     a = syncpath.simulate(a_data).summary
     u = syncpath.simulate(u_data).summary
     for agent, sa in a["agents"].items():
@@ -159,7 +165,6 @@ def test_good_scenario_passes_with_a_path_relative_to_its_folder(tmp_path, capsy
     ({"initial_joints": [0.0, 0.5, -1.0]}, "agents.arm.initial_joints", "expected 4 numbers"),
     ({"initial_joint_rates": [0.0]}, "agents.arm.initial_joint_rates", "expected 4 numbers"),
     ({"robot": "panda"}, "agents.arm.robot", "not both"),
-    ({"plant": {"engine": "mujoco"}}, "simulation.control_rate", "external physics engine"),
     ({"plant": {"engine": "builtin", "joint_friction": {"frictionloss": 0.1}}},
      "agents.arm.plant.joint_friction.frictionloss", "needs engine"),
     ({"plant": {"engine": "bullet"}}, "agents.arm.plant.engine", '"builtin" or "mujoco"'),

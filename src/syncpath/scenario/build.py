@@ -33,7 +33,6 @@ from .agents import BUILDERS
 from .checks import AgentInfo, catch_warnings, keyed
 from .schema import (
     Scenario,
-    ScenarioError,
     UnicycleSpec,
     load_scenario,
     sampling_rates,
@@ -169,17 +168,6 @@ def run(b: Build) -> Any:
     """
     from ..sim.simulator import SimulationError, simulate_system
 
-    for agent in b.system.agents:
-        # an external physics engine (plant.engine = "mujoco") is driven by the simulator's
-        # external-plant loop; until simulate_system has one, refuse rather than silently
-        # integrating the built-in model
-        if getattr(agent, "external_plant", None) is not None and not getattr(
-                simulate_system, "supports_external_plants", False):
-            raise ScenarioError(
-                'plant.engine = "mujoco" cannot be run by this version\'s simulator yet (it '
-                "has no external-plant loop); syncpath check validates it, and "
-                "syncpath.plants.mujoco_plant.run_zoh runs one agent alone",
-                f"agents.{agent.name}.plant")
     sim = b.scenario.simulation
     res = catch_warnings(lambda: simulate_system(
         b.system, sim.t_final, output_dt=sim.output_dt, rtol=sim.rtol, atol=sim.atol,

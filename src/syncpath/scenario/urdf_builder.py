@@ -55,9 +55,9 @@ def _fmt_setpoints(names: list[str], values: np.ndarray) -> str:
 
 
 def build_urdf(name: str, spec: UrdfSpec, warns: list[str]) -> tuple[Any, AgentInfo]:
+    from ..agent.definitions import EulerLagrangeAgent
     from ..control import TransversalPD
     from ..plants import workspace as ws
-    from ..agent.definitions import EulerLagrangeAgent
 
     base = f"agents.{name}"
     arm = load_arm(spec, base)

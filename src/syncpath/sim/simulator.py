@@ -276,7 +276,7 @@ class _Run:
 
     def __init__(self, system: System, t_final: float, output_dt: float, rtol: float,
                  atol: float, control_rate: float | None, interpolate: bool, max_steps: int,
-                 max_wall_time: float) -> None:
+                 max_wall_time: float, stepped: bool = False) -> None:
         self.system = system
         self.agents = system.agents
         self.index = {a.name: k for k, a in enumerate(self.agents)}
@@ -287,6 +287,12 @@ class _Run:
         self.max_wall_time = float(max_wall_time)
         graph = system.graph
         rates = [control_rate] if self.zoh else []
+        if stepped and not self.zoh:
+            # the stepped driver ticks at the external plants' steps (continuous control)
+            steps = [a.external_plant.dt for a in self.agents
+                     if getattr(a, "external_plant", None) is not None]
+            if steps:
+                rates.append(1.0 / min(steps))
         self.sync_rate = None
         if graph is not None:
             self.sync_rate = graph.rate
@@ -308,6 +314,9 @@ class _Run:
                                   dtype=np.int64)
         members = set(graph.names) if graph is not None else set()
         self.groups: list[Any] = []
+        self.step_stats = [new_stats(self.max_steps) for _ in self.agents]
+        if stepped:
+            return
         if graph is not None:
             self.groups.append(_Team(self, graph))
         for k, a in enumerate(self.agents):
@@ -354,6 +363,9 @@ class _Run:
 
     def agent_stats(self) -> dict[str, dict[str, int]]:
         out: dict[str, dict[str, int]] = {}
+        if not self.groups:  # the stepped driver
+            return {a.name: {"steps": int(s[0]), "rejected": int(s[1]), "events": int(s[2])}
+                    for a, s in zip(self.agents, self.step_stats, strict=True)}
         for g in self.groups:
             for i, k in enumerate(g.names):
                 s = g.stats[0] if isinstance(g, _Solo) else g.agent_stats(i)
@@ -402,6 +414,7 @@ def simulate_system(
     interpolate: bool = True,
     max_steps: int = defaults.MAX_STEPS,
     max_wall_time: float = math.inf,
+    stepped: bool | None = None,
 ) -> SimulationResult:
     """Simulate the agents of ``system`` for ``t_final`` seconds.
 
@@ -423,6 +436,9 @@ def simulate_system(
         Step budget of each agent or continuously coupled team.
     max_wall_time : float
         Wall-clock budget of the run (s).
+    stepped : bool, optional
+        Run the per-robot objects tick by tick in Python (:mod:`.stepped`) instead of the
+        compiled loops; the default does so only when an agent has an external plant.
 
     Returns
     -------
@@ -430,9 +446,19 @@ def simulate_system(
         With ``status`` 0 when the horizon was reached; otherwise the trajectory up to the
         stop and ``message`` saying when and why.
     """
+    external = any(getattr(a, "external_plant", None) is not None for a in system.agents)
+    if stepped is None:
+        stepped = external
+    if external and not stepped:
+        raise ValueError("an agent with an external plant runs only in the stepped driver")
     run = _Run(system, t_final, output_dt, rtol, atol, control_rate, interpolate, max_steps,
-               max_wall_time)
-    status, who, wall = run.run()
+               max_wall_time, stepped=stepped)
+    if stepped:
+        from .stepped import simulate_stepped
+
+        status, who, wall = simulate_stepped(run)
+    else:
+        status, who, wall = run.run()
     rows = run.rows
     rec = run.rec[:rows]
     t = run.tout[:rows]

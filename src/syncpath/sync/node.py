@@ -9,6 +9,8 @@ returns the tangential input for the controller, by the compiled law
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import tables as tb
@@ -47,12 +49,20 @@ class SyncNode:
         self.fallback = False
 
     def receive(self, msg: TangentialMessage) -> bool:
-        """Take a neighbour's message; returns False if it is not newer than the one held."""
+        """Take a neighbour's message; returns False if it is not newer than the one held.
+
+        A message of the instant already held is taken when it completes it: its state
+        came first (v NaN: the sender had not chosen its input yet) and now its input.
+        """
         j = self.graph.index.get(msg.sender)
         if j is None or j == self.i or msg.sender not in self.neighbours:
             return False
-        if self._fresh[j] and msg.seq <= self._view[j, tb.M_SEQ]:
-            return False
+        if self._fresh[j]:
+            held = self._view[j, tb.M_SEQ]
+            completes = msg.seq == held and math.isnan(self._view[j, tb.M_V]) and math.isfinite(
+                msg.v)
+            if msg.seq < held or (msg.seq == held and not completes):
+                return False
         self._view[j] = msg.as_row()
         self._fresh[j] = 1
         return True

@@ -125,13 +125,6 @@ class Scenario(_Table):
                 raise _err(f"expected one of the synchronized agents "
                            f"{' or '.join(show(a) for a in s.agents)}, got {show(s.pacer)}"
                            f"{did_you_mean(s.pacer, s.agents)}", "sync.pacer")
-        for name, spec in self.agents.items():
-            if getattr(spec, "requires_control_rate", False) and \
-                    self.simulation.control_rate is None:
-                raise _err(f"missing; agents.{name} is simulated by an external physics engine "
-                           f"(plant.engine = {show(spec.plant.engine)}), which the controller "
-                           "drives at a fixed rate: set control_rate (Hz), e.g. 1000.0",
-                           "simulation.control_rate")
         self._check_timing()
         return self
 

@@ -230,7 +230,3 @@ class UrdfSpec(_Table):
                        f"{len(self.initial_joint_rates)}", "initial_joint_rates")
         return self
 
-    @property
-    def requires_control_rate(self) -> bool:
-        """An external physics engine is driven at ``[simulation] control_rate``."""
-        return self.plant.engine != "builtin"
