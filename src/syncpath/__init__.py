@@ -33,6 +33,7 @@ __all__ = [
     "curve",
     "load_scenario",
     "simulate",
+    "sweep",
 ]
 
 _LAZY = {
@@ -40,13 +41,15 @@ _LAZY = {
     "load_scenario": ("syncpath.scenario.schema", "load_scenario"),
     "ScenarioError": ("syncpath.scenario.schema", "ScenarioError"),
     "simulate": ("syncpath.scenario.build", "simulate"),
+    "sweep": ("syncpath", "sweep"),  # the callable package syncpath.sweep (docs/sweeps.md)
 }
 
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         module, attr = _LAZY[name]
-        value = getattr(import_module(module), attr)
+        value = (import_module(f"syncpath.{name}") if module == "syncpath"
+                 else getattr(import_module(module), attr))
         globals()[name] = value
         return value
     raise AttributeError(f"module 'syncpath' has no attribute {name!r}")

@@ -66,6 +66,7 @@ def _parser() -> _Parser:
     check.add_argument("scenario", metavar="SCENARIO", help="TOML file or bundled scenario name")
     sub.add_parser("scenarios", help="list the bundled scenarios",
                    description="List the bundled scenarios with a one-line description.")
+    _sweep_parsers(sub)
     sub.add_parser("reproduce", add_help=False,
                    help="run every experiment of the thesis (chapters 5, 6) and write a report "
                         "(see syncpath reproduce --help)")
@@ -204,7 +205,116 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
-_COMMANDS = {"run": _cmd_run, "check": _cmd_check, "scenarios": _cmd_scenarios}
+# --------------------------------------------------------------------------- sweeps
+
+
+def _sweep_parsers(sub: Any) -> None:
+    sw = sub.add_parser(
+        "sweep", help="run a scenario over a grid or random samples of its settings (Dask)",
+        description="Run SCENARIO (a TOML file, a bundled scenario or a bundled sweep, see "
+                    "syncpath sweeps) for every point of the grid of the --vary ranges, or "
+                    "for --random N uniform samples in them, on a local Dask cluster or the "
+                    "scheduler at --scheduler. Writes DIR/sweep.parquet (one row per run) "
+                    "and heat maps; re-running with the same DIR finishes what is missing.")
+    sw.add_argument("scenario", metavar="SCENARIO",
+                    help="TOML file, bundled scenario name, or bundled sweep name")
+    sw.add_argument("--vary", action="append", default=[], metavar="KEY=START:STOP:N",
+                    help="a dotted key of the scenario (e.g. agents.vehicle.initial_state.0, "
+                         "sync.alpha) and its range: N grid points from START to STOP "
+                         "(repeatable: the grid is the product)")
+    sw.add_argument("--random", default=None, metavar="N",
+                    help="N uniform random samples in the box of the ranges instead of the "
+                         "grid (then KEY=START:STOP is enough)")
+    sw.add_argument("--seed", default=None, metavar="S", help="seed of --random (default 0)")
+    sw.add_argument("--out", default=None, metavar="DIR",
+                    help=f"output directory (default: {DEFAULT_OUT}/sweep-NAME)")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="address of a running Dask scheduler, tcp://HOST:PORT (default: a "
+                         "local cluster)")
+    sw.add_argument("--workers", default=None, metavar="K",
+                    help="worker processes of the local cluster (default: the cores)")
+    sub.add_parser("sweeps", help="list the bundled sweeps (studies)",
+                   description="List the bundled sweeps with a one-line description.")
+
+
+def _count(text: str | None, key: str, minimum: int) -> int | None:
+    from .errors import SpecError
+
+    if text is None:
+        return None
+    try:
+        n = int(text)
+    except ValueError:
+        n = minimum - 1
+    if n < minimum:
+        raise SpecError(f"expected an integer >= {minimum}, got {text!r}", key)
+    return n
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .errors import SpecError
+    from .sweep import bundled as studies
+    from .sweep.api import SweepInterrupted, sweep
+
+    random = _count(args.random, "--random", 1)
+    seed = _count(args.seed, "--seed", 0)
+    workers = _count(args.workers, "--workers", 1)
+    if seed is not None and random is None:
+        raise SpecError("--seed only applies to --random N samples", "--seed")
+    kwargs: dict[str, Any] = {}
+    if not Path(args.scenario).exists() and args.scenario in studies.names():
+        if args.vary or random is not None:
+            raise SpecError(f"{args.scenario!r} is a bundled sweep with its own ranges; run it "
+                            "without --vary and --random, or sweep a scenario file",
+                            "--vary" if args.vary else "--random")
+        st = studies.study(args.scenario)
+        scenario, name = st["scenario"], args.scenario
+        kwargs = {"vary": st["vary"], "random": st["random"], "seed": st["seed"],
+                  "extra_figures": st["extra_figures"], "title": st["title"]}
+    else:
+        if not args.vary:
+            raise SpecError("expected at least one --vary KEY=START:STOP:N (or the name of a "
+                            "bundled sweep, see syncpath sweeps)", "--vary")
+        from .scenario.schema import load_scenario
+
+        scenario = args.scenario
+        name = load_scenario(scenario).name
+        kwargs = {"vary": args.vary, "random": random, "seed": seed or 0}
+    safe = "".join(ch if ch.isalnum() or ch in "-_." else "-" for ch in name) or "sweep"
+    out = Path(args.out) if args.out is not None else Path(DEFAULT_OUT) / f"sweep-{safe}"
+    try:
+        df = sweep(scenario, out=out, scheduler=args.scheduler, workers=workers,
+                   progress=True, **kwargs)
+    except SweepInterrupted as exc:
+        _error(f"interrupted after {exc.done} of {exc.total} runs; the finished runs are kept "
+               f"in {out}: run the same command again to finish the rest")
+        return 130
+    n_err = int((df["status"] != "ok").sum())
+    if n_err:
+        common = df.loc[df["status"] != "ok", "error"].value_counts().head(3)
+        for text, k in common.items():
+            print(f"  {k} run(s) failed: {text}")
+    n_png = len(list(out.glob("*.png")))
+    t = df.attrs.get("timing", {}).get("wall_s", math.nan)
+    print(f"wrote {out}/sweep.parquet ({len(df)} runs: {len(df) - n_err} ok, {n_err} errors) and "
+          f"{n_png} figures in {t:.1f} s")
+    return 0
+
+
+def _cmd_sweeps(args: argparse.Namespace) -> int:
+    from .sweep import bundled as studies
+
+    items = studies.describe()
+    width = max(len(n) for n, _ in items)
+    for name, desc in items:
+        print(f"{name.ljust(width)}  {desc}".rstrip())
+    return 0
+
+
+_COMMANDS = {"run": _cmd_run, "check": _cmd_check, "scenarios": _cmd_scenarios,
+             "sweep": _cmd_sweep, "sweeps": _cmd_sweeps}
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from .checks import AgentInfo, agent_curve, check_start, fmt_point, grid_runs, keyed
+from .reuse import memoized
 from .schema import (
     Arm4Spec,
     ScenarioError,
@@ -39,8 +40,15 @@ def build_unicycle(name: str, spec: UnicycleSpec, warns: list[str]) -> tuple[Any
         singular = SingularChartLaw(spec.singular_gains[0], spec.singular_gains[1],
                                     spec.singular_band, spec.singular_hysteresis)
         plant = Unicycle(spec.track, spec.wheel_speed_limit)
+    with keyed(f"{base}.plant"):
+        # (2.1) has no physical parameter: the true track and wheel limit only change the
+        # wheel speeds derived after the run
+        true_plant = Unicycle(spec.plant.get("track", spec.track),
+                              spec.plant.get("wheel_speed_limit", spec.wheel_speed_limit)
+                              ) if spec.plant else None
     agent = UnicycleAgent(name, c, x0, transversal=transversal, singular=singular,
-                          speed=spec.speed, speed_gain=spec.speed_gain, plant=plant, tracked=True)
+                          speed=spec.speed, speed_gain=spec.speed_gain, plant=plant, tracked=True,
+                          true_plant=true_plant)
     agent.model = "unicycle"
     info = AgentInfo(name, "unicycle", float(c.length), radius, reason, dist, x0[:2].copy(),
                      self_intersecting=not report.simple,
@@ -69,23 +77,29 @@ def build_arm4(name: str, spec: Arm4Spec, warns: list[str]) -> tuple[Any, AgentI
     arm = _arm4()
     c, report = agent_curve(name, spec, 3, "arm4", warns)
     q4 = float(spec.wrist_setpoint)
-    # reachability of the whole curve with the wrist held at its set point
-    lam = np.linspace(0.0, c.period, N_REACH_SAMPLES, endpoint=False)
-    with keyed(f"{base}.curve", rekey=True):
-        pts = c(lam)
-        s = np.asarray(c.arc_length(lam), dtype=float)
-    try:
-        arm.require_reachable(pts, s, q4_ref=q4)
-    except ReachabilityError as exc:
-        grid = np.linspace(-np.pi, np.pi, 181)
-        ok = arm.feasible_wrist_setpoints(pts, s, grid)
-        if ok.size:
-            runs = grid_runs(ok, grid[1] - grid[0])
-            hint = "; the curve is reachable with wrist_setpoint in " + " or ".join(
-                f"[{a:.3f}, {b:.3f}]" if b > a else f"{a:.3f}" for a, b in runs) + " rad"
-        else:
-            hint = "; no wrist set point in [-pi, pi] makes it reachable"
-        raise ScenarioError(f"{exc} (wrist_setpoint = {q4:g} rad){hint}", f"{base}.curve") from None
+    curve_key = spec.curve.model_dump_json()
+
+    def reachable(_: list[str]) -> None:
+        # reachability of the whole curve with the wrist held at its set point
+        lam = np.linspace(0.0, c.period, N_REACH_SAMPLES, endpoint=False)
+        with keyed(f"{base}.curve", rekey=True):
+            pts = c(lam)
+            s = np.asarray(c.arc_length(lam), dtype=float)
+        try:
+            arm.require_reachable(pts, s, q4_ref=q4)
+        except ReachabilityError as exc:
+            grid = np.linspace(-np.pi, np.pi, 181)
+            ok = arm.feasible_wrist_setpoints(pts, s, grid)
+            if ok.size:
+                runs = grid_runs(ok, grid[1] - grid[0])
+                hint = "; the curve is reachable with wrist_setpoint in " + " or ".join(
+                    f"[{a:.3f}, {b:.3f}]" if b > a else f"{a:.3f}" for a, b in runs) + " rad"
+            else:
+                hint = "; no wrist set point in [-pi, pi] makes it reachable"
+            raise ScenarioError(f"{exc} (wrist_setpoint = {q4:g} rad){hint}",
+                                f"{base}.curve") from None
+
+    memoized(("arm4-reachable", name, curve_key, q4), reachable, warns)
     # initial configuration
     if spec.initial_joints is not None:
         q0 = np.asarray(spec.initial_joints, dtype=float)
@@ -112,14 +126,18 @@ def build_arm4(name: str, spec: Arm4Spec, warns: list[str]) -> tuple[Any, AgentI
     with keyed(base):
         transversal = TransversalPD.from_gains([list(p) for p in spec.transversal_gains], 2,
                                                key=f"{base}.transversal_gains")
+    # the controller keeps the nominal model; the integrated plant may differ (model error)
+    true_plant = arm.with_params(**spec.plant) if spec.plant else None
     agent = EulerLagrangeAgent(name, c, np.concatenate([q0, dq0]), plant=arm,
                                transversal=transversal, extra_joints=[3], extra_setpoints=[q4],
                                extra_gains=tuple(spec.wrist_gains), speed=spec.speed,
-                               speed_gain=spec.speed_gain, tracked=True)
+                               speed_gain=spec.speed_gain, tracked=True, true_plant=true_plant)
     agent.model = "arm4"
     # relative degree {2, 2, 2, 2} along the whole curve (Lemma 3.2.2): the decoupling
     # matrix of the normal form must be invertible at every curve point
-    bad = agent.nf.check_along(lambda y: arm.inverse_kinematics(y, q4, spec.elbow), n=256)
+    bad = memoized(("arm4-normal-form", name, curve_key, q4, spec.elbow),
+                   lambda _: agent.nf.check_along(
+                       lambda y: arm.inverse_kinematics(y, q4, spec.elbow), n=256), warns)
     if bad:
         s0, s1, worst = bad[0]
         raise ScenarioError(

@@ -31,6 +31,7 @@ import numpy as np
 from ..errors import SpecError
 from .agents import BUILDERS
 from .checks import AgentInfo, catch_warnings, keyed
+from .reuse import memoized
 from .schema import (
     Scenario,
     UnicycleSpec,
@@ -78,9 +79,12 @@ def _sync(scenario: Scenario, agents: list[Any], warns: list[str]) -> tuple[Any,
         return law, (i, j)
     assert s.constraint is not None
     L1, L2 = agents[i].length, agents[j].length
-    with keyed("sync.constraint"):
-        con = catch_warnings(lambda: Constraint(s.constraint, L1, L2, key="sync.constraint"),
-                              warns)
+    def constraint(w: list[str]) -> Any:
+        with keyed("sync.constraint"):
+            return catch_warnings(
+                lambda: Constraint(s.constraint, L1, L2, key="sync.constraint"), w)
+
+    con = memoized(("constraint", s.constraint, L1, L2), constraint, warns)
     pacer = 1 if s.pacer is None else list(s.agents).index(s.pacer)
     with keyed("sync"):
         law = PositionSync(con, controller=s.controller, error_gains=tuple(s.error_gains),
@@ -162,14 +166,17 @@ def _post_run(b: Build, res: Any) -> list[str]:
         spec = b.scenario.agents[name]
         if isinstance(spec, UnicycleSpec):
             agent = b.system.agents[b.scenario.agent_index(name)]
-            vl, vr = agent.plant.wheel_speeds(res.signals[f"{name}.x4"], res.signals[f"{name}.u2"])
+            plant = agent.true_plant or agent.plant  # the wheels of the integrated plant
+            vl, vr = plant.wheel_speeds(res.signals[f"{name}.x4"], res.signals[f"{name}.u2"])
             peak = float(max(np.max(np.abs(vl)), np.max(np.abs(vr))))
             res.summary["agents"][name]["wheel_speed_peak"] = peak
-            if spec.wheel_speed_limit is not None:
-                chk = agent.plant.check_wheel_speeds(res.t, res.signals[f"{name}.x4"],
-                                                     res.signals[f"{name}.u2"])
+            if plant.wheel_speed_limit is not None:
+                chk = plant.check_wheel_speeds(res.t, res.signals[f"{name}.x4"],
+                                               res.signals[f"{name}.u2"])
+                key = "plant.wheel_speed_limit" if "wheel_speed_limit" in spec.plant else \
+                    "wheel_speed_limit"
                 if not chk.ok:
-                    out.append(f"agents.{name}.wheel_speed_limit: exceeded from t = "
+                    out.append(f"agents.{name}.{key}: exceeded from t = "
                                f"{chk.first_violation_time:.4g} s ({chk.wheel} wheel; peak "
                                f"{chk.peak:.4g} m/s > {chk.limit:g} m/s)")
     return out

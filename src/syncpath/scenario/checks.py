@@ -122,7 +122,19 @@ def grid_runs(values: np.ndarray, step: float) -> list[tuple[float, float]]:
 
 def agent_curve(name: str, spec: Any, dim: int, model: str,
                 warns: list[str]) -> tuple[Any, Any]:
-    """Build and check an agent's curve; returns (curve, report)."""
+    """Build and check an agent's curve; returns (curve, report).
+
+    Inside :func:`~syncpath.scenario.reuse.reuse` the curve of an earlier build with the
+    same specification is reused (a sweep's runs share it).
+    """
+    from .reuse import memoized
+
+    return memoized(("curve", name, spec.curve.model_dump_json(), dim, model),
+                    lambda w: _agent_curve(name, spec, dim, model, w), warns)
+
+
+def _agent_curve(name: str, spec: Any, dim: int, model: str,
+                 warns: list[str]) -> tuple[Any, Any]:
     from ..geometry import curve as make_curve
 
     key = f"agents.{name}.curve"

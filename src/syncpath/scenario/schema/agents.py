@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, ClassVar, Literal
+from collections.abc import Mapping
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import (
     BeforeValidator,
@@ -27,10 +28,55 @@ from .fields import (
     _err,
     _Table,
     _vector,
+    did_you_mean,
+    show,
 )
 
 #: Agent models.
 MODELS: tuple[str, ...] = ("unicycle", "arm4")
+
+# --------------------------------------------------------------------------- plant overrides
+
+#: Parameters of each model's plant that ``plant = {...}`` may override, with the rule each
+#: value must satisfy (the names of ``ARM4_PARAM_NAMES`` and ``UNICYCLE_PARAM_NAMES``).
+PLANT_PARAMS: dict[str, dict[str, str]] = {
+    "unicycle": {"track": "positive", "wheel_speed_limit": "positive"},
+    "arm4": {"d1": "finite", "l2": "positive", "l3": "positive", "l4": "positive",
+             "m2": "positive", "m3": "positive", "m4": "positive", "m_tool": "non-negative",
+             "I1": "positive", "g": "finite"},
+}
+_RULES = {"positive": (lambda x: x > 0, "a positive number"),
+          "non-negative": (lambda x: x >= 0, "a number >= 0"),
+          "finite": (lambda x: True, "a finite number")}
+
+
+def _plant(model: str) -> BeforeValidator:
+    """``plant = {name = value, ...}``: overrides of the integrated plant's parameters."""
+    names = PLANT_PARAMS[model]
+
+    def validate(v: Any) -> dict[str, float]:
+        if not isinstance(v, Mapping):
+            raise _err(f"expected a table of {model} plant parameters, e.g. "
+                       f"{{{next(iter(names))} = ...}} (names: {', '.join(names)}), got {show(v)}")
+        out: dict[str, float] = {}
+        for key, value in v.items():
+            if key not in names:
+                raise _err(f"unknown {model} plant parameter{did_you_mean(key, names)} "
+                           f"(parameters: {', '.join(names)})", f".{key}")
+            check, expect = _RULES[names[key]]
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise _err(f"expected {expect}, got {show(value)}", f".{key}")
+            x = float(value)
+            if not math.isfinite(x) or not check(x):
+                raise _err(f"expected {expect}, got {show(value)}", f".{key}")
+            out[str(key)] = x
+        return out
+
+    return BeforeValidator(validate)
+
+
+_PLANT_DOC = ("a table overriding parameters of the integrated plant only (the controller "
+              "keeps the nominal model): ")
 
 # --------------------------------------------------------------------------- agents
 
@@ -58,6 +104,8 @@ class UnicycleSpec(_Table):
     speed_gain: Positive = Field(1.0, description="a positive number (1/s)")
     track: Positive = Field(0.5, description="a positive number (m)")
     wheel_speed_limit: OptPositive = Field(None, description="a positive number (m/s)")
+    plant: Annotated[dict[str, float], _plant("unicycle")] = Field(
+        default_factory=dict, description=_PLANT_DOC + ", ".join(PLANT_PARAMS["unicycle"]))
 
 
 _JOINTS_DOC = "four finite numbers [q1, q2, q3, q4] (rad)"
@@ -90,6 +138,8 @@ class Arm4Spec(_Table):
     wrist_gains: PosPair = Field((1.0, 1.0), description="two positive numbers [K1, K2]")
     speed: Finite = Field(0.1, description="a finite number (m/s)")
     speed_gain: Positive = Field(1.0, description="a positive number (1/s)")
+    plant: Annotated[dict[str, float], _plant("arm4")] = Field(
+        default_factory=dict, description=_PLANT_DOC + ", ".join(PLANT_PARAMS["arm4"]))
 
     @model_validator(mode="after")
     def _one_start(self) -> Arm4Spec:

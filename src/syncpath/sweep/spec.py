@@ -1,0 +1,405 @@
+"""What a sweep varies: ``--vary KEY=START:STOP:N`` ranges, resolved against a scenario.
+
+A KEY is a dotted path into the scenario file, e.g. ``agents.vehicle.initial_state.0``,
+``sync.error_gains.1``, ``agents.arm.plant.m2`` (``initial_state[0]`` is accepted too). It
+addresses the file's own structure where the file sets the value (so ``transversal_gains.0``
+of an arm written ``[K1, K2]`` sets K1 of both channels, as the file does) and the schema's
+defaults where it does not (``sync.alpha`` of a file without it). Every key must end at a
+number (or at an optional number that is unset, such as ``sync.rate``); every problem is a
+:class:`~syncpath.errors.SpecError` naming the ``--vary`` option and the key, with what
+exists there and a did-you-mean.
+
+:func:`apply` makes the scenario of one run: a copy of the file's data with the run's
+values set. The copy is validated by the normal schema on the worker, so an invalid
+combination becomes an error row of the sweep, not a failure of the sweep.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import SpecError
+
+__all__ = ["Range", "apply", "check_key", "normalize_key", "parse_vary", "scenario_data",
+           "vary_ranges"]
+
+
+@dataclass(frozen=True)
+class Range:
+    """One varied key.
+
+    Attributes
+    ----------
+    key : str
+        Normalized dotted key (indexes as ``.0``).
+    start, stop : float
+        Bounds of the range (in the key's unit).
+    n : int or None
+        Grid points (``numpy.linspace(start, stop, n)``); None with ``--random`` only.
+    values : tuple of float or None
+        Explicit grid values instead of a range (Python API), in the given order.
+    """
+
+    key: str
+    start: float
+    stop: float
+    n: int | None = None
+    values: tuple[float, ...] | None = None
+
+    def grid(self) -> list[float]:
+        """The grid values of this key."""
+        if self.values is not None:
+            return list(self.values)
+        assert self.n is not None
+        if self.n == 1:
+            return [self.start]
+        step = (self.stop - self.start) / (self.n - 1)
+        out = [self.start + i * step for i in range(self.n)]
+        out[-1] = self.stop
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        return {"key": self.key, "start": self.start, "stop": self.stop, "n": self.n,
+                "values": None if self.values is None else list(self.values)}
+
+
+_INDEX = re.compile(r"\[(-?\d+)\]")
+
+
+def normalize_key(key: str) -> str:
+    """``a.b[0]`` -> ``a.b.0``; surrounding blanks removed."""
+    return _INDEX.sub(r".\1", key.strip())
+
+
+def _number(text: str, what: str, where: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        x = math.nan
+        ok = False
+    else:
+        ok = math.isfinite(x)
+    if not ok:
+        raise SpecError(f"expected {what} as a finite number, got {text.strip()!r}", where)
+    return x
+
+
+def _check_bounds(key: str, start: float, stop: float, n: int | None, where: str) -> None:
+    if n is None or n > 1:
+        if not start < stop:
+            raise SpecError(f"expected START < STOP for {key}, got {start:g}:{stop:g} (write "
+                            f"the range from low to high; a single value is V:V:1)", where)
+    elif start != stop:
+        raise SpecError(f"N = 1 is the single value START, so STOP must equal START; got "
+                        f"{start:g}:{stop:g}:1 for {key} (write {start:g}:{start:g}:1)", where)
+
+
+def parse_vary(text: str, *, random: bool = False) -> Range:
+    """Parse one ``KEY=START:STOP:N`` (``KEY=START:STOP`` with ``--random``).
+
+    Raises
+    ------
+    SpecError
+        Keyed ``--vary``: no ``=``, not three numbers, N not an integer >= 1, START > STOP.
+    """
+    where = "--vary"
+    form = "KEY=START:STOP" + ("[:N]" if random else ":N")
+    if not isinstance(text, str) or "=" not in text:
+        raise SpecError(f"expected {form}, e.g. agents.vehicle.initial_state.0=0.5:0.7:11, got "
+                        f"{text!r}", where)
+    key, _, rng = text.partition("=")
+    key = normalize_key(key)
+    if not key:
+        raise SpecError(f"expected {form}: the KEY before '=' is empty in {text!r}", where)
+    parts = rng.split(":")
+    if len(parts) not in ((2, 3) if random else (3,)):
+        raise SpecError(f"expected {form} for {key}, got {rng!r}"
+                        + ("" if random else " (N = number of grid points)"), where)
+    start = _number(parts[0], "START", where)
+    stop = _number(parts[1], "STOP", where)
+    n: int | None = None
+    if len(parts) == 3:
+        try:
+            n = int(parts[2])
+        except ValueError:
+            n = 0
+        if n < 1 or str(n) != parts[2].strip().lstrip("+"):
+            raise SpecError(f"expected N, the number of grid points, as an integer >= 1 for "
+                            f"{key}, got {parts[2].strip()!r}", where)
+    _check_bounds(key, start, stop, n if not random else None, where)
+    return Range(key, start, stop, n)
+
+
+def vary_ranges(vary: Mapping[str, Any] | Sequence[str], *, random: bool = False) -> list[Range]:
+    """The ranges of a sweep from the CLI strings or the Python mapping.
+
+    Parameters
+    ----------
+    vary : sequence of str or mapping
+        ``["KEY=START:STOP:N", ...]``, or ``{KEY: (START, STOP, N)}``, ``{KEY: "START:STOP:N"}``,
+        ``{KEY: (START, STOP)}`` (random only) or ``{KEY: [v1, v2, ...]}`` (explicit grid
+        values, grid only).
+
+    Raises
+    ------
+    SpecError
+        For a malformed range or a key given twice.
+    """
+    out: list[Range] = []
+    if isinstance(vary, Mapping):
+        for key, spec in vary.items():
+            where = f"vary[{key!r}]"
+            if isinstance(spec, str):
+                out.append(parse_vary(f"{key}={spec}", random=random))
+                continue
+            if not isinstance(spec, Sequence) or isinstance(spec, str | bytes):
+                raise SpecError("expected (START, STOP, N), \"START:STOP:N\" or a list of "
+                                f"values, got {spec!r}", where)
+            nums = list(spec)
+            if any(isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x)
+                   for x in nums):
+                raise SpecError(f"expected finite numbers, got {spec!r}", where)
+            if isinstance(spec, tuple) and len(spec) in ((2, 3) if random else (3,)):
+                n = None
+                if len(spec) == 3:
+                    if (isinstance(spec[2], float) and not spec[2].is_integer()) or spec[2] < 1:
+                        raise SpecError(f"expected N, the number of grid points, as an "
+                                        f"integer >= 1, got {spec[2]!r}", where)
+                    n = int(spec[2])
+                start, stop = float(spec[0]), float(spec[1])
+                _check_bounds(key, start, stop, n if not random else None, where)
+                out.append(Range(normalize_key(key), start, stop, n))
+            elif isinstance(spec, list) and not random:
+                if not nums:
+                    raise SpecError("expected at least one value", where)
+                vals = tuple(float(x) for x in nums)
+                out.append(Range(normalize_key(key), min(vals), max(vals), len(vals), vals))
+            else:
+                raise SpecError(("expected (START, STOP) or (START, STOP, N)" if random else
+                                 "expected a tuple (START, STOP, N) or a list of values")
+                                + f", got {spec!r}", where)
+    else:
+        if isinstance(vary, str):
+            vary = [vary]
+        out = [parse_vary(v, random=random) for v in vary]
+    if not out:
+        raise SpecError("expected at least one --vary KEY=START:STOP:N", "--vary")
+    seen: set[str] = set()
+    for r in out:
+        if r.key in seen:
+            raise SpecError(f"{r.key} is varied twice", "--vary")
+        seen.add(r.key)
+    return out
+
+
+# --------------------------------------------------------------------------- keys
+
+_MISSING = object()
+
+
+def _plain(value: Any) -> Any:
+    """Tuples to lists, recursively (the shape of parsed TOML)."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def scenario_data(source: Any) -> dict[str, Any]:
+    """The file's data of a scenario (what the sweep modifies), validated once.
+
+    Parameters
+    ----------
+    source : str, os.PathLike, Mapping or Scenario
+        A TOML file, a bundled scenario name, a dict of the file's shape or a Scenario.
+
+    Returns
+    -------
+    dict
+        A deep copy of the data as written (a Scenario gives its explicitly set keys).
+    """
+    import os
+    from pathlib import Path
+
+    from ..scenario import bundled
+    from ..scenario.schema import Scenario, load_scenario, read_toml
+
+    load_scenario(source)  # every problem of the base scenario is reported as usual
+    if isinstance(source, Scenario):
+        return _plain(source.model_dump(exclude_unset=True))
+    if isinstance(source, Mapping):
+        return copy.deepcopy(_plain(dict(source)))
+    path = Path(source)
+    if path.is_file():
+        return read_toml(path)
+    if isinstance(source, str) and os.fspath(source) in bundled.names():
+        return bundled.read(source)
+    return read_toml(path)  # pragma: no cover - load_scenario has reported it
+
+
+def _model_field(model: Any, name: str) -> Any:
+    fields = type(model).model_fields
+    return fields.get(name)
+
+
+def _numeric_annotation(ann: Any) -> bool:
+    if ann is float or ann is int:
+        return True
+    return any(_numeric_annotation(a) for a in typing.get_args(ann))
+
+
+def _plant_names(agent: Any) -> dict[str, str] | None:
+    from ..scenario.schema.agents import PLANT_PARAMS
+
+    return PLANT_PARAMS.get(getattr(agent, "model", ""))
+
+
+def check_key(scenario: Any, data: Mapping[str, Any], key: str, where: str = "--vary") -> None:
+    """Require that ``key`` addresses a number of the scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated base scenario (its defaults fill what the file does not set).
+    data : mapping
+        The file's data (:func:`scenario_data`).
+    key : str
+        Normalized dotted key.
+
+    Raises
+    ------
+    SpecError
+        Naming the key, what exists at the point where it goes wrong, and a did-you-mean.
+    """
+    from pydantic import BaseModel
+
+    from ..scenario.schema import did_you_mean, show
+
+    parts = key.split(".")
+    raw: Any = data
+    model: Any = scenario
+    done: list[str] = []
+    agent: Any = None
+    for i, part in enumerate(parts):
+        here = ".".join(done) or "the scenario"
+        last = i == len(parts) - 1
+        if isinstance(model, BaseModel):
+            fields = list(type(model).model_fields)
+            if part not in fields:
+                raise SpecError(f"unknown key {part!r} in {here}{did_you_mean(part, fields)} "
+                                f"(keys there: {', '.join(fields)})", f"{where} {key}")
+            nxt_model = getattr(model, part)
+            if nxt_model is None and last:
+                ann = _model_field(model, part).annotation
+                if not _numeric_annotation(ann):
+                    raise SpecError(f"{key} is not a number (it is unset and takes "
+                                    f"{_model_field(model, part).description})",
+                                    f"{where} {key}")
+                return
+            model = nxt_model
+        elif isinstance(model, Mapping):
+            names = list(model)
+            if done == ["agents"]:
+                if part not in model:
+                    raise SpecError(f"unknown agent {part!r}{did_you_mean(part, names)} "
+                                    f"(agents: {', '.join(names)})", f"{where} {key}")
+                agent = model[part]
+                model = model[part]
+            elif done and done[-1] == "plant" and agent is not None:
+                plant = _plant_names(agent) or {}
+                if part not in plant:
+                    raise SpecError(f"unknown {agent.model} plant parameter {part!r}"
+                                    f"{did_you_mean(part, plant)} (parameters: "
+                                    f"{', '.join(plant)})", f"{where} {key}")
+                if not last:
+                    raise SpecError(f"{'.'.join([*done, part])} is a number; {key} goes "
+                                    "beyond it", f"{where} {key}")
+                return
+            else:  # pragma: no cover - no other mappings in the schema
+                if part not in model:
+                    raise SpecError(f"unknown key {part!r} in {here}{did_you_mean(part, names)}",
+                                    f"{where} {key}")
+                model = model[part]
+        elif isinstance(model, list | tuple):
+            seq = raw if isinstance(raw, list | tuple) else model
+            if not re.fullmatch(r"\d+", part):
+                raise SpecError(f"{here} is a list of {len(seq)} values: expected an index "
+                                f"0..{len(seq) - 1} after it, got {part!r}", f"{where} {key}")
+            k = int(part)
+            if k >= len(seq):
+                raise SpecError(f"index {k} is out of range: {here} has {len(seq)} values "
+                                f"{show(list(seq))} (indexes 0..{len(seq) - 1})",
+                                f"{where} {key}")
+            if isinstance(raw, list | tuple):
+                # the file's shape wins (e.g. an arm's [K1, K2] for both channels)
+                nxt = raw[k]
+                model = nxt
+                raw = nxt
+                done.append(part)
+                continue
+            model = model[k]
+        else:
+            raise SpecError(f"{here} is {show(model)}, not a table or a list; {key} goes "
+                            "beyond it", f"{where} {key}")
+        raw = raw.get(part, _MISSING) if isinstance(raw, Mapping) else _MISSING
+        done.append(part)
+    if isinstance(model, bool) or not isinstance(model, int | float):
+        what = ("a table" if isinstance(model, BaseModel | Mapping) else
+                f"a list {show(_plain(model))}" if isinstance(model, list | tuple) else
+                show(model))
+        hint = ""
+        if isinstance(model, list | tuple):
+            hint = f"; vary one of its values, e.g. {key}.0"
+        elif isinstance(model, BaseModel):
+            hint = f" with keys {', '.join(type(model).model_fields)}"
+        raise SpecError(f"{key} is {what}, not a number{hint}", f"{where} {key}")
+
+
+def apply(data: Mapping[str, Any], base: Mapping[str, Any], values: Mapping[str, float]
+          ) -> dict[str, Any]:
+    """The data of one run: a copy of ``data`` with ``values`` set at their keys.
+
+    Parameters
+    ----------
+    data : mapping
+        The file's data of the base scenario.
+    base : mapping
+        The validated base scenario as plain data (``model_dump``), which supplies the
+        lists the file does not write (defaults); tables the file does not write are
+        created with only the varied key, so that the run's scenario sets nothing else.
+    values : mapping of str to float
+        Normalized dotted key -> value.
+    """
+    out = copy.deepcopy(dict(data))
+    for key, value in values.items():
+        parts = key.split(".")
+        node: Any = out
+        ref: Any = base
+        for i, part in enumerate(parts):
+            last = i == len(parts) - 1
+            k: Any = int(part) if isinstance(node, list) else part
+            ref_next = _step(ref, k)
+            if last:
+                node[k] = value
+                break
+            child = node[k] if (isinstance(node, list) or k in node) else _MISSING
+            if child is _MISSING:
+                child = copy.deepcopy(_plain(ref_next)) if isinstance(ref_next, list | tuple) \
+                    else {}
+                node[k] = child
+            node, ref = child, ref_next
+    return out
+
+
+def _step(ref: Any, k: Any) -> Any:
+    try:
+        return ref[k]
+    except (KeyError, IndexError, TypeError):
+        return None
