@@ -274,10 +274,19 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         kwargs = {"vary": st["vary"], "random": st["random"], "seed": st["seed"],
                   "extra_figures": st["extra_figures"], "title": st["title"]}
     else:
+        from .scenario import bundled
+        from .scenario.schema import did_you_mean, load_scenario
+
+        known = [*bundled.names(), *studies.names()]
+        if not Path(args.scenario).exists() and args.scenario not in known and not any(
+                ch in args.scenario for ch in "/\\") and not args.scenario.endswith(".toml"):
+            raise SpecError(f"unknown scenario or sweep {args.scenario!r}: not a file, a bundled "
+                            f"scenario or a bundled sweep{did_you_mean(args.scenario, known)} "
+                            f"(bundled sweeps: {', '.join(studies.names())}; scenarios: "
+                            "syncpath scenarios)")
         if not args.vary:
             raise SpecError("expected at least one --vary KEY=START:STOP:N (or the name of a "
                             "bundled sweep, see syncpath sweeps)", "--vary")
-        from .scenario.schema import load_scenario
 
         scenario = args.scenario
         name = load_scenario(scenario).name

@@ -133,10 +133,16 @@ def sweep(scenario: Any, vary: Mapping[str, Any] | Sequence[str], *, random: int
     """
     from .batch import Chunk, ChunkResult
     from .results import TABLE, PartStore, assemble, write_parquet
-    from .runner import Progress, client, execute
+    from .runner import Progress, check_address, client, execute
 
     t_start = time.perf_counter()
     p = plan(scenario, vary, random=random, seed=seed, chunk_size=chunk_size)
+    if isinstance(scheduler, str):
+        scheduler = check_address(scheduler)  # before anything is written
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise SpecError(f"expected a number of worker processes >= 1, got {workers!r}",
+                        "--workers")
     pts, keys, cs = p["points"], p["keys"], p["chunk_size"]
     stream: TextIO | None = sys.stderr if progress is True else (progress or None)
     with contextlib.ExitStack() as stack:

@@ -1,0 +1,272 @@
+"""Sweeps without a cluster: keys, ranges, samples, rows, part files, and every invalid input
+of ``syncpath sweep`` (exit 2, one ``error:`` line, before anything runs)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from sweep_helpers import ellipse_data, free_port
+from syncpath.cli import main
+from syncpath.errors import SpecError
+from syncpath.sweep import bundled as studies
+from syncpath.sweep.api import chunk_size_for, plan
+from syncpath.sweep.batch import Chunk, flatten_summary, run_chunk, structure_key
+from syncpath.sweep.results import PartStore, assemble
+from syncpath.sweep.sampling import points
+from syncpath.sweep.spec import apply, parse_vary, vary_ranges
+
+
+def _one_error(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    errors = [ln for ln in err if ln.startswith("error:")]
+    assert len(errors) == 1, err
+    assert "Traceback" not in "\n".join(err)
+    return errors[0]
+
+
+# --------------------------------------------------------------------------- parsing
+
+
+def test_parse_vary_grid_and_random():
+    r = parse_vary("agents.vehicle.initial_state[0]=0.5:0.7:3")
+    assert r.key == "agents.vehicle.initial_state.0"
+    assert r.grid() == [0.5, pytest.approx(0.6, abs=1e-15), 0.7]
+    assert parse_vary("sync.alpha=0.3:0.3:1").grid() == [0.3]
+    r = parse_vary("sync.alpha=0.2:0.8", random=True)
+    assert (r.start, r.stop, r.n) == (0.2, 0.8, None)
+
+
+def test_grid_order_and_random_samples_are_reproducible():
+    ranges = vary_ranges({"a.x": (0.0, 1.0, 2), "a.y": [5.0, 6.0, 7.0]})
+    assert points(ranges) == [(0.0, 5.0), (0.0, 6.0), (0.0, 7.0), (1.0, 5.0), (1.0, 6.0),
+                              (1.0, 7.0)]  # last key fastest
+    rr = vary_ranges(["a.x=0:1", "a.y=-2:-1"], random=True)
+    p1, p2 = points(rr, 50, seed=3), points(rr, 50, seed=3)
+    assert p1 == p2 and p1 != points(rr, 50, seed=4)
+    arr = np.array(p1)
+    assert np.all((arr[:, 0] >= 0) & (arr[:, 0] < 1) & (arr[:, 1] >= -2) & (arr[:, 1] < -1))
+
+
+def test_chunk_size_depends_on_the_number_of_runs_only():
+    assert chunk_size_for(10) == 1
+    assert chunk_size_for(64) == 1
+    assert chunk_size_for(1000) == 16
+    assert chunk_size_for(10_000) == 100
+
+
+def test_apply_sets_only_the_varied_keys():
+    data = ellipse_data()
+    sc_plan = plan(data, ["agents.vehicle.initial_state.2=0:1:2", "sync.alpha=0.3:0.6:2",
+                          "agents.vehicle.plant.track=0.4:0.6:2"])
+    out = apply(sc_plan["data"], sc_plan["base"], {"agents.vehicle.initial_state.2": 0.25,
+                                                   "sync.alpha": 0.4,
+                                                   "agents.vehicle.plant.track": 0.45})
+    assert out["agents"]["vehicle"]["initial_state"] == [0.7, 0.0, 0.25, 0.2]
+    assert out["sync"] == {"alpha": 0.4}  # a table the file lacks holds only the key
+    assert out["agents"]["vehicle"]["plant"] == {"track": 0.45}
+    assert data["agents"]["vehicle"]["initial_state"][2] == 1.5707963  # not modified
+
+
+def test_arm_gains_follow_the_files_shape():
+    # an arm's transversal_gains = [K1, K2] is one pair for both channels: .0 sets K1 of both
+    p = plan("default", ["agents.arm.transversal_gains.0=-2:-1:2"])
+    out = apply(p["data"], p["base"], {"agents.arm.transversal_gains.0": -2.0})
+    assert out["agents"]["arm"]["transversal_gains"] == [-2.0, -1.0]
+
+
+def test_structure_key_ignores_what_varies_cheaply():
+    from syncpath.scenario.schema import load_scenario
+
+    data = ellipse_data()
+    a = load_scenario(data)
+    data["agents"]["vehicle"]["initial_state"] = [0.65, 0.0, 0.0, 0.0]
+    data["agents"]["vehicle"]["transversal_gains"] = [-2.0, -3.0]
+    b = load_scenario(data)
+    data["agents"]["vehicle"]["curve"] = {"type": "ellipse", "a": 0.6, "b": 0.31}
+    c = load_scenario(data)
+    assert structure_key(a) == structure_key(b) != structure_key(c)
+
+
+# --------------------------------------------------------------------------- worker side
+
+
+def test_run_chunk_rows_equal_separate_runs_and_errors_are_rows():
+    from syncpath.scenario.build import simulate
+
+    data = ellipse_data(t_final=5.0)
+    p = plan(data, ["agents.vehicle.initial_state.0=0.5:0.9:3",
+                    "agents.vehicle.transversal_gains.0=-2:1:2"])
+    runs = tuple(enumerate(p["points"]))
+    res = run_chunk(Chunk(0, p["data"], p["base"], tuple(p["keys"]), runs))
+    assert [r["run"] for r in res.rows] == list(range(6))
+    for (_run, values), row in zip(runs, res.rows, strict=True):
+        x1, k1 = values
+        if k1 > 0:  # schema: transversal_gains must be negative
+            assert row["status"] == "error"
+            assert row["error"].startswith("agents.vehicle.transversal_gains: expected two "
+                                           "negative numbers")
+        elif x1 > 0.75:  # 0.3 m off the ellipse, outside its tube (reach 0.15 m)
+            assert row["status"] == "error"
+            assert "outside its tubular neighbourhood" in row["error"]
+        else:
+            assert row["status"] == "ok" and row["error"] is None
+            d = json.loads(json.dumps(data))
+            d["agents"]["vehicle"]["initial_state"][0] = x1
+            d["agents"]["vehicle"]["transversal_gains"][0] = k1
+            alone = flatten_summary(simulate(d).summary)
+            got = {k: row[k] for k in alone}
+            # bit for bit: the reused curve and checks change nothing (NaN = no settling)
+            assert json.dumps(got) == json.dumps(alone)
+    assert res.timing["runs"] == 6 and res.timing["simulate_s"] > 0
+
+
+def test_flatten_summary():
+    s = {"name": "x", "t_final": 20.0, "wall_time_s": 0.3, "warnings": ["w"],
+         "agents": {"v": {"model": "unicycle", "dist_final": 1e-9, "settling_time": None,
+                          "chart_switches": 2}},
+         "sync": {"type": "none"}}
+    assert flatten_summary(s) == {"t_final": 20.0, "v.dist_final": 1e-9,
+                                  "v.settling_time": pytest.approx(math.nan, nan_ok=True),
+                                  "v.chart_switches": 2.0}
+
+
+def test_part_store_round_trip_and_refuses_another_sweep(tmp_path):
+    store = PartStore(tmp_path, {"runs": 2})
+    rows = [{"run": 1, "k": 0.1, "status": "ok", "error": None, "warnings": None,
+             "v.settling_time": math.nan, "v.dist_final": 1.0000000000000002e-300},
+            {"run": 0, "k": 0.3, "status": "error", "error": "bad", "warnings": None}]
+    store.write(0, rows)
+    assert store.done() == {0}
+    back = store.rows([0])
+    assert [r["run"] for r in back] == [0, 1]
+    assert back[1]["v.dist_final"] == 1.0000000000000002e-300
+    assert math.isnan(back[1]["v.settling_time"])
+    table = assemble(back, ["k"])
+    assert table.column_names == ["run", "k", "status", "error", "warnings",
+                                  "v.settling_time", "v.dist_final"]
+    assert table.column("v.dist_final").to_pylist() == [None, 1.0000000000000002e-300]
+    PartStore(tmp_path, {"runs": 2})  # the same sweep: accepted (resume)
+    with pytest.raises(SpecError, match="holds another sweep"):
+        PartStore(tmp_path, {"runs": 3})
+
+
+# --------------------------------------------------------------------------- the CLI: errors
+
+
+@pytest.mark.parametrize(("argv", "expected"), [
+    (["--vary", "agents.vehicle.initial_stat.0=0:1:2"],
+     'error: --vary agents.vehicle.initial_stat.0: unknown key \'initial_stat\' in '
+     'agents.vehicle; did you mean "initial_state"? (keys there: model, initial_state,'),
+    (["--vary", "agents.vehicel.speed=0:1:2"],
+     "error: --vary agents.vehicel.speed: unknown agent 'vehicel'; did you mean \"vehicle\"? "
+     "(agents: vehicle, arm)"),
+    (["--vary", "agents.vehicle.initial_state.4=0:1:2"],
+     "error: --vary agents.vehicle.initial_state.4: index 4 is out of range: "
+     "agents.vehicle.initial_state has 4 values [0.7, 0.0, 1.5707963, 0.1] (indexes 0..3)"),
+    (["--vary", "agents.vehicle.initial_state=0:1:2"],
+     "error: --vary agents.vehicle.initial_state: agents.vehicle.initial_state is a list "
+     "[0.7, 0.0, 1.5707963, 0.1], not a number; vary one of its values, e.g. "
+     "agents.vehicle.initial_state.0"),
+    (["--vary", "agents.vehicle.curve=0:1:2"],
+     "error: --vary agents.vehicle.curve: agents.vehicle.curve is a table, not a number with "
+     "keys type, a, b, center, implicit"),
+    (["--vary", "sync.pacer=0:1:2"],
+     "error: --vary sync.pacer: sync.pacer is \"arm\", not a number"),
+    (["--vary", "agents.arm.plant.m22=0.4:0.6:3"],
+     "error: --vary agents.arm.plant.m22: unknown arm4 plant parameter 'm22'; did you mean "
+     "\"m2\"? (parameters: d1, l2, l3, l4, m2, m3, m4, m_tool, I1, g)"),
+    (["--vary", "sync.alpha=a:1:2"],
+     "error: --vary: expected START as a finite number, got 'a'"),
+    (["--vary", "sync.alpha=0.1:0.9:0"],
+     "error: --vary: expected N, the number of grid points, as an integer >= 1 for "
+     "sync.alpha, got '0'"),
+    (["--vary", "sync.alpha=0.1:0.9:2.5"],
+     "error: --vary: expected N, the number of grid points, as an integer >= 1 for "
+     "sync.alpha, got '2.5'"),
+    (["--vary", "sync.alpha=0.9:0.1:3"],
+     "error: --vary: expected START < STOP for sync.alpha, got 0.9:0.1 (write the range from "
+     "low to high; a single value is V:V:1)"),
+    (["--vary", "sync.alpha=0.9:0.1", "--random", "5"],
+     "error: --vary: expected START < STOP for sync.alpha"),
+    (["--vary", "sync.alpha=0.1:0.9"],
+     "error: --vary: expected KEY=START:STOP:N for sync.alpha, got '0.1:0.9' (N = number of "
+     "grid points)"),
+    (["--vary", "sync.alpha"],
+     "error: --vary: expected KEY=START:STOP:N, e.g. agents.vehicle.initial_state.0=0.5:0.7:11, "
+     "got 'sync.alpha'"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--vary", "sync.alpha=0.2:0.3:2"],
+     "error: --vary: sync.alpha is varied twice"),
+    ([], "error: --vary: expected at least one --vary KEY=START:STOP:N (or the name of a "
+         "bundled sweep, see syncpath sweeps)"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--random", "0"],
+     "error: --random: expected an integer >= 1, got '0'"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--seed", "3"],
+     "error: --seed: --seed only applies to --random N samples"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--workers", "0"],
+     "error: --workers: expected an integer >= 1, got '0'"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--scheduler", "not an address"],
+     "error: --scheduler: expected a Dask scheduler address tcp://HOST:PORT (e.g. "
+     "tcp://127.0.0.1:8786), got 'not an address'"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--scheduler", "tcp://127.0.0.1:99999"],
+     "error: --scheduler: port 99999 out of range 1..65535"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--scheduler", "udp://127.0.0.1:8786"],
+     "error: --scheduler: unsupported protocol 'udp'"),
+])
+def test_invalid_sweeps_exit_2_with_one_error_line(argv, expected, capsys, tmp_path):
+    out = tmp_path / "out"
+    assert main(["sweep", "default", "--out", str(out), *argv]) == 2
+    assert _one_error(capsys).startswith(expected)
+    assert not out.exists()  # nothing was written
+
+
+def test_unreachable_scheduler_fails_fast(capsys, tmp_path):
+    import time
+
+    port = free_port()  # nothing listens there
+    t0 = time.monotonic()
+    rc = main(["sweep", "default", "--vary", "sync.alpha=0.1:0.9:2", "--out",
+               str(tmp_path / "o"), "--scheduler", f"127.0.0.1:{port}"])
+    elapsed = time.monotonic() - t0
+    assert rc == 2
+    assert _one_error(capsys).startswith(
+        f"error: --scheduler: cannot reach a Dask scheduler at tcp://127.0.0.1:{port} within "
+        "5 s")
+    assert elapsed < 60  # bounded (the connection timeout is 5 s), not a speed assertion
+
+
+def test_bundled_sweep_with_vary_and_unknown_name(capsys, tmp_path):
+    assert main(["sweep", "ellipse-roa", "--vary", "sync.alpha=0.1:0.9:2", "--out",
+                 str(tmp_path / "o")]) == 2
+    assert _one_error(capsys).startswith("error: --vary: 'ellipse-roa' is a bundled sweep")
+    assert main(["sweep", "ellipse-ro", "--vary", "sync.alpha=0.1:0.9:2"]) == 2
+    assert "did you mean" in _one_error(capsys)
+
+
+def test_an_existing_table_of_another_sweep_is_not_overwritten(capsys, tmp_path):
+    (tmp_path / "sweep.parquet").write_bytes(b"mine")
+    assert main(["sweep", "default", "--vary", "sync.alpha=0.1:0.9:2", "--out",
+                 str(tmp_path)]) == 2
+    assert "was not written by this sweep" in _one_error(capsys)
+    assert (tmp_path / "sweep.parquet").read_bytes() == b"mine"
+
+
+def test_sweeps_lists_the_studies(capsys):
+    assert main(["sweeps"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [ln.split()[0] for ln in out] == list(studies.names())
+    assert set(studies.names()) >= {"ellipse-roa", "arm-reachable-starts",
+                                    "arm-mass-sensitivity", "sync-gains"}
+
+
+@pytest.mark.parametrize("name", studies.names())
+def test_every_study_resolves(name):
+    from syncpath.scenario import bundled as scenarios
+
+    s = studies.study(name)
+    p = plan(s["scenario"], s["vary"], random=s["random"], seed=s["seed"])
+    assert 1 <= len(p["points"]) <= 5000
+    assert name not in scenarios.names()  # one name, one meaning for `syncpath sweep NAME`
