@@ -104,7 +104,7 @@ def heatmap(df: Any, keys: Sequence[str], col: str, *, grid: bool = True,
     n = len(panels)
     ncol = min(n, 3)
     nrow = math.ceil(n / ncol)
-    fig = Figure(figsize=(5.2 * ncol + 0.8, 4.2 * nrow), dpi=DPI)
+    fig = Figure(figsize=(5.2 * ncol + 0.8, 4.2 * nrow), dpi=DPI, layout="constrained")
     allv = _values(df, col)
     norm = _norm(col, allv)
     mappable = None
@@ -160,7 +160,7 @@ def heatmap(df: Any, keys: Sequence[str], col: str, *, grid: bool = True,
         fig.colorbar(mappable, ax=fig.axes, label=_label(col), shrink=0.9)
         fig.legend(handles=[Patch(color=_ERROR_GREY, label="run failed (error row)"),
                             Patch(color=_NONE_GREY, label="no value (e.g. never settled)")],
-                   loc="lower left", fontsize=8, frameon=False)
+                   loc="outside lower center", ncols=2, fontsize=8, frameon=False)
     fig.suptitle(f"{title}: {_label(col)}{note}" if title else f"{_label(col)}{note}",
                  fontsize=10)
     return fig
@@ -183,7 +183,7 @@ def poles_figure(df: Any, k1: str, k2: str, col: str = "sync.settling_time",
     to the initial conditions' weight on the slow mode). The figure plots the simulated
     settling time against that estimate, with the line of equality.
     """
-    fig = Figure(figsize=(6.0, 5.0), dpi=DPI)
+    fig = Figure(figsize=(6.0, 5.0), dpi=DPI, layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     ok = df["status"].to_numpy() == "ok"
     a = df[k1].to_numpy(dtype=float)[ok]

@@ -1,13 +1,13 @@
 """Running the chunks of a sweep on Dask (``dask.distributed``), with progress.
 
 By default a ``LocalCluster`` of worker processes (one thread each, one per core unless
-``workers`` says otherwise) bound to 127.0.0.1 with no dashboard; with ``scheduler`` the
-sweep connects to an existing scheduler (``tcp://HOST:PORT``) and fails fast when it cannot
-be reached. The task function is :func:`syncpath.sweep.batch.run_chunk` and its arguments are
-plain data, so an external worker needs only the installed package. Every finished chunk is
-written to its part file at once (:class:`~.results.PartStore`); an interruption (Ctrl-C)
-cancels what is pending and closes the cluster, and the next run with the same output
-directory starts from the chunks that are missing.
+``workers`` says otherwise), every server of it bound to 127.0.0.1 on free ports; with
+``scheduler`` the sweep connects to an existing scheduler (``tcp://HOST:PORT``) and fails
+fast when it cannot be reached. The task function is :func:`syncpath.sweep.batch.run_chunk`
+and its arguments are plain data, so an external worker needs only the installed package.
+Every finished chunk is written to its part file at once (:class:`~.results.PartStore`); an
+interruption (Ctrl-C) cancels what is pending and closes the cluster, and the next run with
+the same output directory starts from the chunks that are missing.
 """
 
 from __future__ import annotations
@@ -112,8 +112,10 @@ def client(scheduler: Any = None, workers: int | None = None,
             c.close(timeout=10)
         return
     n = workers or os.cpu_count() or 1
+    # everything on loopback; the HTTP servers (health, metrics) on free ports
     cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       host="127.0.0.1", dashboard_address=None,
+                                       host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                       worker_dashboard_address="127.0.0.1:0",
                                        silence_logs=logging.CRITICAL)
     c = distributed.Client(cluster, set_as_default=False)
     try:
