@@ -270,3 +270,40 @@ def test_every_study_resolves(name):
     p = plan(s["scenario"], s["vary"], random=s["random"], seed=s["seed"])
     assert 1 <= len(p["points"]) <= 5000
     assert name not in scenarios.names()  # one name, one meaning for `syncpath sweep NAME`
+
+
+# --------------------------------------------------------------------------- figures
+
+
+def _table(rows):
+    import pandas as pd
+
+    return pd.DataFrame(rows)
+
+
+def test_heatmap_places_values_and_marks_failed_and_missing_cells():
+    from syncpath.sweep.figures import heatmap
+
+    rows = []
+    for i, (x, y) in enumerate([(0.0, 10.0), (1.0, 10.0), (0.0, 20.0), (1.0, 20.0)]):
+        rows.append({"run": i, "kx": x, "ky": y, "status": "error" if i == 3 else "ok",
+                     "a.settling_time": [1.0, math.nan, 3.0, None][i]})
+    fig = heatmap(_table(rows), ["kx", "ky"], "a.settling_time")
+    codes, values = fig.axes[0].collections  # status layer, then the values
+    # rows of the matrix are ky (10, 20), columns kx (0, 1)
+    np.testing.assert_array_equal(np.ma.filled(values.get_array(), -1).reshape(2, 2),
+                                  [[1.0, -1], [3.0, -1]])
+    # 1 = failed run (light grey), 2 = no value (never settled, dark grey)
+    np.testing.assert_array_equal(np.ma.filled(codes.get_array(), 0).reshape(2, 2),
+                                  [[0, 2], [0, 1]])
+
+
+def test_poles_figure_uses_the_slowest_root():
+    from syncpath.sweep.figures import poles_figure
+
+    # s^2 + 4 s + 0.5: roots -2 +- sqrt(3.5); the slowest is -0.1292 1/s
+    df = _table([{"run": 0, "k1": -0.5, "k2": -4.0, "status": "ok",
+                  "sync.settling_time": 30.0}])
+    fig = poles_figure(df, "k1", "k2")
+    est = fig.axes[0].collections[0].get_offsets()[0][0]
+    assert est == pytest.approx(math.log(50.0) / (2.0 - math.sqrt(3.5)), rel=1e-12)
