@@ -307,3 +307,12 @@ def test_poles_figure_uses_the_slowest_root():
     fig = poles_figure(df, "k1", "k2")
     est = fig.axes[0].collections[0].get_offsets()[0][0]
     assert est == pytest.approx(math.log(50.0) / (2.0 - math.sqrt(3.5)), rel=1e-12)
+
+
+def test_syncpath_sweep_is_the_function():
+    import syncpath
+
+    with pytest.raises(SpecError, match=r"--vary agents\.vehicle\.initial_stat\.0: unknown key"):
+        syncpath.sweep("default", vary=["agents.vehicle.initial_stat.0=0:1:2"])
+    with pytest.raises(SpecError, match=r"vary\['sync.alpha'\]: expected a tuple"):
+        syncpath.sweep("default", vary={"sync.alpha": (0.1, 0.2)})

@@ -233,25 +233,27 @@ def simulate_each(variations: list[Variation]) -> None:
 
 def run_batch(structure: str, base_build: dict[Hashable, Any],
               variations: list[Variation], timing: dict[str, float] | None = None
-              ) -> list[Variation]:
-    """Build and simulate variations of one structure.
+              ) -> list[dict[str, Any]]:
+    """Build and simulate the variations of one structure; one table row each.
 
     Parameters
     ----------
     structure : str
         Their :func:`structure_key`.
     base_build : dict
-        The structure's reused build objects (curves, checks, constraint), filled by the
-        first build of the structure in this process and reused by the others.
+        The structure's build objects (curves with their compiled callbacks, checks,
+        constraint; :mod:`syncpath.scenario.reuse`), made by the first build of the
+        structure in this process and reused by all later ones.
     variations : list of Variation
-        Validated scenarios of that structure.
+        Validated scenarios of that structure (their ``values`` in the sweep's key order).
     timing : dict, optional
         Adds ``build_s`` and ``simulate_s`` (seconds).
 
     Returns
     -------
-    list of Variation
-        The same, with ``result`` or ``error`` set.
+    list of dict
+        The rows, in the order of ``variations`` (``result`` or ``error`` of each variation
+        is set on the way).
     """
     from ..scenario.build import build
     from ..scenario.reuse import reuse
@@ -269,7 +271,7 @@ def run_batch(structure: str, base_build: dict[Hashable, Any],
     if timing is not None:
         timing["build_s"] = timing.get("build_s", 0.0) + (t1 - t0)
         timing["simulate_s"] = timing.get("simulate_s", 0.0) + (t2 - t1)
-    return variations
+    return [result_row(v, list(v.values)) for v in variations]
 
 
 def run_chunk(chunk: Chunk) -> ChunkResult:
@@ -299,9 +301,8 @@ def run_chunk(chunk: Chunk) -> ChunkResult:
     for key, group in groups.items():
         memo, known = _STRUCTURES.memo(key)
         timing["structures_new"] += 0.0 if known else 1.0
-        run_batch(key, memo, group, timing)
-        for v in group:
-            rows[v.run] = result_row(v, chunk.keys)
+        for v, row in zip(group, run_batch(key, memo, group, timing), strict=True):
+            rows[v.run] = row
             v.build = v.result = None
     timing["total_s"] = time.perf_counter() - t0
     return ChunkResult(chunk.index, [rows[r] for r, _ in chunk.runs], timing)
