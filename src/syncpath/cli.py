@@ -302,9 +302,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return 130
     n_err = int((df["status"] != "ok").sum())
     if n_err:
-        common = df.loc[df["status"] != "ok", "error"].value_counts().head(3)
-        for text, k in common.items():
-            print(f"  {k} run(s) failed: {text}")
+        import re
+
+        # group the error lines by their text without the numbers; one example of each
+        errors = df.loc[df["status"] != "ok", "error"].fillna("")
+        kinds = errors.map(lambda t: re.sub(r"-?\d+(\.\d+)?(e[-+]?\d+)?", "#", t))
+        for kind, k in kinds.value_counts().head(3).items():
+            print(f"  {k} run(s) failed like: {errors[kinds == kind].iloc[0]}")
+        if kinds.nunique() > 3:
+            print(f"  ({kinds.nunique()} kinds of errors; the column 'error' has each run's)")
     n_png = len(list(out.glob("*.png")))
     t = df.attrs.get("timing", {}).get("wall_s", math.nan)
     print(f"wrote {out}/sweep.parquet ({len(df)} runs: {len(df) - n_err} ok, {n_err} errors) and "
