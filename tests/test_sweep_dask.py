@@ -44,10 +44,24 @@ def base_file(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory, base_file):
-    """The sweep, uninterrupted, on a local cluster of 2 worker processes."""
-    out = tmp_path_factory.mktemp("reference") / "sweep"
-    df = sweep(base_file, VARY, random=N, seed=SEED, out=out, workers=2)
-    return out, df
+    """The sweep, uninterrupted, on a local cluster of 2 worker processes.
+
+    Made once per test session: under pytest-xdist the workers share it through a folder
+    of the session's temporary root, under a file lock.
+    """
+    import fcntl
+
+    import pandas as pd
+
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent  # the session's folder, shared by the xdist workers
+    out = root / "sweep-reference"
+    with open(root / "sweep-reference.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (out / "sweep.parquet").exists():
+            sweep(base_file, VARY, random=N, seed=SEED, out=out, workers=2)
+    return out, pd.read_parquet(out / "sweep.parquet")
 
 
 def _cli(*args: str) -> list[str]:

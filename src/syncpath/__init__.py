@@ -6,6 +6,7 @@ Public API (CONTRACT.md "Python")::
     c = syncpath.curve({"type": "ellipse", "a": 0.6, "b": 0.3})
     sc = syncpath.load_scenario("default")     # a TOML file, a bundled name or a dict
     res = syncpath.simulate(sc)                # .summary, .to_pandas()
+    df = syncpath.sweep(sc, vary={"sync.alpha": (0.2, 0.8, 7)})   # one row per run (Dask)
 
 The heavy parts (numba, sympy) are imported on first use.
 """
