@@ -232,6 +232,7 @@ def test_unreachable_scheduler_fails_fast(capsys, tmp_path):
                str(tmp_path / "o"), "--scheduler", f"127.0.0.1:{port}"])
     elapsed = time.monotonic() - t0
     assert rc == 2
+    assert not (tmp_path / "o").exists()  # nothing written
     assert _one_error(capsys).startswith(
         f"error: --scheduler: cannot reach a Dask scheduler at tcp://127.0.0.1:{port} within "
         "5 s")

@@ -179,6 +179,7 @@ def sweep(scenario: Any, vary: Mapping[str, Any] | Sequence[str], *, random: int
                 if stream is not None and bar.tty:
                     stream.write("\n")
                 raise SweepInterrupted(bar.done, len(runs), out_dir if out else None) from None
+        store.ensure()
         rows = store.rows(range(n_chunks))
         table = assemble(rows, keys)
         write_parquet(table, out_dir / TABLE)

@@ -108,11 +108,17 @@ class PartStore:
         elif (self.out / TABLE).exists():
             raise SpecError(f"{self.out / TABLE} exists but was not written by this sweep "
                             f"(no {STATE}/manifest.json); choose another --out", "--out")
+        self._manifest = mine
+
+    def ensure(self) -> None:
+        """Create the directory and the manifest (on the first write, so that a sweep that
+        fails before running anything leaves nothing behind)."""
+        if self.manifest_path.exists():
+            return
         try:
             self.parts.mkdir(parents=True, exist_ok=True)
-            if not self.manifest_path.exists():
-                _atomic_write(self.manifest_path,
-                              json.dumps(mine, sort_keys=True, indent=1).encode())
+            _atomic_write(self.manifest_path,
+                          json.dumps(self._manifest, sort_keys=True, indent=1).encode())
         except OSError as exc:
             raise SpecError(f"cannot write into {self.out}: {exc.strerror or exc}",
                             "--out") from None
@@ -122,7 +128,9 @@ class PartStore:
 
     def done(self) -> set[int]:
         """Chunks whose part file exists."""
-        out = set()
+        out: set[int] = set()
+        if not self.parts.is_dir():
+            return out
         for p in self.parts.glob("*.json"):
             if p.stem.isdigit():
                 out.add(int(p.stem))
@@ -130,6 +138,7 @@ class PartStore:
 
     def write(self, index: int, rows: Sequence[Mapping[str, Any]]) -> None:
         """Store the rows of a finished chunk (atomically)."""
+        self.ensure()
         data = [{k: _json_value(v) for k, v in r.items()} for r in rows]
         _atomic_write(self._part(index), json.dumps(data).encode())
 
