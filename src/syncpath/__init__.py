@@ -6,6 +6,7 @@ Public API (CONTRACT.md "Python")::
     c = syncpath.curve({"type": "ellipse", "a": 0.6, "b": 0.3})
     sc = syncpath.load_scenario("default")     # a TOML file, a bundled name or a dict
     res = syncpath.simulate(sc)                # .summary, .to_pandas()
+    df = syncpath.sweep(sc, vary={"sync.alpha": (0.2, 0.8, 7)})   # one row per run (Dask)
 
 The heavy parts (numba, sympy) are imported on first use.
 """
@@ -33,6 +34,7 @@ __all__ = [
     "curve",
     "load_scenario",
     "simulate",
+    "sweep",
 ]
 
 _LAZY = {
@@ -40,13 +42,15 @@ _LAZY = {
     "load_scenario": ("syncpath.scenario.schema", "load_scenario"),
     "ScenarioError": ("syncpath.scenario.schema", "ScenarioError"),
     "simulate": ("syncpath.scenario.build", "simulate"),
+    "sweep": ("syncpath", "sweep"),  # the callable package syncpath.sweep (docs/sweeps.md)
 }
 
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         module, attr = _LAZY[name]
-        value = getattr(import_module(module), attr)
+        value = (import_module(f"syncpath.{name}") if module == "syncpath"
+                 else getattr(import_module(module), attr))
         globals()[name] = value
         return value
     raise AttributeError(f"module 'syncpath' has no attribute {name!r}")

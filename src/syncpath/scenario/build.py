@@ -31,6 +31,7 @@ import numpy as np
 from ..errors import SpecError
 from .agents import BUILDERS
 from .checks import AgentInfo, catch_warnings, keyed
+from .reuse import memoized
 from .schema import (
     Scenario,
     UnicycleSpec,
@@ -64,6 +65,7 @@ class Build:
 
 def _graph(scenario: Scenario, agents: list[Any], warns: list[str]) -> Any:
     """The synchronization graph of the scenario (None for ``type = "none"``)."""
+    from ..control.constraints import Constraint
     from ..sync.graph import SyncGraph
 
     s = scenario.sync
@@ -74,8 +76,17 @@ def _graph(scenario: Scenario, agents: list[Any], warns: list[str]) -> Any:
     if spec is None:
         return None
     lengths = {a.name: a.length for a in agents}
+
+    def constraint(text: str, L1: float, L2: float, key: str, w: list[str]) -> Any:
+        # compiled once per structure in a sweep (scenario.reuse)
+        def make(ww: list[str]) -> Any:
+            return catch_warnings(lambda: Constraint(text, L1, L2, key=key), ww)
+
+        return memoized(("constraint", text, L1, L2, key), make, w)
+
     with keyed("sync"):
-        return SyncGraph(spec, [a.name for a in agents], lengths, warnings=warns)
+        return SyncGraph(spec, [a.name for a in agents], lengths, warnings=warns,
+                         make_constraint=constraint)
 
 
 def build(source: Any) -> Build:
@@ -144,14 +155,17 @@ def _post_run(b: Build, res: Any) -> list[str]:
         spec = b.scenario.agents[name]
         if isinstance(spec, UnicycleSpec):
             agent = b.system.agents[b.scenario.agent_index(name)]
-            vl, vr = agent.plant.wheel_speeds(res.signals[f"{name}.x4"], res.signals[f"{name}.u2"])
+            plant = agent.true_plant or agent.plant  # the wheels of the integrated plant
+            vl, vr = plant.wheel_speeds(res.signals[f"{name}.x4"], res.signals[f"{name}.u2"])
             peak = float(max(np.max(np.abs(vl)), np.max(np.abs(vr))))
             res.summary["agents"][name]["wheel_speed_peak"] = peak
-            if spec.wheel_speed_limit is not None:
-                chk = agent.plant.check_wheel_speeds(res.t, res.signals[f"{name}.x4"],
-                                                     res.signals[f"{name}.u2"])
+            if plant.wheel_speed_limit is not None:
+                chk = plant.check_wheel_speeds(res.t, res.signals[f"{name}.x4"],
+                                               res.signals[f"{name}.u2"])
+                key = "plant.wheel_speed_limit" if "wheel_speed_limit" in spec.plant else \
+                    "wheel_speed_limit"
                 if not chk.ok:
-                    out.append(f"agents.{name}.wheel_speed_limit: exceeded from t = "
+                    out.append(f"agents.{name}.{key}: exceeded from t = "
                                f"{chk.first_violation_time:.4g} s ({chk.wheel} wheel; peak "
                                f"{chk.peak:.4g} m/s > {chk.limit:g} m/s)")
     return out

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import warnings as _warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -64,18 +64,23 @@ class SyncGraph:
     warnings : list of str
         What the checks found (a constraint that is not a circle map); the caller's list
         when given.
+    make_constraint : callable, optional
+        ``make_constraint(text, L1, L2, key, warnings) -> Constraint`` instead of the
+        constructor (a sweep reuses compiled constraints through it).
     record : tuple
         The graph record ``G`` of :mod:`.tables`.
     """
 
     def __init__(self, spec: GraphSpec, names: Sequence[str], lengths: Mapping[str, float],
-                 *, warnings: list[str] | None = None) -> None:
+                 *, warnings: list[str] | None = None,
+                 make_constraint: Callable[..., Constraint] | None = None) -> None:
         check_topology(spec, names)
         self.spec = spec
         members = set(spec.members)
         self.names = [a for a in names if a in members]
         # warnings go to the caller's list as they are found (kept when a later check fails)
         self.warnings: list[str] = [] if warnings is None else warnings
+        self._make_constraint = make_constraint
         index = {n: k for k, n in enumerate(self.names)}
         n, m = len(self.names), len(spec.edges)
         self.index = index
@@ -171,6 +176,9 @@ class SyncGraph:
 
     def _constraint(self, e, lengths: Mapping[str, float]) -> Constraint:
         key = f"{e.key}.constraint"
+        if self._make_constraint is not None:
+            return self._make_constraint(e.constraint, float(lengths[e.frm]),
+                                         float(lengths[e.to]), key, self.warnings)
         with _warnings.catch_warnings(record=True) as caught:
             _warnings.simplefilter("always")
             con = Constraint(e.constraint, float(lengths[e.frm]), float(lengths[e.to]), key=key)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Annotated, ClassVar, Literal
+import math
+from collections.abc import Mapping
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import (
     BeforeValidator,
@@ -28,6 +30,8 @@ from .fields import (
     _expression,
     _Table,
     _vector,
+    did_you_mean,
+    show,
 )
 from .urdf import UrdfSpec
 
@@ -39,6 +43,49 @@ Phase = Annotated[str | None, _expression(["s", "L"], 'an expression string in s
 
 #: Agent models.
 MODELS: tuple[str, ...] = ("unicycle", "arm4", "urdf")
+
+# --------------------------------------------------------------------------- plant overrides
+
+#: Parameters of each model's plant that ``plant = {...}`` may override, with the rule each
+#: value must satisfy (the names of ``ARM4_PARAM_NAMES`` and ``UNICYCLE_PARAM_NAMES``).
+PLANT_PARAMS: dict[str, dict[str, str]] = {
+    "unicycle": {"track": "positive", "wheel_speed_limit": "positive"},
+    "arm4": {"d1": "finite", "l2": "positive", "l3": "positive", "l4": "positive",
+             "m2": "positive", "m3": "positive", "m4": "positive", "m_tool": "non-negative",
+             "I1": "positive", "g": "finite"},
+}
+_RULES = {"positive": (lambda x: x > 0, "a positive number"),
+          "non-negative": (lambda x: x >= 0, "a number >= 0"),
+          "finite": (lambda x: True, "a finite number")}
+
+
+def _plant(model: str) -> BeforeValidator:
+    """``plant = {name = value, ...}``: overrides of the integrated plant's parameters."""
+    names = PLANT_PARAMS[model]
+
+    def validate(v: Any) -> dict[str, float]:
+        if not isinstance(v, Mapping):
+            raise _err(f"expected a table of {model} plant parameters, e.g. "
+                       f"{{{next(iter(names))} = ...}} (names: {', '.join(names)}), got {show(v)}")
+        out: dict[str, float] = {}
+        for key, value in v.items():
+            if key not in names:
+                raise _err(f"unknown {model} plant parameter{did_you_mean(key, names)} "
+                           f"(parameters: {', '.join(names)})", f".{key}")
+            check, expect = _RULES[names[key]]
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise _err(f"expected {expect}, got {show(value)}", f".{key}")
+            x = float(value)
+            if not math.isfinite(x) or not check(x):
+                raise _err(f"expected {expect}, got {show(value)}", f".{key}")
+            out[str(key)] = x
+        return out
+
+    return BeforeValidator(validate)
+
+
+_PLANT_DOC = ("a table overriding parameters of the integrated plant only (the controller "
+              "keeps the nominal model): ")
 
 # --------------------------------------------------------------------------- agents
 
@@ -67,6 +114,8 @@ class UnicycleSpec(_Table):
     track: Positive = Field(0.5, description="a positive number (m)")
     wheel_speed_limit: OptPositive = Field(None, description="a positive number (m/s)")
     phase: Phase = Field(None, description=_PHASE_DOC)
+    plant: Annotated[dict[str, float], _plant("unicycle")] = Field(
+        default_factory=dict, description=_PLANT_DOC + ", ".join(PLANT_PARAMS["unicycle"]))
 
 
 _JOINTS_DOC = "four finite numbers [q1, q2, q3, q4] (rad)"
@@ -100,6 +149,8 @@ class Arm4Spec(_Table):
     speed: Finite = Field(d.ARM_SPEED, description="a finite number (m/s)")
     speed_gain: Positive = Field(d.SPEED_GAIN, description="a positive number (1/s)")
     phase: Phase = Field(None, description=_PHASE_DOC)
+    plant: Annotated[dict[str, float], _plant("arm4")] = Field(
+        default_factory=dict, description=_PLANT_DOC + ", ".join(PLANT_PARAMS["arm4"]))
 
     @model_validator(mode="after")
     def _one_start(self) -> Arm4Spec:
