@@ -30,10 +30,11 @@ import numpy as np
 
 from ..errors import SpecError
 from .agents import BUILDERS
-from .checks import AgentInfo, catch_warnings, keyed
+from .checks import AgentInfo, catch_warnings
 from .reuse import memoized
 from .schema import (
     Scenario,
+    ScenarioError,
     UnicycleSpec,
     load_scenario,
     sampling_rates,
@@ -84,9 +85,14 @@ def _graph(scenario: Scenario, agents: list[Any], warns: list[str]) -> Any:
 
         return memoized(("constraint", text, L1, L2, key), make, w)
 
-    with keyed("sync"):
+    try:
         return SyncGraph(spec, [a.name for a in agents], lengths, warnings=warns,
                          make_constraint=constraint)
+    except SpecError as exc:  # the graph's errors name their key (an edge, an agent's phase)
+        body = str(exc)
+        if exc.key and body.startswith(f"{exc.key}: "):
+            body = body[len(exc.key) + 2:]
+        raise ScenarioError(body, exc.key or "sync") from None
 
 
 def build(source: Any) -> Build:

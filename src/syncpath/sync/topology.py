@@ -297,23 +297,31 @@ def _cycle_edge(edges: Sequence[EdgeSpec]) -> EdgeSpec:
 
 
 def _check_offsets(spec: GraphSpec) -> None:
-    """Leaderless phases: the offsets must add up to whole cycles around every cycle."""
-    members = spec.members
-    potential = {members[0]: 0.0}
-    tree = spanning_order(members[0], spec.edges)
-    tree_edges = set()
-    for a, e in tree[1:]:
-        assert e is not None
-        tree_edges.add(id(e))
-        if e.to == a:
-            potential[a] = potential[e.frm] + e.offset
-        else:
-            potential[a] = potential[e.to] - e.offset
+    """Leaderless phases: the offsets must add up to whole cycles around every cycle.
+
+    A weighted union-find in the order of the edges (the potential of an agent is its
+    phase relative to its component's root); the first edge that closes a cycle whose
+    offsets disagree is named.
+    """
+    parent: dict[str, str] = {}
+    above: dict[str, float] = {}  # potential(a) - potential(parent(a))
+
+    def find(a: str) -> tuple[str, float]:
+        pot = 0.0
+        while parent.setdefault(a, a) != a:
+            pot += above[a]
+            a = parent[a]
+        return a, pot
+
     for e in spec.edges:
-        if id(e) in tree_edges:
-            continue
-        gap = potential[e.to] - potential[e.frm] - e.offset
-        if abs(gap - round(gap)) > 1e-9:
-            raise SpecError(f"{edge_label(e)}: the phase offsets disagree around a cycle "
-                            f"(they add up to {gap:.6g} cycles instead of a whole number); "
-                            "no configuration satisfies every edge", f"{e.key}.offset")
+        (rf, pf), (rt, pt) = find(e.frm), find(e.to)
+        if rf == rt:
+            gap = pt - pf - e.offset
+            if abs(gap - round(gap)) > 1e-9:
+                raise SpecError(f"{edge_label(e)}: the phase offsets disagree around a cycle "
+                                f"(around it they leave {math.remainder(gap, 1.0):.6g} cycles "
+                                "instead of a whole number); no configuration satisfies every "
+                                "edge", f"{e.key}.offset")
+        else:  # hang the to-side's root under the from-side's root
+            parent[rt] = rf
+            above[rt] = pf + e.offset - pt
