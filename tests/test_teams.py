@@ -3,9 +3,12 @@
 Acceptance of the team issue: from unsynchronized, off-path starts every agent reaches its
 path (dist_final < 1e-8) and every edge its constraint (error_final < 1e-7 for the linear
 law; 1e-6 for the finite-time law sampled at 1 kHz, whose velocity error chatters at about
-1e-6, MATH_NOTES.md 7). The transversal loops are exactly linear with poles at -1 (double),
-so from a 0.1 m start the distance is (1 + t) e^-t 0.1 < 1e-9 after 30 s; the edges' error
-dynamics are exactly linear (or finite-time), independent of the parents' motions.
+1e-6, MATH_NOTES.md 7). The transversal loops are exactly linear; the vehicles here use the
+gains (-2, -3), poles -1 and -2 (the default (-1, -1) has poles -0.5 +- 0.87i and leaves
+3e-8 m of a 0.1 m start after 30 s), so their distance decays as e^-t, below 1e-12 after
+30 s and far under integration accuracy; the edges' error
+dynamics are exactly linear (the same poles, error_gains (-2, -3)) or finite-time,
+independent of the parents' motions.
 """
 
 from __future__ import annotations
@@ -21,11 +24,14 @@ from syncpath.cli import main
 from test_scenario_validation import to_toml
 
 VEHICLE = {"model": "unicycle", "initial_state": [0.7, 0.0, 1.5707963, 0.1],
+           "transversal_gains": [-2.0, -3.0],
            "curve": {"type": "ellipse", "a": 0.6, "b": 0.3}}
 # on a circle of radius 0.5, a quarter lap ahead of where f(s) = L2/L1 s wants it
 VEHICLE2 = {"model": "unicycle", "initial_state": [2.0, 0.55, 3.1, 0.12],
+            "transversal_gains": [-2.0, -3.0],
             "curve": {"type": "circle", "radius": 0.5, "center": [2.0, 0.0]}}
 VEHICLE3 = {"model": "unicycle", "initial_state": [-1.0, 1.45, 3.3, 0.15],
+            "transversal_gains": [-2.0, -3.0],
             "curve": {"type": "ellipse", "a": 0.8, "b": 0.5, "center": [-1.0, 1.0]}}
 ARM = {"model": "arm4", "initial_joints": [1.5708, 2.2383, -2.6176, 0.0],
        "curve": {"type": "expression",
@@ -49,7 +55,7 @@ def edge_errors(res):
 def test_three_agent_leader_tree(law):
     # vehicle -> arm and vehicle -> second vehicle on another curve; the vehicle paces
     sync = {"type": "position", "topology": "leader", "leader": "vehicle", "controller": law,
-            "alpha": 0.5, "edges": [{"from": "vehicle", "to": "arm"},
+            "alpha": 0.5, "error_gains": [-2.0, -3.0], "edges": [{"from": "vehicle", "to": "arm"},
                                     {"from": "vehicle", "to": "vehicle2"}]}
     if law == "finite-time":
         sync["rate"] = 1000.0
@@ -74,7 +80,7 @@ def test_five_agent_chain(law, leader):
     edges = [{"from": "v1", "to": "a1"}, {"from": "a1", "to": "v2"},
              {"from": "v2", "to": "a2"}, {"from": "a2", "to": "v3"}]
     sync = {"type": "position", "leader": leader, "controller": law, "alpha": 0.5,
-            "rate": 1000.0, "edges": edges}
+            "error_gains": [-2.0, -3.0], "rate": 1000.0, "edges": edges}
     res = syncpath.simulate(scenario(agents, sync))
     for name, a in res.summary["agents"].items():
         assert a["dist_final"] < 1e-8, name
@@ -96,7 +102,10 @@ def test_leaderless_ring_of_three_agents_agrees_in_phase():
     # vehicle, arm and second vehicle in a ring, started within 0.2 cycles of each other;
     # the phases s/L agree (a ring of three has no stable twisted state, docs/sync.md)
     v2 = dict(VEHICLE2, initial_state=[2.5, 0.0, 1.5707963, 0.12])
-    agents = {"v1": VEHICLE, "a1": ARM, "v2": v2}
+    # the arm 0.02 m above its curve near t = 0.6 rad, 0.09 cycles ahead of the vehicles
+    a1 = {k: v for k, v in ARM.items() if k != "initial_joints"}
+    a1["initial_position"] = [0.33, 0.226, 0.25]
+    agents = {"v1": VEHICLE, "a1": a1, "v2": v2}
     sync = {"type": "position", "topology": "leaderless", "phase_rate": 0.04,
             "edges": [{"from": "v1", "to": "a1"}, {"from": "a1", "to": "v2"},
                       {"from": "v2", "to": "v1"}]}
