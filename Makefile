@@ -28,8 +28,8 @@ lint: $(STAMP)
 clean: clean-cache
 	rm -rf $(VENV) out build *.egg-info src/*.egg-info
 
-# numba's on-disk cache checks only the timestamp of a function's own file: clear it after
-# editing a compiled kernel that other files call
+# compiled code lives in one directory per version of the sources (syncpath/compile_cache.py)
 clean-cache:
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
 	rm -rf "$${SYNCPATH_CODEGEN_DIR:-$${XDG_CACHE_HOME:-$$HOME/.cache}/syncpath/codegen}"
+	rm -rf "$${XDG_CACHE_HOME:-$$HOME/.cache}/syncpath/numba"

@@ -96,8 +96,12 @@ def test_the_table(reference):
             "vehicle.chart_switches", "vehicle.wheel_speed_peak"} <= set(df.columns)
     assert set(df["status"]) <= {"ok", "error"}
     ok = df[df["status"] == "ok"]
-    # the starts lie in the tube (|offset| <= 0.14 m < reach 0.15 m): every run is simulated
-    assert len(ok) == N
+    # the starts lie in the tube (|offset| <= 0.14 m < reach 0.15 m); a run whose vehicle
+    # then overshoots out of it stops there (the normal form holds only inside) and is an
+    # error row saying so; the rest run to the end
+    bad = df[df["status"] == "error"]
+    assert all("left the tube" in e for e in bad["error"])
+    assert len(ok) >= 0.8 * N
     # most starts converge to the ellipse (the region of attraction is most of the tube)
     assert (ok["vehicle.dist_final"] < 1e-3).mean() > 0.5
     assert (out / "sweep.parquet").is_file()
@@ -124,7 +128,9 @@ def test_rows_equal_syncpath_run_alone(reference, base_file, tmp_path, capsys):
         rc = main(["run", str(f), "--out", str(out)])
         capsys.readouterr()
         if row["status"] != "ok":
-            assert rc == 2
+            # a valid run that stopped (it left the tube): exit status 1, outputs written
+            assert rc == 1
+            assert json.loads((out / "summary.json").read_text())["error"] == row["error"]
             continue
         assert rc == 0
         alone = flatten_summary(json.loads((out / "summary.json").read_text()))
@@ -157,7 +163,9 @@ def test_external_scheduler_and_two_workers_give_the_same_table(reference, base_
                                    "--scheduler", address),
                               capture_output=True, text=True, timeout=WAIT, env=_env())
         assert proc.returncode == 0, proc.stderr
-        assert f"wrote {out}/sweep.parquet ({N} runs: {N} ok, 0 errors)" in proc.stdout
+        _, df = reference
+        n_ok = int((df["status"] == "ok").sum())
+        assert f"wrote {out}/sweep.parquet ({N} runs: {n_ok} ok, {N - n_ok} errors)" in proc.stdout
     finally:
         for p in reversed(procs):
             _end(p)

@@ -16,7 +16,10 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
+from .compile_cache import configure_numba_cache
 from .errors import CurveError, SpecError, SyncpathError
+
+configure_numba_cache()
 
 try:
     from importlib.metadata import PackageNotFoundError, version

@@ -124,6 +124,17 @@ def as_iptr(typingctx, addr):
     return sig, codegen
 
 
+@intrinsic
+def as_uptr(typingctx, addr):
+    """The uint64 pointer at integer address ``addr`` (for ``numba.carray``)."""
+    sig = types.CPointer(types.uint64)(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.uint64)))
+
+    return sig, codegen
+
+
 def address(array) -> int:
     """Address of a C-contiguous array's data; the caller keeps the array alive."""
 

@@ -141,8 +141,20 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
                      f"{sim.output_dt:g} s; the run ends at about {end:g} s"
                      + (" (a multiple of the sampling period)" if rates else ""))
     graph = _graph(scenario, agents, warns)
+    network = scenario.network_spec()
+    if network is not None and any(getattr(a, "external_plant", None) is not None
+                                   for a in agents):
+        raise SpecError("is not simulated with an external plant (engine = \"mujoco\") "
+                        "yet: remove [network] or the external plant", "network")
+    if network is not None:
+        for sub in [network, *network.edges.values()]:
+            if sub.timeout <= sub.delay:
+                warns.append(f"{sub.key}.timeout: {sub.timeout:g} s is not above the delay "
+                             f"{sub.delay:g} s: every message arrives stale and the agents "
+                             "only fall back")
     system = System(agents, graph, name=scenario.name,
-                    tubes=[infos[a.name].tube_radius for a in agents], warnings=warns)
+                    tubes=[infos[a.name].tube_radius for a in agents], warnings=warns,
+                    network=network)
     return Build(scenario, system, warns, infos)
 
 

@@ -26,6 +26,7 @@ from ..agent.kernels import agent_event, agent_on_event, control, record_row, ta
 from ..kernel_types import as_iptr
 from ..sync import tables as tb
 from ..sync.laws import node_input
+from ..sync.network import complete, deliver, send, view_of
 from . import status as st
 from .integrate import STATUS, integrate
 from .recording import record_system, record_team
@@ -127,10 +128,14 @@ def solo_dense(S, x, par, t, t_end, rtol, atol, h, stats, tout, xout, pout, rec,
 
 
 @njit(cache=True)
-def _sample(team, n, G, xs, pars, off, view, fresh, fall, t, k):
-    """Sample every member's law at tick k (ideal delivery): measure all, then evaluate the
-    laws in the graph's order, so that a follower uses its parent's input of the same
-    instant, and hold each input."""
+def _sample(team, n, G, xs, pars, off, view, fresh, fall, ages, NET, acc, t, k):
+    """Sample every member's law at tick k.
+
+    Every member measures and sends its message (its state first: its input follows once
+    chosen, so that a parent's input reaches its children of the same instant); then the
+    laws run in the graph's order, each on what its agent has received (at once, or
+    through the network ``NET``), and each input is held until the next sample.
+    """
     for a in range(n):
         e, ed = tangential(member(team, a), xs[off[a] : off[a + 1]],
                            pars[off[n + 1 + a] : off[n + 2 + a]])
@@ -138,24 +143,46 @@ def _sample(team, n, G, xs, pars, off, view, fresh, fall, t, k):
         view[a, tb.M_STAMP] = t
         view[a, tb.M_ETA] = e
         view[a, tb.M_ETA_DOT] = ed
+        view[a, tb.M_V] = np.nan
+        if NET[0] != 0:
+            send(NET, a, view[a], t)
     src = as_iptr(G[7])
     out = np.zeros(1)
+    if NET[0] == 0:  # ideal: every message at once
+        for r in range(G[8]):
+            a = src[r]
+            v = node_input(G, a, view[a, tb.M_ETA], view[a, tb.M_ETA_DOT], view, fresh, out)
+            view[a, tb.M_V] = v
+            fall[a] = out[0]
+            pars[off[n + 1 + a] + layout.V_HELD] = v
+        return
+    seen = np.zeros((n, tb.N_M))
+    mine = np.zeros(n, dtype=np.int64)
     for r in range(G[8]):
         a = src[r]
-        v = node_input(G, a, view[a, tb.M_ETA], view[a, tb.M_ETA_DOT], view, fresh, out)
+        deliver(NET, a, t)
+        for b in range(n):
+            mine[b] = 0
+        ages[a] = view_of(NET, a, t, seen, mine)
+        v = node_input(G, a, view[a, tb.M_ETA], view[a, tb.M_ETA_DOT], seen, mine, out)
         view[a, tb.M_V] = v
         fall[a] = out[0]
+        acc[a] += out[0] * NET[10]
         pars[off[n + 1 + a] + layout.V_HELD] = v
+        complete(NET, a, np.float64(k), v)
 
 
 @njit(cache=True, inline="always")
 def sampled_ticks(team, n, G, goff, xs, pars, parus, off, uoff, dt, per_sync, per_out, zoh,
-                  rtol, atol, hs, stats, rec, cols, view, fresh, fall, ages, n_ticks, k0, k1):
+                  rtol, atol, hs, stats, rec, cols, view, fresh, fall, ages, NET, acc, n_ticks,
+                  k0, k1):
     """A team whose laws are sampled every per_sync ticks and held, over ticks [k0, k1).
 
     ``xs``, ``pars``, ``parus`` hold the members' states, parameter vectors and held
     inputs one after the other at the offsets ``off`` (states, then parameters: n + 1
-    each) and ``uoff``; ``hs`` (n,) and ``stats`` (n, N_STATS) are per member. A tick
+    each) and ``uoff``; ``hs`` (n,) and ``stats`` (n, N_STATS) are per member; ``NET`` is
+    the network record (or the record of ideal communication), ``acc`` (n,) accumulates each
+    member's time in fallback (s), ``ages`` holds each one's oldest message age. A tick
     samples (every per_sync ticks), records (every per_out ticks), then integrates to the
     next tick; at the last tick (``n_ticks``) the laws are sampled and the row recorded,
     nothing integrated. Returns the next tick to run (k1, or n_ticks + 1 at the end, or
@@ -163,7 +190,7 @@ def sampled_ticks(team, n, G, goff, xs, pars, parus, off, uoff, dt, per_sync, pe
     """
     for k in range(k0, k1):
         if k % per_sync == 0 or k == n_ticks:
-            _sample(team, n, G, xs, pars, off, view, fresh, fall, k * dt, k)
+            _sample(team, n, G, xs, pars, off, view, fresh, fall, ages, NET, acc, k * dt, k)
         if k % per_out == 0:
             record_team(team, n, G, xs, pars, off, rec[k // per_out], cols, ages, fall)
         if k == n_ticks:
@@ -262,7 +289,7 @@ CONTINUOUS_DENSE = 4
 @njit(cache=True)
 def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync, per_out, zoh,
            rtol, atol, h, hs, stats, t, t_end, tout, xout, pout, rec, cols, view, fresh, fall,
-           ages, n_ticks, k0, k1, j):
+           ages, NET, acc, n_ticks, k0, k1, j):
     """Run one chunk of one of the loops above (``kind``: SOLO_TICKS, ...).
 
     The one compiled entry point of the loops: numba optimizes the code of every function a
@@ -283,7 +310,7 @@ def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync,
     if kind == SAMPLED_TICKS:
         tick = sampled_ticks(team, n, G, goff, x, par, paru, off, uoff, dt, per_sync, per_out,
                              zoh, rtol, atol, hs, stats, rec, cols, view, fresh, fall, ages,
-                             n_ticks, k0, k1)
+                             NET, acc, n_ticks, k0, k1)
         return tick, t, h, j
     if kind == CONTINUOUS_TICKS:
         tick, h = continuous_ticks(S, x, par, dt, per_out, rtol, atol, h, stats[0], rec, cols,

@@ -36,6 +36,7 @@ from ..agent.definitions import Agent
 from ..agent.layout import ControllerState
 from ..kernel_types import address
 from ..sync.graph import SyncGraph
+from ..sync.network import NO_NETWORK, NetworkTables
 from ..sync.tables import N_M
 from . import defaults
 from . import status as st
@@ -73,6 +74,8 @@ class System:
         Radius of the tube around each agent's curve (m): a run stops when an output
         leaves it (default: no limit).
     warnings : list of str
+    network : NetworkSpec, optional
+        The simulated network between the graph's agents (default: ideal communication).
     """
 
     agents: list[Agent]
@@ -80,6 +83,7 @@ class System:
     name: str = ""
     tubes: list[float] | None = None
     warnings: list[str] = field(default_factory=list)
+    network: Any = None
 
     @property
     def sync_kind(self) -> str:
@@ -149,6 +153,7 @@ class _Group:
     team: int = 0  # address of the members' packed-record addresses
     n: int = 1
     G: tuple = NO_GRAPH
+    NET: tuple = NO_NETWORK
     goff: int = 0
     per_sync: int = 1
     h: float = 0.0
@@ -163,6 +168,7 @@ class _Group:
         self.fresh = np.ones(n_members, dtype=np.int64)
         self.fall = np.zeros(n_members)
         self.ages = np.zeros(n_members)
+        self.acc = np.zeros(n_members)
         dense = self.kind in (SOLO_DENSE, CONTINUOUS_DENSE)
         rows = sim.n_out if dense else 0
         self.xout = np.empty((rows, n_state))
@@ -181,7 +187,7 @@ class _Group:
             self.par, self.paru, self.off, self.uoff, sim.dt, self.per_sync, sim.per_out,
             sim.zoh, sim.rtol, sim.atol, self.h, self.hs, self.stats, self.t, sim.t_end,
             sim.tout, self.xout, self.pout, sim.rec, self.cols, self.view, self.fresh,
-            self.fall, self.ages, sim.n_ticks, self.tick, k1, self.j)
+            self.fall, self.ages, self.NET, self.acc, sim.n_ticks, self.tick, k1, self.j)
         failed = self.failure() != st.OK
         if self.kind in (SOLO_DENSE, CONTINUOUS_DENSE):
             self.rows = self.j
@@ -252,8 +258,14 @@ class _Team(_Group):
         self.Sh = self.S
         self.team = address(self.members_addr)
         self.goff = int(self.off.ctypes.data)
+        network = sim.system.network
+        if network is not None and sim.sync_rate is None:
+            raise ValueError("a network needs sampled laws (sync.rate)")
         if sim.sync_rate is not None:
             self.kind = SAMPLED_TICKS
+            if network is not None:
+                self.net = NetworkTables(network, graph, 1.0 / sim.sync_rate)
+                self.NET = self.net.record
             self.per_sync = round((1.0 / sim.sync_rate) / sim.dt)
             if self.per_sync < 1 or abs(self.per_sync * sim.dt * sim.sync_rate - 1.0) > 1e-9:
                 raise ValueError(f"the synchronization period 1/{sim.sync_rate} s must be a "
@@ -451,6 +463,9 @@ def simulate_system(
         stepped = external
     if external and not stepped:
         raise ValueError("an agent with an external plant runs only in the stepped driver")
+    if stepped and system.network is not None:
+        raise ValueError("the stepped driver (external plants) does not simulate a network: "
+                         "messages arrive at once there")
     run = _Run(system, t_final, output_dt, rtol, atol, control_rate, interpolate, max_steps,
                max_wall_time, stepped=stepped)
     if stepped:
@@ -478,6 +493,9 @@ def simulate_system(
         for k in graph.names:
             i = run.index[k]
             signals[f"{k}._v"] = rec[:, lay.extras + EXTRAS * i]
+            if system.network is not None:
+                signals[f"{k}.msg_age"] = rec[:, lay.extras + EXTRAS * i + 1]
+                signals[f"{k}.fallback"] = rec[:, lay.extras + EXTRAS * i + 2]
     message = ""
     if status != st.OK:
         t_stop = float(t[-1]) if t.size else 0.0
@@ -491,6 +509,15 @@ def simulate_system(
     if status != st.OK:
         summary["status"] = "failed"
         summary["error"] = message
+    for g in run.groups:
+        net = getattr(g, "net", None)
+        if net is None:
+            continue
+        counts = net.counts(g.graph.names)
+        for i, name in enumerate(g.graph.names):
+            entry = summary["agents"][name]
+            entry["messages_sent"], entry["messages_lost"] = counts[name]
+            entry["fallback_time"] = float(g.acc[i])
     public = {k: v for k, v in signals.items() if not k.split(".")[-1].startswith("_")}
     private = {k: v for k, v in signals.items() if k not in public}
     return SimulationResult(t, public, summary, run.agent_stats(), system, status=status,

@@ -142,7 +142,9 @@ def node_input(G, i, eta, etad, view, fresh, out):
     fresh : ndarray (n_agents,) of int64
         1 where the row may be used (received and not stale).
     out : ndarray (1,)
-        out[0] <- 1.0 when the agent fell back to its own speed regulation, else 0.0.
+        out[0] <- 1.0 while a neighbour whose message the law uses is stale, else 0.0. The
+        terms of stale neighbours are dropped; a follower whose parent is stale, or an
+        agent whose neighbours are all stale, regulates its own speed at pacer_speed.
     """
     ai, af, ei, ef, inc = _tables(G)
     role = ai[i, A_ROLE]
@@ -162,6 +164,7 @@ def node_input(G, i, eta, etad, view, fresh, out):
                 continue
             j = ei[e, E_TO] if ei[e, E_FROM] == i else ei[e, E_FROM]
             if fresh[j] == 0:
+                out[0] = 1.0 if kc > 0.0 else 0.0  # its coupling to j is dropped
                 continue
             used += 1
             eta_j = view[j, M_ETA]
@@ -171,8 +174,6 @@ def node_input(G, i, eta, etad, view, fresh, out):
             else:
                 e1, _ = _position_errors(ei, ef, e, eta_j, etad_j, eta, etad, f)
             coupling += kc * e1
-        if used == 0 and ai[i, A_INC_COUNT] > 0 and kc > 0.0:
-            out[0] = 1.0
         return v - coupling
     if role == ROLE_FOLLOWER:
         p = ai[i, A_PARENT]
@@ -221,6 +222,7 @@ def node_input(G, i, eta, etad, view, fresh, out):
                 j = ei[e, E_FROM]
                 k = ef[e, EF_GAIN_TO]
             if fresh[j] == 0:
+                out[0] = 1.0  # j's term is dropped
                 continue
             used += 1
             v += k * (etad - view[j, M_ETA_DOT])
@@ -243,6 +245,7 @@ def node_input(G, i, eta, etad, view, fresh, out):
             to_side = ei[e, E_TO] == i
             j = ei[e, E_FROM] if to_side else ei[e, E_TO]
             if fresh[j] == 0:
+                out[0] = 1.0  # j's term is dropped
                 continue
             used += 1
             _phase(ai[j, A_PHASE_ADDR], view[j, M_ETA], view[j, M_ETA_DOT], af[j, AF_LENGTH],

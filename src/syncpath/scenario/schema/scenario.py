@@ -24,6 +24,7 @@ from .fields import (
     did_you_mean,
     show,
 )
+from .network import NetworkTable
 from .sync import FINITE_TIME_DEFAULT_RATE, SyncSpec  # noqa: F401 (re-exported)
 
 #: Names that cannot be agent names (``sync.error`` is a column of trajectory.csv).
@@ -105,6 +106,8 @@ class Scenario(_Table):
     sync: SyncSpec = Field(default_factory=lambda: SyncSpec(type="none"),
                            description='a table [sync] with type = "none", "velocity" or '
                                        '"position"')
+    network: NetworkTable | None = Field(None, description="a table [network] (delay, "
+                                                           "jitter, loss, ...)")
 
     @model_validator(mode="after")
     def _cross(self) -> Scenario:
@@ -125,8 +128,31 @@ class Scenario(_Table):
                 raise _err(f"expected one of the synchronized agents "
                            f"{' or '.join(show(a) for a in s.agents)}, got {show(s.pacer)}"
                            f"{did_you_mean(s.pacer, s.agents)}", "sync.pacer")
+        self._check_network()
         self._check_timing()
         return self
+
+    def _check_network(self) -> None:
+        """[network] needs a graph whose laws are sampled (messages cross it at the rate)."""
+        per_edge = [k for k, e in enumerate(self.sync.edges or ()) if e.network is not None]
+        if self.network is None and not per_edge:
+            return
+        key = "network" if self.network is not None else f"sync.edges[{per_edge[0]}].network"
+        if self.sync.type == "none":
+            raise _err('has no effect without synchronization ([sync] type = "none"): no '
+                       "message is sent", key)
+        if self.sync.effective_rate is None:
+            raise _err("messages cross the network at the laws' rate, but these laws run "
+                       "continuously: set sync.rate (Hz), e.g. 1000.0", key)
+        from .network import network_spec
+
+        network_spec(self)
+
+    def network_spec(self):
+        """The simulated network (:class:`~syncpath.sync.network.NetworkSpec`) or None."""
+        from .network import network_spec
+
+        return network_spec(self)
 
     def _check_graph(self) -> None:
         """The graph form of [sync]: agents known, then the structure (naming the edge)."""

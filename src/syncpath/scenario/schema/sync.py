@@ -37,6 +37,7 @@ from .fields import (
     _Table,
     show,
 )
+from .network import NetworkTable
 
 #: The finite-time law runs sampled; this is its rate when ``sync.rate`` is absent (Hz).
 FINITE_TIME_DEFAULT_RATE = defaults.FINITE_TIME_RATE
@@ -83,6 +84,8 @@ class EdgeTable(_Table):
         lambda v: v if v is None else _finite(v))] = Field(
         None, description="phase_to - phase_from, a finite number (cycles)")
     communication: _COMM = Field(None, description='"full", "input" or "none"')
+    network: NetworkTable | None = Field(None, description="the edge's network settings, "
+                                                           "the keys of [network]")
 
 
 def _finite(v: Any) -> float:
