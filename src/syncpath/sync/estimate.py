@@ -31,12 +31,39 @@ from numba import njit
 
 from .tables import M_ETA, M_ETA_DOT, M_STAMP, M_V
 
-__all__ = ["ESTIMATORS", "EXTRAPOLATE", "HOLD", "estimate"]
+__all__ = ["ESTIMATORS", "EXTRAPOLATE", "HOLD", "estimate", "take"]
 
 HOLD = 0
 EXTRAPOLATE = 1
 #: Estimator names (scenario key ``estimator``) and their codes.
 ESTIMATORS = {"hold": HOLD, "extrapolate": EXTRAPOLATE}
+
+
+@njit(cache=True)
+def take(msg, newest, base, cand, flags, baseline):
+    """Keep ``msg`` as the newest message of a sender if it is newer; returns whether it was.
+
+    ``newest``, ``base`` and ``cand`` are message rows (:mod:`.tables` ``M_*``) updated in
+    place; ``flags`` (2,) int64 holds (newest held, base held). A message whose stamp is not
+    above the newest one's (late, out of order, a duplicate) is ignored. The base of the
+    mean acceleration is kept between one and two ``baseline`` (s) older than the newest:
+    the first message is base candidate; afterwards a newest message at least one baseline
+    younger than the candidate makes the candidate the base and itself the candidate.
+    """
+    stamp = msg[M_STAMP]
+    if flags[0] != 0 and stamp <= newest[M_STAMP]:
+        return False
+    for f in range(msg.shape[0]):
+        newest[f] = msg[f]
+    if flags[0] == 0 or stamp - cand[M_STAMP] >= baseline:
+        if flags[0] != 0:
+            for f in range(msg.shape[0]):
+                base[f] = cand[f]
+            flags[1] = 1
+        for f in range(msg.shape[0]):
+            cand[f] = msg[f]
+    flags[0] = 1
+    return True
 
 
 @njit(cache=True)

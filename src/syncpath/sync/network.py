@@ -6,10 +6,11 @@ with probability ``loss``, or delivers it ``delay + U(0, jitter)`` seconds later
 sent by or delivered to an agent during one of its outages ``[from, to)``. A receiver keeps
 the newest message of each neighbour (by stamp: a late message older than the one held is
 ignored) and an older one at least a *baseline* before it (for the estimators' mean
-acceleration, see :func:`deliver`), ages them at its own sampling instants, treats a neighbour
-whose newest message is older than ``timeout`` as stale, and estimates the others
-(:mod:`.estimate`). The draws come from one splitmix64 stream per link seeded from ``seed``:
-the same seed gives the same run, bit for bit, on every machine.
+acceleration, :func:`~syncpath.sync.estimate.take`), ages them at its own sampling
+instants, treats a neighbour whose newest message is older than ``timeout`` as stale,
+and estimates the others (:mod:`.estimate`). The draws come from one splitmix64 stream
+per link seeded from ``seed``: the same seed gives the same run, bit for bit, on every
+machine.
 
 The compiled side reaches everything through the *network record* (a tuple of integers
 and addresses, :class:`NetworkTables`); the sampled loop of :mod:`syncpath.sim.loops`
@@ -28,7 +29,7 @@ from numba import carray, njit
 from ..errors import SpecError
 from ..kernel_types import address, as_fptr, as_iptr, as_uptr
 from . import tables as tb
-from .estimate import ESTIMATORS, estimate
+from .estimate import ESTIMATORS, estimate, take
 
 __all__ = ["NO_NETWORK", "NetworkSpec", "NetworkTables", "Outage", "complete", "deliver", "send",
            "view_of"]
@@ -324,23 +325,6 @@ def complete(NET, a, seq, v):
             lf[r, LF_NEWEST + tb.M_V] = v
 
 
-@njit(cache=True, inline="always")
-def _rebase(li, lf, r, stamp):
-    """Keep the base of link r's mean acceleration between one and two baselines old.
-
-    The first message is base and candidate; afterwards a newest message at least one
-    baseline ``W`` younger than the candidate makes the candidate the base and itself the
-    candidate. Base to newest then spans between ``W`` and ``2 W`` (plus a period).
-    """
-    if li[r, L_HAS] == 0 or stamp - lf[r, LF_CAND + tb.M_STAMP] >= lf[r, LF_BASELINE]:
-        if li[r, L_HAS]:
-            for f in range(tb.N_M):
-                lf[r, LF_PREV + f] = lf[r, LF_CAND + f]
-            li[r, L_HAS_PREV] = 1
-        for f in range(tb.N_M):
-            lf[r, LF_CAND + f] = lf[r, LF_NEWEST + f]
-
-
 @njit(cache=True)
 def deliver(NET, b, t):
     """Hand agent b every message of its links due by t (the newest by stamp is kept)."""
@@ -355,12 +339,9 @@ def deliver(NET, b, t):
         for c in range(n):
             slot = (head + c) % cap
             if pt[r * cap + slot] <= t:
-                stamp = pm[r * cap + slot, tb.M_STAMP]
-                if li[r, L_HAS] == 0 or stamp > lf[r, LF_NEWEST + tb.M_STAMP]:
-                    for f in range(tb.N_M):
-                        lf[r, LF_NEWEST + f] = pm[r * cap + slot, f]
-                    _rebase(li, lf, r, stamp)
-                    li[r, L_HAS] = 1
+                take(pm[r * cap + slot], lf[r, LF_NEWEST : LF_NEWEST + tb.N_M],
+                     lf[r, LF_PREV : LF_PREV + tb.N_M], lf[r, LF_CAND : LF_CAND + tb.N_M],
+                     li[r, L_HAS : L_HAS_PREV + 1], lf[r, LF_BASELINE])
             else:  # still in flight: keep, in order
                 dst = (head + keep) % cap
                 if dst != slot:
