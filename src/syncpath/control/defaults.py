@@ -60,7 +60,8 @@ ALPHA = 0.5
 #: Speed (m/s) the pacer (the root of a leader tree) regulates, and the speed an agent
 #: falls back to while its neighbours are stale.
 PACER_SPEED = 0.1
-#: Coupling k_c of the pacer to its edges' errors: v = -(eta' - pacer_speed) - k_c e1.
+#: Coupling k_c of the pacer to its edges' errors:
+#: v = -PACER_GAIN (eta' - pacer_speed) - k_c e1.
 PACER_COUPLING = 1.0
 #: Gain (1/s) of the pacer's speed regulation and of the phase-rate regulation.
 PACER_GAIN = 1.0

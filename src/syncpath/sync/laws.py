@@ -4,8 +4,11 @@
 knows of its neighbours (one message row per agent, :mod:`.tables` ``M_*``; ``fresh``
 marks the rows it may use), it returns its tangential input ``v``. The roles:
 
-* root of a leader tree: ``v = -g (eta' - c) - k_c sum_e e1_e`` (its position edges with
-  full communication whose child is fresh);
+* root of a leader tree: ``v = -k_p (eta' - c) - k_c sum_e e1_e`` (its position edges with
+  full communication whose child is fresh; ``k_p`` is ``pacer_gain``, ``c`` the pacer
+  speed). ``e1`` is the edge's error whichever side the root is on (CONTRACT.md), so with
+  the root on the ``from`` side a root ahead of its child (``e1 < 0``) speeds up for
+  ``k_c > 0``: set ``k_c <= 0`` there for a root that waits;
 * follower of a position edge ``eta_to = f(eta_from)`` with errors
   ``e1 = wrap(eta_to - f(s_from))``, ``e2 = eta_to' - f'(s_from) eta_from'`` and
   ``u_e`` of (5.12) or (5.13):
@@ -17,12 +20,12 @@ marks the rows it may use), it returns its tangential input ``v``. The roles:
 * leaderless velocity: ``v = sum_e K_e (eta' - eta_j')`` (consensus);
 * leaderless phases: with ``phi = g(s)`` (a circle map onto R mod 1), the phase obeys
   ``phi'' = g'' eta'^2 + g' v =: w``; the agent picks
-  ``w = -g_r (phi' - omega) + sum_e sigma_e (k1 sin(2 pi e1) / (2 pi) + k2 e2)`` with the
+  ``w = -k_p (phi' - omega) + sum_e sigma_e (k1 sin(2 pi e1) / (2 pi) + k2 e2)`` with the
   edge errors ``e1 = wrap_1(phi_to - phi_from - offset)``, ``e2 = phi_to' - phi_from'``,
   ``sigma_e = +1`` as ``to`` and ``-1`` as ``from`` (the rate term only with a common
   rate ``omega``), and ``v = (w - g'' eta'^2) / g'``.
 
-An agent whose needed neighbours are all stale falls back to ``v = -g (eta' - c)``, its own
+An agent whose needed neighbours are all stale falls back to ``v = -k_p (eta' - c)``, its own
 speed regulation at the pacer speed, and reports it. :func:`edge_errors` gives an edge's
 ``(e1, e2)`` from the true states (what trajectory.csv records).
 """
@@ -155,7 +158,6 @@ def node_input(G, i, eta, etad, view, fresh, out):
     if role == ROLE_ROOT:
         v = -pg * (etad - ps)
         coupling = 0.0
-        used = 0
         kc = af[i, AF_PACER_COUPLING]
         start = ai[i, A_INC_START]
         for r in range(ai[i, A_INC_COUNT]):
@@ -166,7 +168,6 @@ def node_input(G, i, eta, etad, view, fresh, out):
             if fresh[j] == 0:
                 out[0] = 1.0 if kc > 0.0 else 0.0  # its coupling to j is dropped
                 continue
-            used += 1
             eta_j = view[j, M_ETA]
             etad_j = view[j, M_ETA_DOT]
             if ei[e, E_FROM] == i:
