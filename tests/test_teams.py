@@ -136,8 +136,9 @@ def test_velocity_consensus_of_four_agents():
     # a path of four: the slowest consensus mode decays as exp(-0.586 t) (Laplacian
     # eigenvalue 2 - sqrt 2 with |K| = 1), 1e-11 of its start after 40 s
     assert max(speeds) - min(speeds) < 1e-8
-    # consensus keeps the sum of the speeds: every agent's input sums to zero over the graph
-    assert np.mean(speeds) == pytest.approx(np.mean(speeds0), abs=1e-3)
+    # with equal gains consensus keeps the sum of the speeds (the inputs sum to zero over
+    # the graph); observed drift 8e-12 over the run, integration accuracy
+    assert np.mean(speeds) == pytest.approx(np.mean(speeds0), abs=1e-9)
 
 
 # --------------------------------------------------------------------------- bad graphs
