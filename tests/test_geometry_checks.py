@@ -335,3 +335,21 @@ def test_report_is_frozen_and_fast():
     # typically 0.05-0.2 s; a generous bound so that a loaded machine does not fail it
     assert elapsed < 1.5
     assert check_curve(c, n_samples=256).reach == pytest.approx(0.15, abs=1e-12)
+
+
+@pytest.mark.parametrize(("a", "b"), [(0.6, 0.3), (0.3, 0.6), (1.0, 1.0), (2.0, 0.05)])
+def test_ellipse_closed_form_report_equals_the_sampled_checks(a, b):
+    # circles and ellipses are checked in closed form (issue: 36 ms of sampling for a
+    # unit circle); the sampled checks agree: curvature and speed extremes lie on sample
+    # points (exact to rounding, 1e-12), the reach is the smallest radius of curvature
+    c = Ellipse(a, b)
+    fast = c.check()
+    slow = check_curve(c, n_samples=4096)
+    assert fast.n_samples == 0 and slow.n_samples == 4096
+    assert fast.ok and slow.ok and fast.messages == slow.messages == []
+    for key in ("max_curvature", "reach", "min_speed", "length"):
+        assert getattr(fast, key) == pytest.approx(getattr(slow, key), rel=1e-12), key
+    if a != b:  # (a circle's speed is the same everywhere)
+        assert min(periodic_close(fast.min_speed_at, slow.min_speed_at),
+                   periodic_close(fast.min_speed_at, slow.min_speed_at + math.pi)) < 1e-9
+    assert fast.reach_reason.startswith("curvature at lam=")

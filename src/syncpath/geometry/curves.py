@@ -556,6 +556,28 @@ class Ellipse(Curve):
         self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
         self._finish()
 
+    def check(self, **kwargs: Any):
+        """The geometric checks in closed form (no sampling; ``n_samples`` forces sampling).
+
+        An ellipse with a, b > 0 is closed, regular, simple and planar. With ``a >= b`` its
+        speed ``|sigma'|`` is smallest (b) at lam = 0 and its curvature largest (a / b^2)
+        at lam = 0 too; its reach is its smallest radius of curvature ``b^2 / a``: the
+        medial axis is the segment between the centres of curvature of the two vertices
+        on the major axis, so no bottleneck is shorter. With ``a < b`` the roles swap at
+        lam = pi / 2.
+        """
+        if kwargs.get("n_samples") is not None:
+            return super().check(**kwargs)
+        from .checks import CurveReport, _fmt
+
+        lo, hi = min(self.a, self.b), max(self.a, self.b)
+        at = 0.0 if self.a >= self.b else 0.5 * math.pi
+        return CurveReport(closed=True, regular=True, min_speed=lo, min_speed_at=at,
+                           simple=True, crossings=[], frenet=None, frenet_fail_at=[],
+                           max_curvature=hi / lo**2, reach=lo**2 / hi,
+                           reach_reason=f"curvature at lam={_fmt(at)}", messages=[],
+                           length=self.length, n_samples=0)
+
 
 class Circle(Ellipse):
     """Circle ``c + R (cos lam, sin lam)``, counter-clockwise, period 2 pi."""
