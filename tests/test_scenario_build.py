@@ -31,6 +31,7 @@ LENGTHS = {
     # scipy.integrate.quad of |sigma'| over [0, 2 pi]
     "panda": {"vehicle": 2.906534, "panda": 0.652744},
     "ur5": {"vehicle": 2.906534, "ur5": 0.785712},
+    "delay-margin": {"arm": 2.663667, "pacer": 1.689115},
 }
 WARNINGS = {
     "linear-constraint": "self-intersecting: the curve crosses itself at point (0, 0)",
