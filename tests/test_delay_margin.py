@@ -170,3 +170,25 @@ def test_simulation_converges_at_0_9_and_diverges_at_1_1_times_the_margin(margin
         for name, a in res.summary["agents"].items():
             assert a["dist_final"] < 1e-8, name
             assert a["fallback_time"] <= delay + T + 1e-9, name
+
+
+@pytest.mark.parametrize("estimator", ["hold", "extrapolate"])
+def test_the_margin_is_sharp_to_one_period(margins, estimator):
+    # half a period inside and outside the sampled margin (ages d* and d* + 1): the growth
+    # rate of |e2|'s envelope, ln(max over [70, 80] / max over [10, 20)) / 60 s, against the
+    # slowest mode of the analysis. Tolerance 3e-3/s: a factor e^0.18 in the envelopes over
+    # the 60 s, what the maxima of an oscillation at ~2.6 rad/s with the faster modes nearly
+    # gone leave (measured: 2e-4/s for hold, 1e-3/s for extrapolate). Outside, extrapolate's
+    # oscillation reaches the cylinder's wrap within the horizon and stops growing
+    # exponentially: only its sign is asserted there.
+    d = margins[estimator].d_sampled
+    for age, inside in ((d, True), (d + 1, False)):
+        delay = (age - 0.5) * T
+        res = syncpath.simulate(_scenario(delay, estimator, t_final=80.0))
+        t = res.t
+        e2 = np.abs(res.signals["sync.arm-pacer.e2"])
+        measured = math.log(e2[t >= 70.0].max() / e2[(t >= 10.0) & (t < 20.0)].max()) / 60.0
+        sigma = dm.growth_rate(LOOP, estimator, T, age)
+        assert (sigma < 0) == inside and (measured < 0) == inside, (estimator, age, measured)
+        if inside or estimator == "hold":
+            assert abs(measured - sigma) < 3e-3, (estimator, age, measured, sigma)
