@@ -123,6 +123,21 @@ def test_sampled_margin_brackets_and_approaches_the_continuous_one(margins):
         LOOP, "extrapolate", T, e.d_sampled + 1)
 
 
+@pytest.mark.parametrize("estimator", ["hold", "extrapolate"])
+def test_stable_ages_form_an_interval(margins, estimator):
+    # the search assumes it: every age up to d* converges, the five above it do not. hold's
+    # spectral radius is that of the follower's error poles (exp(-0.5 T)) until the root's
+    # loop takes over; extrapolate's is not monotone (its base period m = max(10, d) changes
+    # with the age) but stays below 1 up to d*.
+    d = margins[estimator].d_sampled
+    rho = dm.sampled_profile(LOOP, estimator, T, range(d + 6))
+    assert np.all(rho[: d + 1] < 1.0 - dm.RHO_TOL) and np.all(rho[d + 1 :] > 1.0)
+    if estimator == "hold":
+        # |exp(s T)| of the poles -0.5 +- 0.87i, to the O(T^3) = 1e-6 of the sampled law
+        assert rho[0] == pytest.approx(math.exp(-0.5 * T), rel=1e-5)
+        assert np.all(np.diff(rho) > -1e-9)
+
+
 def test_baseline_periods_agree_with_the_network():
     from syncpath.sync.network import BASELINE_PERIODS
 

@@ -427,10 +427,10 @@ def sampled_margin(loop: EdgeLoop, estimator: str, period: float, max_delay: flo
 
     Walks from ``guess`` (default: 1), doubling its steps, until the ages ``lo`` (stable:
     spectral radius ``< 1 - RHO_TOL``) and ``hi`` (not) bracket the margin, then bisects.
-    This assumes the stable ages form an interval ``[0, d*]``, true of the loops studied
-    here (:func:`continuous_margin` has one crossing below the sampled margin, and
-    :func:`sampled_profile` shows the spectral radius increasing with the age; the tests
-    check the neighbours of the margin).
+    This assumes the stable ages form an interval ``[0, d*]``. It is true of the loops
+    studied here (``tests/test_delay_margin.py`` evaluates :func:`sampled_profile` at every
+    age up to ``d* + 5``), not of every delay system: a loop can regain stability at larger
+    delays; :func:`sampled_profile` shows the whole picture.
 
     Parameters
     ----------
