@@ -14,9 +14,9 @@ centres; at 1.1x sigma = +0.061/s, +0.25/s: it grows (until e1 wraps on the cyli
 assert ratio < 0.2 (converges) and > 3 (diverges), and that a converging ratio is within a
 factor 3 of exp(35 sigma) (the windows' maxima are not exactly 35 s apart and the other
 modes are not gone at 5 s: a factor 3 is e^{+-1.1}, a third of the predicted decay).
-extrapolate's 0.9x and 1.1x delays, 0.36 s and 0.44 s, are whole numbers of periods: a few
-messages then arrive one period late (floating point, docs/network.md); ages 18-19 are both
-stable and 22-23 both unstable, so the outcome does not depend on it.
+extrapolate's 0.9x and 1.1x delays, 0.36 s and 0.44 s, are whole numbers of periods (ages
+18 and 22; the network counts a message due within 1e-9 T of an instant as due at it, so
+every message has that age).
 """
 
 from __future__ import annotations

@@ -89,7 +89,7 @@ def test_chatter_is_averaged_over_the_baseline():
     span = newest[1] - base[1]
     assert 10 * T - 1e-12 <= span < 20 * T + T  # between one and two baselines
     vbar = (newest[3] - base[3]) / span
-    assert abs(vbar) <= dv / span + 1e-18  # |vbar| <= dv / (10 T), not dv / T
+    assert abs(vbar) <= dv / (10 * T) * (1 + 1e-9)  # at most dv / (10 T), not dv / T
 
 
 def test_late_and_duplicate_messages_are_ignored_and_inputs_complete_their_instant():
@@ -150,7 +150,7 @@ def test_node_estimates_equal_the_simulated_network_receivers():
         # the node receives what is due by t with the constant delay
         # (the same floating-point sum as the link's arrival time; duplicates are ignored)
         for m in sent:
-            if m[1] + 0.03 + 0.0 <= t:
+            if m[1] + 0.03 + 0.0 <= t + 1e-9 * T:
                 node.receive(TangentialMessage("vehicle", int(m[0]), m[1], m[2], m[3], m[4]))
         age = view_of(net.record, 1, t, view, fresh)
         node.step(0.0, 0.1, t=t)

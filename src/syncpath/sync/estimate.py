@@ -55,7 +55,8 @@ def take(msg, newest, base, cand, flags, baseline):
         return False
     for f in range(msg.shape[0]):
         newest[f] = msg[f]
-    if flags[0] == 0 or stamp - cand[M_STAMP] >= baseline:
+    # (1 - 1e-9): a baseline of a whole number of periods is reached on time despite rounding
+    if flags[0] == 0 or stamp - cand[M_STAMP] >= baseline * (1.0 - 1e-9):
         if flags[0] != 0:
             for f in range(msg.shape[0]):
                 base[f] = cand[f]

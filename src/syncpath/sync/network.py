@@ -205,6 +205,10 @@ class NetworkTables:
         return out
 
 
+#: A message due within this fraction of a period after t counts as due at t: a delay of
+#: a whole number of periods then gives every message the same age (``stamp + delay`` is
+#: rounded in floating point and would make some a period late).
+_SLACK = 1e-9
 #: The mean acceleration of a sender is taken over at least this many periods of the laws.
 BASELINE_PERIODS = 10
 
@@ -338,7 +342,7 @@ def deliver(NET, b, t):
         head = li[r, L_HEAD]
         for c in range(n):
             slot = (head + c) % cap
-            if pt[r * cap + slot] <= t:
+            if pt[r * cap + slot] <= t + _SLACK * NET[10]:  # due at t (to rounding)
                 take(pm[r * cap + slot], lf[r, LF_NEWEST : LF_NEWEST + tb.N_M],
                      lf[r, LF_PREV : LF_PREV + tb.N_M], lf[r, LF_CAND : LF_CAND + tb.N_M],
                      li[r, L_HAS : L_HAS_PREV + 1], lf[r, LF_BASELINE])
