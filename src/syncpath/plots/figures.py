@@ -23,6 +23,7 @@ __all__ = [
     "path_figure",
     "sync_figure",
     "tangential_figure",
+    "team_figures",
     "transversal_figure",
     "write_figures",
 ]
@@ -267,12 +268,34 @@ def _switched(result: Any, name: str) -> bool:
     return chart.size > 1 and bool(np.any(np.diff(chart) != 0))
 
 
+def team_figures(result: Any) -> list[tuple[str, Figure | None]]:
+    """``(file name, figure)`` of the team figures of :mod:`.team` that a run gets.
+
+    ``graph.png`` (:func:`~.team.graph_figure`) and ``edges.png``
+    (:func:`~.team.edge_errors_figure`) when the synchronization graph has more than one
+    edge (a one-edge scenario keeps exactly its ``sync.png``), and ``network.png``
+    (:func:`~.team.network_figure`) whenever the run had a simulated network.
+    """
+    from .team import edge_errors_figure, graph_figure, network_figure
+
+    graph = getattr(result.system, "graph", None)
+    if graph is None:
+        return []
+    out: list[tuple[str, Figure | None]] = []
+    if len(graph.edge_names) > 1:
+        out.append(("graph.png", graph_figure(result)))
+        out.append(("edges.png", edge_errors_figure(result)))
+    out.append(("network.png", network_figure(result)))
+    return out
+
+
 def write_figures(result: Any, directory: str | os.PathLike[str], *, dpi: int = DPI) -> list[Path]:
     """Save every figure of a run as PNG into ``directory``.
 
     Files: ``path_<agent>.png`` per agent, ``transversal.png``, ``tangential.png``,
     ``inputs.png``, ``sync.png`` (with a synchronization law) and ``chart_<agent>.png`` for
-    each unicycle whose chart switched.
+    each unicycle whose chart switched; for a team (:func:`team_figures`) ``graph.png``
+    and ``edges.png``, and ``network.png`` with a simulated network.
 
     Returns
     -------
@@ -290,6 +313,7 @@ def write_figures(result: Any, directory: str | os.PathLike[str], *, dpi: int = 
     for a in _agents(result):
         if _is_unicycle(a) and _switched(result, a.name):
             figs.append((f"chart_{a.name}.png", chart_figure(result, a.name)))
+    figs += team_figures(result)
     out = []
     for fname, fig in figs:
         if fig is None:
