@@ -83,10 +83,14 @@ def reference_circle(t_final: float, output_dt: float, rtol: float, atol: float)
         Lf2 = sp.Matrix([sp.simplify(lie(l, f)) for l in Lf])
         D = sp.Matrix([[sp.simplify(lie(l, g[:, j])) for j in range(2)] for l in Lf])
         v = sp.symbols("v1:3")
-        u = sp.simplify(D.LUsolve(sp.Matrix(v) - Lf2))
+        # u = D^-1 (v - Lf^2 h) through the adjugate: det D = 2 x4 (regular for x4 != 0);
+        # an LU solve would divide by D[0, 0] = 2 (x1 cos x3 + x2 sin x3), which vanishes
+        # whenever the vehicle heads along the circle
+        det = sp.simplify(D.det())
+        u = D.adjugate() * (sp.Matrix(v) - Lf2) / det
         xdot = f + g * u
-        rhs_v = sp.lambdify([X, v], list(xdot), "numpy")
-        coords = sp.lambdify([X], [h[0], Lf[0], h[1], Lf[1]], "numpy")
+        rhs_v = sp.lambdify([X, v], list(xdot), "numpy", cse=True)
+        coords = sp.lambdify([X], [h[0], Lf[0], h[1], Lf[1]], "numpy", cse=True)
 
         def rhs(_t, x):
             xi1, xi2, _eta1, eta2 = coords(x)
