@@ -8,7 +8,9 @@ first call whose time is reported separately):
 * one full control evaluation (projection, path jet, feedback transform, laws) of the
   unicycle and of the 4-DOF arm (``Agent.control``), and of the normal forms'
   ``feedback``;
-* the default scenario: 60 s simulated, rtol 1e-10, synchronization law sampled at 1 kHz.
+* the default scenario: 60 s simulated, rtol 1e-10, synchronization law sampled at 1 kHz;
+* :mod:`bench_team`: the unit circle at output_dt 0.001 against a sympy + solve_ivp
+  DOP853 script of the same experiment, and wall time against the number of agents.
 
 Each figure is the minimum over repeats of the mean over a batch (the minimum is the
 least disturbed by other load on the machine); the median is printed as well. Results go
@@ -183,6 +185,11 @@ def main() -> int:
         bench_default_scenario(results)
     except Exception as exc:  # the scenario layer may be absent in a partial checkout
         results["default scenario"] = {"error": repr(exc)}
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_team
+
+    bench_team.bench_circle(results, repeats=3)
+    bench_team.bench_growth(results, repeats=3, t_final=20.0)
     out = {"machine": machine(), "results": results}
     Path("out").mkdir(exist_ok=True)
     Path("out/bench.json").write_text(json.dumps(out, indent=2))

@@ -59,7 +59,7 @@ def _tree_parents(spec: Any) -> dict[str, tuple[str, Any]]:
 
 
 def graph_layout(spec: Any, names: list[str]) -> dict[str, tuple[float, float]]:
-    """Deterministic node positions of a graph (layout units, about 1 per node).
+    """Deterministic node positions of a graph (layout units, :data:`SPACING` apart).
 
     A leader tree is drawn in layers from left to right, the root on the left and each
     child one layer right of its parent; leaves take consecutive rows (top down) in
