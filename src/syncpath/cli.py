@@ -195,8 +195,17 @@ def _cmd_check(args: argparse.Namespace) -> int:
         print(f"  {name}: {info.model}, curve length {info.curve_length:.6f} m, start "
               f"{info.start_distance:.4g} m from the curve (tube radius {info.tube_radius:.4g} "
               f"m){extra}")
-    if s.type != "none":
-        assert s.agents is not None
+    if s.type != "none" and s.agents is None:  # a graph of [[sync.edges]]
+        _, rate = sampling_rates(sc)
+        when = f"sampled at {rate:g} Hz" if rate is not None else "continuous"
+        root = f", root {s.leader}" if s.leader else ""
+        print(f"  sync: {s.type}, {s.topology or 'leader'} graph of {len(s.edges or ())} "
+              f"edge(s){root}, {when}")
+        for e in s.edges or ():
+            leader_tree = s.type == "position" and s.topology != "leaderless"
+            law = f", {e.controller or s.controller} law" if leader_tree else ""
+            print(f"    {e.from_}-{e.to}{law}")
+    elif s.type != "none":
         _, rate = sampling_rates(sc)
         when = f"sampled at {rate:g} Hz" if rate is not None else "continuous"
         if s.type == "position":
