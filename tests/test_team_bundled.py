@@ -5,7 +5,8 @@ convergence, which tests/test_teams.py and tests/test_network.py check on the sa
 teams at full length) and must exit 0 and write its files, the team figures included.
 The horizon is set in a copy of the bundled file: ``--t-final`` on a scenario with
 ``[[sync.edges]]`` is rejected today (``Scenario.with_t_final`` re-validates a dump that
-spells ``from`` as ``from_``), which the strict xfail below records.
+spells ``from`` as ``from_``), which the strict xfail below records; ``syncpath check``
+describes the graph (edges and laws).
 """
 
 from __future__ import annotations
@@ -32,12 +33,13 @@ def test_the_team_scenarios_are_bundled():
 
 
 @pytest.mark.parametrize("name", sorted(TEAMS))
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="`syncpath check` prints only one-edge [sync] forms: it asserts "
-                          "sync.agents, which a graph with [[sync.edges]] leaves None (cli.py)")
 def test_team_scenarios_pass_check(name, capsys):
     assert main(["check", name]) == 0
-    assert capsys.readouterr().out.startswith(f"ok: {name}:")
+    out = capsys.readouterr().out
+    assert out.startswith(f"ok: {name}:")
+    edges = TEAMS[name][1]
+    assert f"graph of {len(edges)} edge(s)" in out
+    assert all(f"    {e}" in out for e in edges)
 
 
 @pytest.mark.parametrize("name", sorted(TEAMS))
