@@ -226,7 +226,7 @@ def bench_growth(results: dict, repeats: int, t_final: float = T_FINAL,
         data = chain(n, t_final)
         # warm-up (compiles this team's kernels); a short horizon through the dict, as
         # simulate(..., t_final=) re-validates a dump that spells the edges' "from" as
-        # "from_" and is rejected (a schema bug, see docs/benchmarks.md)
+        # "from_" and is rejected (Scenario.with_t_final dumps without by_alias)
         syncpath.simulate(chain(n, 1.0))
         w_min, w_med, res = _min_median(lambda data=data: syncpath.simulate(data), repeats)
         walls[n] = w_min
