@@ -2,11 +2,9 @@
 
 Each is run once through the CLI at a short horizon (2 s: the outputs, not the
 convergence, which tests/test_teams.py and tests/test_network.py check on the same
-teams at full length) and must exit 0 and write its files, the team figures included.
-The horizon is set in a copy of the bundled file: ``--t-final`` on a scenario with
-``[[sync.edges]]`` is rejected today (``Scenario.with_t_final`` re-validates a dump that
-spells ``from`` as ``from_``), which the strict xfail below records; ``syncpath check``
-describes the graph (edges and laws).
+teams at full length) and must exit 0 and write its files, the team figures included
+(``--t-final`` re-validates the scenario: the edges' ``from`` must survive the round trip).
+``syncpath check`` describes the graph (edges and laws).
 """
 
 from __future__ import annotations
@@ -17,7 +15,6 @@ import pytest
 
 from syncpath.cli import main
 from syncpath.scenario import bundled
-from test_scenario_validation import to_toml
 
 TEAMS = {
     "team-tree": ({"vehicle", "arm", "vehicle2"}, {"vehicle-arm", "vehicle-vehicle2"}, False),
@@ -43,22 +40,10 @@ def test_team_scenarios_pass_check(name, capsys):
 
 
 @pytest.mark.parametrize("name", sorted(TEAMS))
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="--t-final re-validates model_dump() without by_alias: the edges' "
-                          "'from' comes back as 'from_' (schema/scenario.py with_t_final)")
-def test_team_scenarios_run_with_t_final(name, tmp_path):
-    assert main(["run", name, "--out", str(tmp_path / name), "--t-final", "2"]) == 0
-
-
-@pytest.mark.parametrize("name", sorted(TEAMS))
 def test_team_scenarios_run_and_write_their_outputs(name, tmp_path):
     agents, edges, network = TEAMS[name]
-    data = bundled.read(name)
-    data["simulation"]["t_final"] = 2.0
-    path = tmp_path / f"{name}.toml"
-    path.write_text(to_toml(data))
     out = tmp_path / name
-    assert main(["run", str(path), "--out", str(out)]) == 0
+    assert main(["run", name, "--out", str(out), "--t-final", "2"]) == 0
     files = {p.name for p in out.iterdir()}
     expect = {"summary.json", "trajectory.csv", "transversal.png", "tangential.png",
               "inputs.png", "graph.png", "edges.png"} | {f"path_{a}.png" for a in agents}

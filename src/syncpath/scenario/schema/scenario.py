@@ -236,8 +236,8 @@ class Scenario(_Table):
 
     def with_t_final(self, t_final: float) -> Scenario:
         """A copy with another horizon, validated again (s)."""
-        data = self.model_dump(exclude_unset=True)
-        data["simulation"]["t_final"] = t_final
+        data = self.model_dump(exclude_unset=True, by_alias=True)  # ("from", not "from_")
+        data.setdefault("simulation", {})["t_final"] = t_final
         from .loading import validate_scenario
 
         return validate_scenario(data)
