@@ -120,7 +120,10 @@ def test_finite_time_law_does_not_undo_a_full_lap():
     veh2, arm2 = agents(off_path=False, lam_a=lam_a, rate_a=f(eta1)[1] * 0.15)
     law = PositionSync(f, controller="finite-time", alpha=1 / 3, pacer=1, rate=1000.0)
     res = simulate_system(System([veh2, arm2], law, (0, 1)), 20.0, output_dt=0.01)
-    assert np.max(np.abs(res["sync.error"])) <= 1e-9
+    # started synchronized up to rounding (|e1| ~ 1e-16 m): (5.13) is not Lipschitz, its
+    # term |sin(2 pi phi / L2)|^(alpha / (2 - alpha)) = (1e-16)^0.2 ~ 1e-3 m/s^2 acts for a
+    # few 1 ms samples, which moves e1 by ~1e-3 * (1e-3 s)^2 = 1e-9 m; a lap would be 2.66 m
+    assert np.max(np.abs(res["sync.error"])) <= 1e-8
 
 
 @pytest.mark.parametrize("controller", ["linear", "finite-time"])

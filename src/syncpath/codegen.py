@@ -8,6 +8,13 @@ machine code next to it, so a second process neither derives nor compiles again.
 ``SYNCPATH_CODEGEN_DIR=off`` to keep generated code in memory only (no disk writes; every
 process compiles again). The source is generated from SymPy trees that were built by the
 safe expression parser, never from user text directly.
+
+Generated code never raises at run time: it is compiled with ``error_model="numpy"``
+(a division by zero gives inf or NaN) and printed by :func:`code_printer`, which writes
+negative integer powers with float exponents (numba raises on ``0.0 ** -2``) and integers
+beyond 2^53 as floats (numba cannot type larger integer literals). A failure to compile it
+(:class:`GeneratedCodeError`) is a :class:`~syncpath.errors.SpecError`: the callers add the
+key of the expression.
 """
 
 from __future__ import annotations
@@ -21,7 +28,13 @@ from pathlib import Path
 from types import ModuleType, SimpleNamespace
 from typing import Any
 
-__all__ = ["codegen_dir", "load_generated", "source_key"]
+from .errors import SpecError
+
+__all__ = ["GeneratedCodeError", "code_printer", "codegen_dir", "load_generated", "source_key"]
+
+
+class GeneratedCodeError(SpecError):
+    """Code generated from an expression could not be compiled (too large, or not typable)."""
 
 
 def codegen_dir() -> Path | None:
@@ -50,7 +63,11 @@ def _import_file(path: Path, module_name: str) -> ModuleType:
         raise ImportError(f"cannot load generated module {path}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[module_name] = module
-    spec.loader.exec_module(module)
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        sys.modules.pop(module_name, None)
+        raise
     return module
 
 
@@ -66,6 +83,19 @@ def load_generated(prefix: str, source: str, *, cache_marker: str = "CACHE") -> 
     key = source_key(prefix, source)
     if key in _LOADED:
         return _LOADED[key]
+    try:
+        module = _load(prefix, key, source, cache_marker)
+    except GeneratedCodeError:
+        raise
+    except Exception as exc:  # numba typing or lowering errors, LLVM errors, recursion
+        first = " ".join(str(exc).split())[:200]
+        raise GeneratedCodeError(f"the code generated for this expression cannot be compiled "
+                                 f"({type(exc).__name__}: {first})") from None
+    _LOADED[key] = module
+    return module
+
+
+def _load(prefix: str, key: str, source: str, cache_marker: str) -> Any:
     directory = codegen_dir()
     module: Any = None
     if directory is not None:
@@ -80,8 +110,33 @@ def load_generated(prefix: str, source: str, *, cache_marker: str = "CACHE") -> 
         code = compile(source.replace(cache_marker, "False"), f"<generated {prefix}>", "exec")
         exec(code, namespace)  # safe: source generated from SymPy trees, not user text
         module = SimpleNamespace(**namespace)
-    _LOADED[key] = module
     return module
+
+
+def code_printer() -> Any:
+    """A SymPy printer of Python code that numba compiles and that cannot raise.
+
+    Integers beyond 2^53 and rationals are printed as floats, negative integer powers with
+    float exponents (``x**(-2.0)``: inf at 0 instead of numba's ZeroDivisionError).
+    """
+    from sympy.printing.pycode import PythonCodePrinter
+
+    class _SafePrinter(PythonCodePrinter):
+        def _print_Integer(self, expr: Any) -> str:
+            if abs(int(expr)) <= 2**53:
+                return str(int(expr))
+            return repr(float(expr)) if abs(expr) < 1e308 else "math.inf"
+
+        def _print_Rational(self, expr: Any) -> str:
+            return repr(float(expr))
+
+        def _print_Pow(self, expr: Any, rational: bool = False) -> str:
+            if expr.exp.is_Integer and expr.exp < -1:
+                base = self.parenthesize(expr.base, 60)
+                return f"{base}**({float(expr.exp)!r})"
+            return super()._print_Pow(expr, rational=rational)
+
+    return _SafePrinter({"fully_qualified_modules": True})
 
 
 def values_callback_source(name: str, args: list[str], exprs: list[Any], sig: str) -> str:
@@ -90,9 +145,8 @@ def values_callback_source(name: str, args: list[str], exprs: list[Any], sig: st
     them to ``outp``). Expressions are SymPy trees; common subexpressions are shared.
     """
     import sympy as sp
-    from sympy.printing.pycode import PythonCodePrinter
 
-    printer = PythonCodePrinter({"fully_qualified_modules": True})
+    printer = code_printer()
     subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"))
     pre = [f"    {printer.doprint(a)} = {printer.doprint(b)}" for a, b in subs]
     vals = [printer.doprint(sp.Float(e) if e.is_number else e) for e in reduced]
@@ -104,13 +158,13 @@ def values_callback_source(name: str, args: list[str], exprs: list[Any], sig: st
         f"from syncpath.kernel_types import {sig}",
         "",
         "",
-        "@njit(cache=CACHE)",
+        '@njit(error_model="numpy", cache=CACHE)',
         f"def {name}_values({arglist}):",
         *pre,
         "    return (" + ", ".join(vals) + ",)",
         "",
         "",
-        f"@cfunc({sig}, cache=CACHE)",
+        f'@cfunc({sig}, error_model="numpy", cache=CACHE)',
         f"def {name}({arglist}, outp):",
         f"    out = carray(outp, ({n},))",
         f"    v = {name}_values({arglist})",

@@ -3,7 +3,8 @@
 A constraint relates points of two closed curves of lengths L1 and L2. It is smooth on the
 circles only if ``f(s + L1) = f(s) + k L2`` for an integer winding k with L1-periodic f' and
 f'' (MATH_NOTES.md 6); other constraints are accepted with a warning. The compiled callback
-(:data:`~syncpath.kernel_types.CONSTRAINT_SIG`) returns ``(f, f', f'')``.
+(:data:`~syncpath.kernel_types.CONSTRAINT_SIG`) returns ``(f, f', f'')``, evaluated on a
+tape (:mod:`syncpath.geometry.tape`).
 """
 
 from __future__ import annotations
@@ -14,18 +15,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from ..codegen import load_generated, values_callback_source
 from ..errors import SpecError
+from ..geometry.expression_limits import MAX_CONSTRAINT_OPS, N_CONSTRAINT_CHECK
 from ..geometry.expressions import parse_expression
+from ..geometry.tape import build_tape, compile_callback, discontinuity, tape_values
 
 __all__ = ["Constraint"]
 
 _S = sp.Symbol("s", real=True)
-
-
-def _constraint_source(exprs: list[sp.Expr]) -> str:
-    """Module text of the constraint callback (CONSTRAINT_SIG) and its Python twin."""
-    return values_callback_source("constraint", ["s"], exprs, "CONSTRAINT_SIG")
 
 
 @dataclass
@@ -56,26 +53,21 @@ class Constraint:
         syms = {"s": _S, "L1": sp.Symbol("L1"), "L2": sp.Symbol("L2")}
         expr = parse_expression(self.text, ["s", "L1", "L2"], where=self.key, symbols=syms)
         expr = expr.subs({syms["L1"]: self.L1, syms["L2"]: self.L2})
-        try:  # poles or a restricted domain inside [0, L1] (sampling alone can miss them)
-            domain = sp.calculus.util.continuous_domain(expr, _S, sp.Interval(0, self.L1))
-            whole = domain == sp.Interval(0, self.L1)
-        except (NotImplementedError, TypeError, ValueError):
-            whole = True
-        if not whole:
-            raise SpecError(f"{self.text!r} is not continuous on [0, L1] = [0, {self.L1:.6g}] "
-                            f"(continuous only on {domain})", self.key)
-        d1 = sp.diff(expr, _S)
-        d2 = sp.diff(d1, _S)
         self.expr = expr
-        self._module = load_generated("constraint", _constraint_source([expr, d1, d2]))
-        self._f = self._module.constraint_values
-        self.linear = bool(d2 == 0 and d1.is_number)
-        s = np.linspace(0.0, self.L1, 1001)
-        vals = np.array([self._f(x) for x in s])
-        if not np.all(np.isfinite(vals)):
-            raise SpecError(
-                f"{self.text!r} is not finite on [0, L1] = [0, {self.L1:.6g}]", self.key
-            )
+        self._tape = build_tape([expr], [_S], where=self.key, max_ops=MAX_CONSTRAINT_OPS)
+        # before compiling: f, f', f'' finite on a dense grid, and no pole or restricted
+        # domain between its points (interval arithmetic, which sampling alone can miss)
+        s = np.linspace(0.0, self.L1, N_CONSTRAINT_CHECK)
+        vals = tape_values(self._tape, s, 2)[0].T  # (n, 3): f, f', f''
+        bad = ~np.all(np.isfinite(vals), axis=1)
+        where = float(s[np.argmax(bad)]) if bad.any() else discontinuity(
+            self._tape, 0.0, self.L1)
+        if where is not None:
+            raise SpecError(f"{_quote(self.text)} is not continuous on [0, L1] = "
+                            f"[0, {self.L1:.6g}] (f, f' or f'' is not finite at or near "
+                            f"s = {where:.6g})", self.key)
+        self._callback = compile_callback(self._tape, "constraint")
+        self.linear = _affine(expr)
         f0, fL = vals[0, 0], vals[-1, 0]
         k = (fL - f0) / self.L2
         self.winding = round(k)
@@ -97,9 +89,23 @@ class Constraint:
 
     def __call__(self, s: float) -> tuple[float, float, float]:
         """(f, f', f'') at s."""
-        return self._f(float(s))
+        v = tape_values(self._tape, np.array([float(s)]), 2)[0, :, 0]
+        return float(v[0]), float(v[1]), float(v[2])
 
     @property
     def address(self) -> int:
         """Address of the compiled callback (:data:`~syncpath.kernel_types.CONSTRAINT_SIG`)."""
-        return int(self._module.constraint.address)
+        return self._callback.address
+
+
+def _affine(expr: sp.Expr) -> bool:
+    """Whether ``expr`` is ``a s + b`` with numbers a, b (as SymPy writes it)."""
+    rest = expr.as_independent(_S, as_Add=True)[1]
+    if rest == 0:
+        return True
+    coef, var = rest.as_independent(_S, as_Add=False)
+    return var == _S and coef.is_number
+
+
+def _quote(text: str, limit: int = 80) -> str:
+    return repr(text) if len(text) <= limit else repr(text[: limit - 3] + "...")

@@ -18,13 +18,18 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
-from sympy.printing.pycode import PythonCodePrinter
 
-from ..codegen import load_generated, values_callback_source
 from ..errors import CurveError, SpecError
 from ..kernel_types import address
 from . import kernels as _k
+from .expression_limits import (
+    MAX_CURVE_OPS,
+    MAX_IMPLICIT_OPS,
+    N_FINITE_CHECK,
+    N_IMPLICIT_CHECK,
+)
 from .expressions import parse_expression
+from .tape import Tape, build_tape, compile_callback, polarize, tape_values
 
 __all__ = [
     "Circle",
@@ -450,36 +455,35 @@ class Curve:
                 f"an implicit form is supported for planar curves only (p = {self.p})",
                 f"{self.where}.implicit",
             )
-        F = parse_expression(
-            text, ["x", "y"], where=f"{self.where}.implicit", symbols={"x": _X, "y": _Y}
-        )
-        Fx, Fy = sp.diff(F, _X), sp.diff(F, _Y)
-        exprs = [F, Fx, Fy, sp.diff(Fx, _X), sp.diff(Fx, _Y), sp.diff(Fy, _Y)]
-        mod = load_generated("implicit", _implicit_source(exprs))
-        # check: F = 0 and grad F != 0 on the curve
-        lam = np.linspace(0.0, self.period, 257)[:-1]
+        where = f"{self.where}.implicit"
+        F = parse_expression(text, ["x", "y"], where=where, symbols={"x": _X, "y": _Y})
+        tape = build_tape([F], [_X, _Y], where=where, max_ops=MAX_IMPLICIT_OPS)
+        # check before compiling: F = 0 and grad F != 0 on the curve
+        lam = np.linspace(0.0, self.period, N_IMPLICIT_CHECK, endpoint=False)
         pts = self(lam)
-        vals = np.array([mod.implicit_values(x, y) for x, y in pts])
+        a, b, c = (tape_values(tape, pts, 2, d)[0] for d in ((1, 0), (0, 1), (1, 1)))
+        vals = np.stack([a[0], a[1], b[1], a[2], polarize(a[2], b[2], c[2]), b[2]], axis=1)
         scale = max(1.0, float(np.max(np.abs(pts))))
         if not np.all(np.isfinite(vals)):
             raise CurveError(
-                f"implicit function {text!r} is not finite on the curve", f"{self.where}.implicit"
+                f"implicit function {text!r} or its first two derivatives are not finite on "
+                "the curve", where
             )
         if np.max(np.abs(vals[:, 0])) > 1e-9 * scale:
             i = int(np.argmax(np.abs(vals[:, 0])))
             raise CurveError(
                 f"implicit function {text!r} is not zero on the curve: "
                 f"{vals[i, 0]:.3g} at lam = {lam[i]:.4g}",
-                f"{self.where}.implicit",
+                where,
             )
         gn = np.hypot(vals[:, 1], vals[:, 2])
         if np.min(gn) < 1e-9:
             i = int(np.argmin(gn))
             raise CurveError(
                 f"the gradient of {text!r} vanishes on the curve at lam = {lam[i]:.4g}",
-                f"{self.where}.implicit",
+                where,
             )
-        self._implicit = mod.implicit
+        self._implicit = compile_callback(tape, "implicit")
 
     def jet(self, y: Any, ydot: Any, lam: float | None = None) -> PathJet:
         """Path-coordinate jet at (y, ydot), exact everywhere in the tubular neighbourhood.
@@ -611,11 +615,31 @@ class ExpressionCurve(Curve):
             "period": self.period,
         }
         self._kind = 2
-        self._fn = load_generated("curve", _derivs_source(exprs, self.kmax)).derivs
+        self._fn = compile_callback(self._tape(exprs), "derivs")
         self._prm = np.zeros(4)
         self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
         self._check_periodic()
         self._finish()
+
+    def _tape(self, exprs: list[sp.Expr]) -> Tape:
+        """The tape of the components (:mod:`.tape`), after bounding its size and checking
+        that every derivative is finite on a dense grid, before anything is compiled."""
+        where = f"{self.where}.components"
+        for i, e in enumerate(exprs):  # name the component that is too large
+            build_tape([e], [_T], where=f"{where}[{i}]", max_ops=MAX_CURVE_OPS)
+        tape = build_tape(exprs, [_T], where=where, max_ops=MAX_CURVE_OPS)
+        lam = np.linspace(0.0, self.period, N_FINITE_CHECK, endpoint=False)
+        values = tape_values(tape, lam, self.kmax)  # (p, kmax + 1, n)
+        bad = ~np.all(np.isfinite(values), axis=(0, 1))
+        if bad.any():
+            i = int(np.argmax(bad))
+            comp, order = np.argwhere(~np.isfinite(values[:, :, i]))[0]
+            what = "its value" if order == 0 else f"its derivative of order {order}"
+            raise CurveError(
+                f"the curve is not finite: {what} of components[{comp}] is "
+                f"{values[comp, order, i]} at t = {lam[i]:.6g} (division by zero, log or "
+                "sqrt of a negative number, overflow?)", self.where)
+        return tape
 
     def _check_periodic(self) -> None:
         lam = np.linspace(0.0, self.period, 7)[:-1]
@@ -635,49 +659,6 @@ class ExpressionCurve(Curve):
                 f"{self.period:.12g}-periodic",
                 self.where,
             )
-
-
-def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:
-    """Module text of a ``derivs`` callback for expression curves (DERIVS_SIG).
-
-    Two common-subexpression-eliminated blocks: orders 0..2 (projection) and 0..kmax.
-    """
-    printer = PythonCodePrinter({"fully_qualified_modules": True})
-
-    def block(order: int, indent: str) -> list[str]:
-        items = []
-        for k in range(order + 1):
-            for c, e in enumerate(exprs):
-                items.append(((k, c), sp.diff(e, _T, k) if k else e))
-        subs, reduced = sp.cse([e for _, e in items], symbols=sp.numbered_symbols("w"))
-        lines = [f"{indent}{printer.doprint(sym)} = {printer.doprint(val)}" for sym, val in subs]
-        for ((k, c), _), e in zip(items, reduced, strict=True):
-            guard = f"if nrows > {k}: " if k else ""
-            value = printer.doprint(sp.Float(e) if e.is_number else e)
-            lines.append(f"{indent}{guard}out[{k}, {c}] = {value}")
-        return lines
-
-    body = ["    out = carray(outp, (nrows, p))", "    if nrows <= 3:"]
-    body += block(2, "        ")
-    body += ["    else:", *block(kmax, "        ")]
-    return "\n".join(
-        [
-            "import math",
-            "from numba import carray, cfunc",
-            "from syncpath.kernel_types import DERIVS_SIG",
-            "",
-            "",
-            "@cfunc(DERIVS_SIG, cache=CACHE)",
-            "def derivs(t, outp, nrows, p):",
-            *body,
-            "",
-        ]
-    )
-
-
-def _implicit_source(exprs: list[sp.Expr]) -> str:
-    """Module text of the implicit callback (IMPLICIT_SIG) and a Python-callable twin."""
-    return values_callback_source("implicit", ["x", "y"], exprs, "IMPLICIT_SIG")
 
 
 class WaypointCurve(Curve):

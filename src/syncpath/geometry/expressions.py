@@ -61,9 +61,14 @@ class ExpressionError(SpecError):
     """An expression is not in the language; the message says where and why."""
 
 
+def _quote(text: str, limit: int = 80) -> str:
+    """``repr`` of an expression for messages, cut after ``limit`` characters."""
+    return repr(text) if len(text) <= limit else repr(text[: limit - 3] + "...")
+
+
 def _describe(node: ast.AST) -> str:
     try:
-        return repr(ast.unparse(node))
+        return _quote(ast.unparse(node))
     except Exception:  # pragma: no cover - unparse handles every parsed node
         return type(node).__name__
 
@@ -120,9 +125,9 @@ def parse_expression(
         tree = ast.parse(source.strip(), mode="eval")
     except SyntaxError as exc:
         col = f" at column {exc.offset}" if exc.offset else ""
-        raise ExpressionError(f"{where}: cannot parse {text!r}{col}: {exc.msg}") from None
+        raise ExpressionError(f"{where}: cannot parse {_quote(text)}{col}: {exc.msg}") from None
     except (RecursionError, MemoryError, ValueError):
-        raise ExpressionError(f"{where}: cannot parse {text!r}: nested too deeply") from None
+        raise ExpressionError(f"{where}: cannot parse {_quote(text)}: nested too deeply") from None
 
     def build(node: ast.AST) -> sp.Expr:
         if isinstance(node, ast.Constant):
@@ -143,9 +148,27 @@ def parse_expression(
                 )
             names = ", ".join(allowed) or "none"
             raise ExpressionError(
-                f"{where}: unknown name {node.id!r} in {text!r}; allowed variables: {names}; "
+                f"{where}: unknown name {node.id!r} in {_quote(text)}; allowed variables: {names}; "
                 f"constants: pi, e"
             )
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub):
+            # a chain a + b - c + ...: one n-ary sum (SymPy builds a chain of binary sums in
+            # quadratic time) and no recursion along the chain
+            terms = []
+            while isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub):
+                right = build(node.right)
+                terms.append(-right if isinstance(node.op, ast.Sub) else right)
+                node = node.left
+            terms.append(build(node))
+            return sp.Add(*reversed(terms))
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult | ast.Div):
+            factors = []
+            while isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult | ast.Div):
+                right = build(node.right)
+                factors.append(sp.Pow(right, -1) if isinstance(node.op, ast.Div) else right)
+                node = node.left
+            factors.append(build(node))
+            return sp.Mul(*reversed(factors))
         if isinstance(node, ast.BinOp):
             op = _BINOPS.get(type(node.op))
             if op is None:
@@ -187,9 +210,9 @@ def parse_expression(
     try:
         expr = build(tree.body)
     except RecursionError:
-        raise ExpressionError(f"{where}: cannot parse {text!r}: nested too deeply") from None
+        raise ExpressionError(f"{where}: cannot parse {_quote(text)}: nested too deeply") from None
     except (ZeroDivisionError, OverflowError) as exc:
-        raise ExpressionError(f"{where}: {text!r} cannot be evaluated: {exc}") from None
+        raise ExpressionError(f"{where}: {_quote(text)} cannot be evaluated: {exc}") from None
     if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
-        raise ExpressionError(f"{where}: {text!r} is not finite (division by zero?)")
+        raise ExpressionError(f"{where}: {_quote(text)} is not finite (division by zero?)")
     return expr

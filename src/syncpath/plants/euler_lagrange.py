@@ -172,7 +172,12 @@ def _as_vector(name: str, value: Any, n: int) -> FloatArray:
 _CHOLESKY_SOURCE = '''
 @njit(cache=CACHE)
 def chol_solve(A, R):
-    """Solve A X = R in place for SPD A (n, n); A <- its Cholesky factor, R (n, k) <- X."""
+    """Solve A X = R in place for SPD A (n, n); A <- its Cholesky factor, R (n, k) <- X.
+
+    A matrix that is not positive definite (or not finite) gives X = NaN: these kernels
+    run inside compiled callbacks, which must never raise (the integrator rejects a step
+    with non-finite values and shrinks it).
+    """
     n = A.shape[0]
     k = R.shape[1]
     for j in range(n):
@@ -180,7 +185,10 @@ def chol_solve(A, R):
         for l in range(j):
             s -= A[j, l] * A[j, l]
         if not s > 0.0:
-            raise ValueError("mass matrix is not positive definite")
+            for i in range(n):
+                for c in range(k):
+                    R[i, c] = math.nan
+            return
         d = math.sqrt(s)
         A[j, j] = d
         for i in range(j + 1, n):
