@@ -10,9 +10,10 @@ directed acyclic graph SymPy already shares, each reading and writing slots of a
 derivatives ``u, u', ..., u^(K)``. One compiled interpreter (:func:`run_tape`, compiled
 once and cached on disk) runs every tape with the recurrences of Taylor-mode automatic
 differentiation (Griewank and Walther, *Evaluating Derivatives*, 2nd ed., SIAM 2008,
-chapter 13); an operation of d inputs costs O(d K^2). So the work is linear in the size of the expression, and nothing
-that depends on the expression is compiled except a two-line callback that freezes the
-tape's arrays (:func:`callback_source`), whose compile time does not depend on them.
+chapter 13); an operation of d inputs costs O(d K^2). So the work is linear in the size of
+the expression, and nothing that depends on the expression is compiled but a two-line
+trampoline (:func:`compile_callback`) that passes the address of the tape to a generic
+callback, compiled in tens of milliseconds whatever the tape.
 
 The interpreter is compiled with ``error_model="numpy"``: a division by zero, the log or
 the square root of a negative number give inf or NaN, never an exception. Integer powers
