@@ -50,9 +50,8 @@ class Constraint:
     slope_max: float = field(init=False)
 
     def __post_init__(self) -> None:
-        syms = {"s": _S, "L1": sp.Symbol("L1"), "L2": sp.Symbol("L2")}
-        expr = parse_expression(self.text, ["s", "L1", "L2"], where=self.key, symbols=syms)
-        expr = expr.subs({syms["L1"]: self.L1, syms["L2"]: self.L2})
+        expr = parse_expression(self.text, ["s", "L1", "L2"], where=self.key,
+                                symbols={"s": _S}, constants={"L1": self.L1, "L2": self.L2})
         self.expr = expr
         self._tape = build_tape([expr], [_S], where=self.key, max_ops=MAX_CONSTRAINT_OPS)
         # before compiling: f, f', f'' finite on a dense grid, and no pole or restricted

@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 from scipy.optimize import minimize_scalar
 
 from ..errors import CurveError
@@ -74,7 +75,6 @@ _N_MIN = 1024
 _N_MAX = 16384
 _TURN_PER_SAMPLE = 0.03  # rad
 _MAX_PAIR_CANDIDATES = 256
-_BLOCK_ENTRIES = 2**21  # entries of one block of the pairwise distance matrix
 
 
 @dataclass(frozen=True)
@@ -278,39 +278,57 @@ def _pair_candidates(X: np.ndarray, s: np.ndarray, L: float, sep_min: float,
     -------
     i, j, d2 : ndarray, shape (m,)
         Index pairs with ``i < j`` whose 8 neighbours on the (periodic) sample grid are all
-        outside the band and not smaller.
+        outside the band and not smaller, in increasing order of (i, j).
     """
-    n, p = X.shape
-    block = max(1, min(n, _BLOCK_ENTRIES // n))
-    cols = np.arange(n)
-    out_i, out_j, out_d = [], [], []
-    for i0 in range(0, n, block):
-        i1 = min(n, i0 + block)
-        rows = np.arange(i0 - 1, i1 + 1) % n
-        d2 = np.zeros((rows.shape[0], n))
-        for k in range(p):
-            d2 += (X[rows, k][:, None] - X[None, :, k]) ** 2
-        ds = np.abs(s[rows][:, None] - s[None, :])
-        d2[np.minimum(ds, L - ds) < sep_min] = np.inf
-        C = d2[1:-1]
-        ok = (C < d2_max) & (cols[None, :] > cols[i0:i1, None])
-        if not ok.any():
-            continue
-        for r in (0, 1, 2):
-            Rr = d2[r:r + (i1 - i0)]
-            for sh in (-1, 0, 1):
-                if r == 1 and sh == 0:
-                    continue
-                N = np.roll(Rr, sh, axis=1) if sh else Rr
-                ok &= (C <= N) & np.isfinite(N)
-        ii, jj = np.nonzero(ok)
-        out_i.append(ii + i0)
-        out_j.append(jj)
-        out_d.append(C[ii, jj])
-    if not out_i:
-        e = np.empty(0, dtype=int)
-        return e, e, np.empty(0)
-    return np.concatenate(out_i), np.concatenate(out_j), np.concatenate(out_d)
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    s = np.ascontiguousarray(s, dtype=np.float64)
+    ii, jj, dd = _pair_kernel(X, s, float(L), float(sep_min), float(d2_max))
+    return np.asarray(ii, dtype=int), np.asarray(jj, dtype=int), np.asarray(dd, dtype=float)
+
+
+@njit(cache=True, inline="always")
+def _banded_d2(X, s, L, sep_min, i, j):
+    """|X_i - X_j|^2, or inf when i and j are closer than sep_min along the curve."""
+    ds = abs(s[i] - s[j])
+    if min(ds, L - ds) < sep_min:
+        return np.inf
+    acc = 0.0
+    for k in range(X.shape[1]):
+        e = X[i, k] - X[j, k]
+        acc += e * e
+    return acc
+
+
+@njit(cache=True)
+def _pair_kernel(X, s, L, sep_min, d2_max):  # pragma: no cover - compiled
+    """The pairs of :func:`_pair_candidates`, one pass over the upper triangle (O(n^2)
+    distances, no n x n matrix)."""
+    n = X.shape[0]
+    out_i = [0]
+    out_j = [0]
+    out_d = [0.0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            c = _banded_d2(X, s, L, sep_min, i, j)
+            if not c < d2_max:
+                continue
+            ok = True
+            for r in range(-1, 2):
+                a = (i + r) % n
+                for sh in range(-1, 2):
+                    if r == 0 and sh == 0:
+                        continue
+                    v = _banded_d2(X, s, L, sep_min, a, (j + sh) % n)
+                    if not (c <= v and v < np.inf):
+                        ok = False
+                        break
+                if not ok:
+                    break
+            if ok:
+                out_i.append(i)
+                out_j.append(j)
+                out_d.append(c)
+    return np.array(out_i[1:]), np.array(out_j[1:]), np.array(out_d[1:])
 
 
 def _refine_pair(c: Curve, a: float, b: float, hmax: float) -> tuple[float, float]:

@@ -29,7 +29,7 @@ from .expression_limits import (
     N_IMPLICIT_CHECK,
 )
 from .expressions import parse_expression
-from .tape import Tape, build_tape, compile_callback, polarize, tape_values
+from .tape import Tape, build_tape, compile_callback, discontinuity, polarize, tape_values
 
 __all__ = [
     "Circle",
@@ -97,8 +97,11 @@ def _number(
         raise SpecError(f"missing required key {key!r}", f"{where}")
     v = spec[key]
     if isinstance(v, bool) or not isinstance(v, int | float):
-        raise SpecError(f"expected a number, got {v!r}", f"{where}.{key}")
-    v = float(v)
+        raise SpecError(f"expected a number, got {v!r:.60}", f"{where}.{key}")
+    try:
+        v = float(v)
+    except OverflowError:
+        v = math.inf
     if not math.isfinite(v):
         raise SpecError(f"expected a finite number, got {v!r}", f"{where}.{key}")
     if positive and v <= 0.0:
@@ -118,8 +121,14 @@ def _vector(
         raise SpecError(f"expected a list of {n} numbers, got {v!r}", f"{where}.{key}")
     out = []
     for i, x in enumerate(v):
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
-            raise SpecError(f"expected a finite number at index {i}, got {x!r}", f"{where}.{key}")
+        ok = not isinstance(x, bool) and isinstance(x, int | float)
+        try:
+            ok = ok and math.isfinite(float(x))
+        except OverflowError:
+            ok = False
+        if not ok:
+            raise SpecError(f"expected a finite number at index {i}, got {x!r:.60}",
+                            f"{where}.{key}")
         out.append(float(x))
     return np.asarray(out)
 
@@ -631,6 +640,13 @@ class ExpressionCurve(Curve):
         lam = np.linspace(0.0, self.period, N_FINITE_CHECK, endpoint=False)
         values = tape_values(tape, lam, self.kmax)  # (p, kmax + 1, n)
         bad = ~np.all(np.isfinite(values), axis=(0, 1))
+        if not bad.any():  # poles between the grid points (tan(t) is finite at fl(pi/2))
+            x = discontinuity(tape, 0.0, self.period)
+            if x is not None:
+                raise CurveError(
+                    f"the curve is not continuous: a component has a pole or leaves the domain "
+                    f"of a function near t = {x:.6g} (division by zero, tan at pi/2, log or "
+                    "sqrt of a negative number?)", self.where)
         if bad.any():
             i = int(np.argmax(bad))
             comp, order = np.argwhere(~np.isfinite(values[:, :, i]))[0]

@@ -46,6 +46,13 @@ FUNCTIONS: dict[str, sp.Function] = {
 
 CONSTANTS: dict[str, sp.Expr] = {"pi": sp.pi, "e": sp.E}
 
+#: The functions in floating point, for constant arguments.
+_FLOAT_FUNCTIONS = {
+    "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp, "log": math.log,
+    "sqrt": math.sqrt, "abs": abs, "sinh": math.sinh, "cosh": math.cosh, "tanh": math.tanh,
+    "atan": math.atan,
+}
+
 MAX_LENGTH = 10_000
 
 _BINOPS = {
@@ -79,6 +86,7 @@ def parse_expression(
     *,
     where: str = "expression",
     symbols: Mapping[str, sp.Symbol] | None = None,
+    constants: Mapping[str, float] | None = None,
 ) -> sp.Expr:
     """Parse ``text`` into a SymPy expression without evaluating any Python.
 
@@ -92,6 +100,10 @@ def parse_expression(
         Name of the setting the text came from; it starts every error message.
     symbols : mapping, optional
         SymPy symbols to use for the variables (created as real symbols otherwise).
+    constants : mapping, optional
+        Values of some of the variables (e.g. the curve lengths ``L1``, ``L2`` of a
+        constraint): they enter as numbers, so that functions of them are evaluated in
+        floating point like every other constant.
 
     Returns
     -------
@@ -116,9 +128,11 @@ def parse_expression(
     clash = [v for v in allowed if v in FUNCTIONS or v in CONSTANTS]
     if clash:  # pragma: no cover - programming error, not user input
         raise ValueError(f"variable names {clash} clash with the language")
-    syms = dict(symbols or {})
+    syms: dict[str, sp.Expr] = dict(symbols or {})
     for v in allowed:
         syms.setdefault(v, sp.Symbol(v, real=True))
+    for name, value in (constants or {}).items():
+        syms[name] = sp.Float(float(value))
 
     source = text.replace("^", "**")
     try:
@@ -128,6 +142,16 @@ def parse_expression(
         raise ExpressionError(f"{where}: cannot parse {_quote(text)}{col}: {exc.msg}") from None
     except (RecursionError, MemoryError, ValueError):
         raise ExpressionError(f"{where}: cannot parse {_quote(text)}: nested too deeply") from None
+
+    def _fold(name: str, arg: sp.Expr, node: ast.AST) -> sp.Expr:
+        try:
+            value = _FLOAT_FUNCTIONS[name](float(arg))
+        except (OverflowError, ValueError, TypeError, ZeroDivisionError):
+            raise ExpressionError(f"{where}: {_describe(node)} cannot be evaluated (overflow, "
+                                  "or outside the domain of the function)") from None
+        if not math.isfinite(value):
+            raise ExpressionError(f"{where}: {_describe(node)} is not a finite real number")
+        return sp.Float(value)
 
     def build(node: ast.AST) -> sp.Expr:
         if isinstance(node, ast.Constant):
@@ -203,7 +227,12 @@ def parse_expression(
                 raise ExpressionError(
                     f"{where}: {node.func.id}() takes exactly one argument, got {_describe(node)}"
                 )
-            return FUNCTIONS[node.func.id](build(node.args[0]))
+            arg = build(node.args[0])
+            if arg.is_number:
+                # a function of a constant, in floating point: SymPy would evaluate e.g.
+                # sin(exp(99999999)) with as many digits as the argument has (unbounded)
+                return _fold(node.func.id, arg, node)
+            return FUNCTIONS[node.func.id](arg)
         kind = type(node).__name__.lower()
         raise ExpressionError(f"{where}: {kind} not allowed in an expression: {_describe(node)}")
 

@@ -376,7 +376,7 @@ def _sin_bounds(lo: np.ndarray, hi: np.ndarray, shift: float) -> tuple[np.ndarra
 
 
 def tape_bounds(tape: Tape, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Enclosures of the first expression of a one-variable tape over intervals.
+    """Enclosures of the expressions of a one-variable tape over intervals.
 
     Interval arithmetic over the tape (outward rounding is ignored: the enclosures are
     for detecting poles and domain violations, not for proofs).
@@ -389,8 +389,8 @@ def tape_bounds(tape: Tape, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray,
 
     Returns
     -------
-    flo, fhi : ndarray, shape (n,)
-        Bounds of the expression; not finite (inf or NaN) where the expression may have a
+    flo, fhi : ndarray, shape (n_exprs, n)
+        Bounds of the expressions; not finite (inf or NaN) where an expression may have a
         pole or leave its domain (log, power or square root of a negative number) in the
         interval.
     """
@@ -446,13 +446,13 @@ def tape_bounds(tape: Tape, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray,
                 H[d] = np.maximum(np.abs(al), np.abs(ah))
             else:
                 L[d], H[d] = np.nan, np.nan
-    e = int(tape.outputs[0])
-    return L[e], H[e]
+    return L[tape.outputs], H[tape.outputs]
 
 
 def discontinuity(tape: Tape, a: float, b: float, *, n: int = 1024, depth: int = 48,
-                  keep: int = 64) -> float | None:
-    """A point of [a, b] near which a one-variable expression may not be continuous.
+                  keep: int = 256) -> float | None:
+    """A point of [a, b] near which one of the expressions of a one-variable tape may not
+    be continuous.
 
     The interval is cut into ``n`` pieces; pieces whose enclosure (:func:`tape_bounds`) is
     not finite are bisected, up to ``depth`` times, keeping at most ``keep`` of them. An
@@ -469,7 +469,7 @@ def discontinuity(tape: Tape, a: float, b: float, *, n: int = 1024, depth: int =
     lo, hi = edges[:-1], edges[1:]
     for _ in range(depth + 1):
         flo, fhi = tape_bounds(tape, lo, hi)
-        bad = ~(np.isfinite(flo) & np.isfinite(fhi))
+        bad = ~np.all(np.isfinite(flo) & np.isfinite(fhi), axis=0)
         if not bad.any():
             return None
         lo, hi = lo[bad][:keep], hi[bad][:keep]
@@ -736,7 +736,8 @@ def compile_callback(tape: Tape, kind: str) -> TapeCallback:
 
     The callback is a two-line cfunc calling the generic one with the address of the
     tape's header; it is compiled in memory (its text holds addresses of this process),
-    in a few tens of milliseconds whatever the size of the tape.
+    in a few tens of milliseconds whatever the size of the tape, and reused for equal
+    tapes (the most recent :data:`MAX_CACHED_CALLBACKS`).
 
     Raises
     ------
@@ -745,6 +746,11 @@ def compile_callback(tape: Tape, kind: str) -> TapeCallback:
     """
     from ..codegen import GeneratedCodeError
 
+    key = (kind, tape.code.tobytes(), tape.consts.tobytes(), tape.outputs.tobytes(),
+           tape.n_slots)
+    if key in _CALLBACKS:
+        _CALLBACKS[key] = _CALLBACKS.pop(key)  # most recently used last
+        return _CALLBACKS[key]
     sig, params, caller, generic, call_args = _TRAMPOLINES[kind]
     header = np.array([tape.code.ctypes.data, tape.code.shape[0], tape.consts.ctypes.data,
                        tape.consts.shape[0], tape.outputs.ctypes.data, tape.outputs.shape[0],
@@ -767,4 +773,14 @@ def compile_callback(tape: Tape, kind: str) -> TapeCallback:
         raise GeneratedCodeError(f"the callback of this expression cannot be compiled "
                                  f"({type(exc).__name__}: {' '.join(str(exc).split())[:200]})"
                                  ) from None
-    return TapeCallback(tape, header, namespace["callback"])
+    out = TapeCallback(tape, header, namespace["callback"])
+    _CALLBACKS[key] = out
+    while len(_CALLBACKS) > MAX_CACHED_CALLBACKS:
+        _CALLBACKS.pop(next(iter(_CALLBACKS)))
+    return out
+
+
+#: Callbacks kept for reuse by tapes with the same operations (a process that builds the
+#: same curve or constraint again compiles nothing).
+MAX_CACHED_CALLBACKS = 256
+_CALLBACKS: dict[tuple, TapeCallback] = {}

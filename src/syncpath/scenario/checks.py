@@ -7,6 +7,7 @@ Errors raised by the layers below (geometry, plants, control) become
 form exists.
 """
 
+import json
 import math
 import warnings as _warnings
 from collections.abc import Callable, Iterator
@@ -120,12 +121,34 @@ def grid_runs(values: np.ndarray, step: float) -> list[tuple[float, float]]:
     return out
 
 
+#: Checked curves kept for reuse: (key, curve spec, dimension) -> (curve, report, warnings).
+#: Curves are immutable, so agents of several systems may share one; the checks of a curve
+#: (self-intersections, reach) take a good part of a build.
+_CURVES: dict[tuple[str, str, int], tuple[Any, Any, list[str]]] = {}
+MAX_CACHED_CURVES = 32
+
+
 def agent_curve(name: str, spec: Any, dim: int, model: str,
                 warns: list[str]) -> tuple[Any, Any]:
     """Build and check an agent's curve; returns (curve, report)."""
+    key = f"agents.{name}.curve"
+    cache_key = (key, json.dumps(curve_dict(spec.curve), sort_keys=True), dim)
+    if cache_key in _CURVES:
+        c, report, found = _CURVES[cache_key]
+    else:
+        found = []
+        c, report = _agent_curve(key, spec, dim, model, found)
+        _CURVES[cache_key] = (c, report, found)
+        while len(_CURVES) > MAX_CACHED_CURVES:
+            _CURVES.pop(next(iter(_CURVES)))
+    warns.extend(found)
+    return c, report
+
+
+def _agent_curve(key: str, spec: Any, dim: int, model: str,
+                 warns: list[str]) -> tuple[Any, Any]:
     from ..geometry import curve as make_curve
 
-    key = f"agents.{name}.curve"
     with keyed(key):
         c = make_curve(curve_dict(spec.curve), where=key)
     if c.p != dim:

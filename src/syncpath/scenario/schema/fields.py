@@ -22,6 +22,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from ...errors import SpecError
+from .limits import key_part
 
 TWO_PI = 2.0 * math.pi
 
@@ -55,16 +56,18 @@ def show(value: Any, limit: int = 160) -> str:
     Returns
     -------
     str
+        Nested values deeper than 4 levels and arrays past their first 12 items are
+        elided, so that huge or deeply nested input renders quickly.
     """
-    text = _show(value)
+    text = _show(value, 4)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _show(v: Any) -> str:
+def _show(v: Any, depth: int) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
+        return json.dumps(v if len(v) <= 200 else v[:200] + "...", ensure_ascii=False)
     if isinstance(v, float):
         if math.isnan(v):
             return "nan"
@@ -72,14 +75,21 @@ def _show(v: Any) -> str:
             return "inf" if v > 0 else "-inf"
         return repr(v)
     if isinstance(v, int):
-        return str(v)
+        return str(v) if abs(v) < 10**30 else f"{'-' if v < 0 else ''}{abs(v)!s:.12}... " \
+            f"({len(str(abs(v)))} digits)"
     if isinstance(v, list | tuple):
-        return "[" + ", ".join(_show(x) for x in v) + "]"
+        if depth <= 0:
+            return "[...]"
+        items = [_show(x, depth - 1) for x in v[:12]]
+        return "[" + ", ".join(items) + (", ..." if len(v) > 12 else "") + "]"
     if isinstance(v, Mapping):
-        return "{" + ", ".join(f"{k} = {_show(x)}" for k, x in v.items()) + "}"
+        if depth <= 0:
+            return "{...}"
+        items = [f"{k} = {_show(x, depth - 1)}" for k, x in list(v.items())[:12]]
+        return "{" + ", ".join(items) + (", ..." if len(v) > 12 else "") + "}"
     if v is None:
         return "nothing (None)"
-    return str(v)
+    return str(v)[:200]
 
 
 def did_you_mean(word: Any, options: Iterable[str]) -> str:
@@ -114,18 +124,29 @@ def _join(key: str, sub: str) -> str:
     if not sub:
         return key
     if not key:
-        return sub.lstrip(".")
-    return key + sub if sub.startswith("[") else f"{key}.{sub.lstrip('.')}"
+        return sub[1:] if sub.startswith(".") else sub
+    return key + sub if sub.startswith("[") else f"{key}.{sub[1:] if sub.startswith('.') else sub}"
 
 
 def _dotted(loc: Sequence[Any]) -> str:
     key = ""
     for part in loc:
-        key = _join(key, f"[{part}]" if isinstance(part, int) else str(part))
+        key = _join(key, f"[{part}]" if isinstance(part, int) else key_part(part))
     return key
 
 
 # --------------------------------------------------------------------------- validators
+
+
+def _finite(v: Any) -> float | None:
+    """``float(v)`` for a finite int or float (not a bool), else None."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return None
+    try:
+        x = float(v)
+    except OverflowError:
+        return None
+    return x if math.isfinite(x) else None
 
 
 def _need_number(v: Any, expect: str) -> float:
@@ -166,7 +187,10 @@ def _vector(n: int, expect: str, check: Callable[[float], bool] | None = None,
         for x in v:
             if isinstance(x, bool) or not isinstance(x, int | float):
                 raise _err(f"expected {expect}, got {show(v)}")
-            y = float(x)
+            try:
+                y = float(x)
+            except OverflowError:
+                raise _err(f"expected {expect}, got {show(v)} (too large)") from None
             if not math.isfinite(y):
                 raise _err(f"expected {expect}, got {show(v)} (NaN and infinity are not "
                            "allowed)")
@@ -249,10 +273,10 @@ def _points(v: Any) -> tuple[tuple[float, ...], ...]:
         if len(p) != len(v[0]):
             raise _err(f"expected a point of dimension {len(v[0])} like the first, got "
                        f"{show(p)}", f"[{i}]")
-        for x in p:
-            if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
-                raise _err(f"expected finite numbers (m), got {show(p)}", f"[{i}]")
-        out.append(tuple(float(x) for x in p))
+        xs = [_finite(x) for x in p]
+        if any(x is None for x in xs):
+            raise _err(f"expected finite numbers (m), got {show(p)}", f"[{i}]")
+        out.append(tuple(xs))
     return tuple(out)
 
 
@@ -263,10 +287,8 @@ def _arm_gains(v: Any) -> tuple[tuple[float, float], tuple[float, float]]:
     def pair(p: Any) -> tuple[float, float] | None:
         if not isinstance(p, list | tuple) or len(p) != 2:
             return None
-        if any(isinstance(x, bool) or not isinstance(x, int | float) for x in p):
-            return None
-        a, b = float(p[0]), float(p[1])
-        return (a, b) if all(math.isfinite(x) and x < 0 for x in (a, b)) else None
+        a, b = _finite(p[0]), _finite(p[1])
+        return (a, b) if a is not None and b is not None and a < 0 and b < 0 else None
 
     if isinstance(v, list | tuple) and len(v) == 2 and all(isinstance(p, list | tuple) for p in v):
         pairs = (pair(v[0]), pair(v[1]))
@@ -334,7 +356,7 @@ class _Table(BaseModel):
             if key not in cls.model_fields:
                 hint = did_you_mean(key, allowed)
                 raise _err(f"unknown key{hint} (keys of {cls.table}: {', '.join(allowed)})",
-                           str(key))
+                           key_part(key))
         for key, info in cls.model_fields.items():
             if info.is_required() and key not in data:
                 what = f"; expected {info.description}" if info.description else ""

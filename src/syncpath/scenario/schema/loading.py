@@ -21,6 +21,7 @@ from .fields import (
     did_you_mean,
     show,
 )
+from .limits import MAX_DEPTH, MAX_FILE_BYTES, check_shape, toml_nesting
 from .scenario import (
     Scenario,
 )
@@ -82,6 +83,9 @@ def validate_scenario(data: Any) -> Scenario:
         return data
     if not isinstance(data, Mapping):
         raise ScenarioError(f"expected a scenario table (a dict), got {show(data)}")
+    problem = check_shape(data)
+    if problem is not None:
+        raise ScenarioError(problem[1], problem[0])
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
@@ -93,6 +97,13 @@ def validate_scenario(data: Any) -> Scenario:
 def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a TOML file; every problem becomes a one-line :class:`ScenarioError`."""
     p = Path(path)
+    try:
+        size = p.stat().st_size
+    except OSError:
+        size = 0  # reported by read_bytes below
+    if size > MAX_FILE_BYTES:
+        raise ScenarioError(f"scenario file {p} is too large: {size:,} bytes, at most "
+                            f"{MAX_FILE_BYTES:,}")
     try:
         raw = p.read_bytes()
     except FileNotFoundError:
@@ -110,6 +121,12 @@ def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
     except tomllib.TOMLDecodeError as exc:
         msg = " ".join(str(exc).split())
         raise ScenarioError(f"{p}: TOML syntax error: {msg}") from None
+    except RecursionError:
+        where = toml_nesting(text)
+        at = f"line {where[0]} of {p}" if where else str(p)
+        key = where[1] if where and where[1] else None
+        raise ScenarioError(f"arrays or inline tables nested too deeply at {at} (a scenario "
+                            f"needs at most 6 levels, {MAX_DEPTH} are accepted)", key) from None
 
 
 def load_scenario(source: Any) -> Scenario:
