@@ -257,6 +257,17 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
+def _require_finite(c: Curve, lam: np.ndarray, D: np.ndarray) -> None:
+    """CurveError unless sigma and its derivatives are finite and their squares too."""
+    with np.errstate(all="ignore"):
+        ok = np.isfinite(np.einsum("kij,kij->ki", D, D))
+    if not ok.all():
+        k, i = np.argwhere(~ok)[0]
+        what = "sigma" if k == 0 else f"its derivative of order {k}"
+        raise CurveError(f"the curve is not finite or too large: {what} overflows at t = "
+                         f"{_fmt(float(lam[i]))}", c.where)
+
+
 def _pair_candidates(X: np.ndarray, s: np.ndarray, L: float, sep_min: float,
                      d2_max: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Local minima of the sampled squared distance away from the diagonal band.
@@ -418,6 +429,7 @@ def check_curve(c: Curve, *, n_samples: int | None = None, raise_on_error: bool 
     if n_samples is None:
         lam = np.arange(_N_MIN) * (P / _N_MIN)
         D = c.derivatives(lam, order)
+        _require_finite(c, lam, D)
         sp2, wedge = _curvature_terms(D[1], D[2])
         spd = np.sqrt(sp2)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -440,6 +452,7 @@ def check_curve(c: Curve, *, n_samples: int | None = None, raise_on_error: bool 
             raise ValueError(f"n_samples must be at least 16, got {n_samples!r}")
         lam = np.arange(n) * (P / n)
         D = c.derivatives(lam, order)
+    _require_finite(c, lam, D)
     h = P / n
     X = D[0]
     size = float(np.linalg.norm(np.max(X, axis=0) - np.min(X, axis=0)))

@@ -42,6 +42,9 @@ __all__ = [
 ]
 
 TWO_PI = 2.0 * math.pi
+#: Work budget of the arc-length table: 32 evaluations per panel times the operations of
+#: one evaluation (about 0.1 ns per operation).
+ARC_TABLE_BUDGET = 3e7
 _NO_BREAKS = np.zeros(2)
 _NO_COEFS = np.zeros((1, 1, 1))
 _T = sp.Symbol("t", real=True)
@@ -170,6 +173,8 @@ class Curve:
     _coefs: np.ndarray
     #: number of coarse samples for the global projection
     n_coarse: int = 512
+    #: operations of one evaluation of the derivatives (the tape's for expression curves)
+    eval_cost: int = 8
     where: str = "curve"
 
     # ---- construction helpers -------------------------------------------------------
@@ -251,9 +256,15 @@ class Curve:
     def _arc_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(cum, spd, dspd) at lam_j = j P / M, refined until the quintic Hermite
         interpolant of p(lam) matches 16-point Gauss-Legendre at the panel midpoints to
-        1e-14 L."""
+        1e-14 L, or until M reaches 2^17 or the work budget :data:`ARC_TABLE_BUDGET`
+        (operations of the curve's derivatives times evaluations; a curve of many
+        oscillations given by a long expression then gets a less accurate table instead
+        of taking minutes). The reached accuracy is ``arc_table_error`` (m)."""
         base = self._placeholder_record
         M = 256
+        m_max = 2**17
+        while m_max > 256 and 32 * m_max * max(self.eval_cost, 8) > ARC_TABLE_BUDGET:
+            m_max //= 2
         while True:
             h = self.period / M
             nodes = np.arange(M + 1) * h
@@ -278,7 +289,8 @@ class Curve:
                 ]
             )
             err = np.max(np.abs(herm - exact[:: max(1, M // 512)]))
-            if err <= 1e-14 * cum[-1] or M >= 2**17:
+            if err <= 1e-14 * cum[-1] or M >= m_max:
+                self.arc_table_error = float(err)
                 return cum, spd, dspd
             M *= 2
 
@@ -624,7 +636,9 @@ class ExpressionCurve(Curve):
             "period": self.period,
         }
         self._kind = 2
-        self._fn = compile_callback(self._tape(exprs), "derivs")
+        tape = self._tape(exprs)
+        self.eval_cost = tape.n_ops
+        self._fn = compile_callback(tape, "derivs")
         self._prm = np.zeros(4)
         self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
         self._check_periodic()
