@@ -12,6 +12,7 @@ from numba import types
 
 __all__ = [
     "CONSTRAINT_SIG",
+    "CONTROL_SIG",
     "DERIVS_SIG",
     "IMPLICIT_SIG",
     "PLANT_CFGJET_SIG",
@@ -34,6 +35,9 @@ PLANT_OUTJET_SIG = types.void(_p, _p, _p, _p, _p, _p)
 PLANT_CFGJET_SIG = types.void(_p, _p, _p, _p)
 #: ``dynamics(x, u, params, xdot)``.
 PLANT_DYN_SIG = types.void(_p, _p, _p, _p)
+#: ``control(record, x, par, u, z, zd, info)``: an agent's control law from its packed
+#: record (syncpath.agent.records).
+CONTROL_SIG = types.void(_p, _p, _p, _p, _p, _p, _p)
 
 
 # --------------------------------------------------------------------------- calls by address
@@ -93,6 +97,12 @@ def call_p6(typingctx, addr, a, b, c, d, e, f):
 
 
 @intrinsic
+def call_p7(typingctx, addr, a, b, c, d, e, f, g):
+    """Call a callback taking seven float64 pointers (CONTROL_SIG)."""
+    return _caller([_dptr] * 7, (_p,) * 7)
+
+
+@intrinsic
 def as_fptr(typingctx, addr):
     """The float64 pointer at integer address ``addr`` (for ``numba.carray``)."""
     sig = types.CPointer(types.float64)(types.int64)
@@ -110,6 +120,17 @@ def as_iptr(typingctx, addr):
 
     def codegen(context, builder, signature, args):
         return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int64)))
+
+    return sig, codegen
+
+
+@intrinsic
+def as_uptr(typingctx, addr):
+    """The uint64 pointer at integer address ``addr`` (for ``numba.carray``)."""
+    sig = types.CPointer(types.uint64)(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.uint64)))
 
     return sig, codegen
 

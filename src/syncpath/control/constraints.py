@@ -37,12 +37,16 @@ class Constraint:
         Lengths of the two curves (m).
     key : str
         Setting name for error messages.
+    variables : tuple of str
+        The names the expression may use: ``s`` and the names of L1 and L2. A phase map
+        (a circle map onto R mod 1) is the constraint ``("s", "L")`` with L2 = 1.
     """
 
     text: str
     L1: float
     L2: float
     key: str = "sync.constraint"
+    variables: tuple[str, ...] = ("s", "L1", "L2")
     is_circle_map: bool = field(init=False)
     winding: int = field(init=False)
     linear: bool = field(init=False)
@@ -50,8 +54,10 @@ class Constraint:
     slope_max: float = field(init=False)
 
     def __post_init__(self) -> None:
-        expr = parse_expression(self.text, ["s", "L1", "L2"], where=self.key,
-                                symbols={"s": _S}, constants={"L1": self.L1, "L2": self.L2})
+        names = list(self.variables)
+        values = dict(zip(names[1:], (self.L1, self.L2), strict=False))
+        expr = parse_expression(self.text, names, where=self.key, symbols={"s": _S},
+                                constants=values)
         self.expr = expr
         self._tape = build_tape([expr], [_S], where=self.key, max_ops=MAX_CONSTRAINT_OPS)
         # before compiling: f, f', f'' finite on a dense grid, and no pole or restricted

@@ -30,9 +30,11 @@ import numpy as np
 
 from ..errors import SpecError
 from .agents import BUILDERS
-from .checks import AgentInfo, catch_warnings, keyed
+from .checks import AgentInfo, catch_warnings
+from .reuse import memoized
 from .schema import (
     Scenario,
+    ScenarioError,
     UnicycleSpec,
     load_scenario,
     sampling_rates,
@@ -62,32 +64,35 @@ class Build:
 
 
 
-def _sync(scenario: Scenario, agents: list[Any], warns: list[str]) -> tuple[Any, Any]:
-    from ..control.sync import Constraint, PositionSync, VelocitySync
+def _graph(scenario: Scenario, agents: list[Any], warns: list[str]) -> Any:
+    """The synchronization graph of the scenario (None for ``type = "none"``)."""
+    from ..control.constraints import Constraint
+    from ..sync.graph import SyncGraph
 
     s = scenario.sync
     for k in s.ignored_keys():
-        warns.append(f"sync.{k}: has no effect with type = \"{s.type}\"")
-    if s.type == "none":
-        return None, None
-    assert s.agents is not None
-    i, j = (scenario.agent_index(n) for n in s.agents)
-    if s.type == "velocity":
-        with keyed("sync"):
-            law = VelocitySync(gains=tuple(s.gains), rate=s.rate)
-        return law, (i, j)
-    assert s.constraint is not None
-    L1, L2 = agents[i].length, agents[j].length
-    with keyed("sync.constraint"):
-        con = catch_warnings(lambda: Constraint(s.constraint, L1, L2, key="sync.constraint"),
-                              warns)
-    pacer = 1 if s.pacer is None else list(s.agents).index(s.pacer)
-    with keyed("sync"):
-        law = PositionSync(con, controller=s.controller, error_gains=tuple(s.error_gains),
-                           alpha=s.alpha, pacer=pacer, pacer_speed=s.pacer_speed,
-                           pacer_coupling=s.pacer_coupling, communication=s.communication,
-                           rate=s.rate)
-    return law, (i, j)
+        warns.append(f"sync.{k}: has no effect with type = \"{s.type}\""
+                     + ("" if s.edges is None else f" and topology = \"{s.topology or 'leader'}\""))
+    spec = scenario.graph_spec()
+    if spec is None:
+        return None
+    lengths = {a.name: a.length for a in agents}
+
+    def constraint(text: str, L1: float, L2: float, key: str, w: list[str]) -> Any:
+        # compiled once per structure in a sweep (scenario.reuse)
+        def make(ww: list[str]) -> Any:
+            return catch_warnings(lambda: Constraint(text, L1, L2, key=key), ww)
+
+        return memoized(("constraint", text, L1, L2, key), make, w)
+
+    try:
+        return SyncGraph(spec, [a.name for a in agents], lengths, warnings=warns,
+                         make_constraint=constraint)
+    except SpecError as exc:  # the graph's errors name their key (an edge, an agent's phase)
+        body = str(exc)
+        if exc.key and body.startswith(f"{exc.key}: "):
+            body = body[len(exc.key) + 2:]
+        raise ScenarioError(body, exc.key or "sync") from None
 
 
 def build(source: Any) -> Build:
@@ -135,9 +140,21 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
         warns.append(f"simulation.t_final: {sim.t_final:g} s is not a multiple of output_dt = "
                      f"{sim.output_dt:g} s; the run ends at about {end:g} s"
                      + (" (a multiple of the sampling period)" if rates else ""))
-    law, pair = _sync(scenario, agents, warns)
-    system = System(agents, law, pair=pair, name=scenario.name)
-    system.warnings = warns
+    graph = _graph(scenario, agents, warns)
+    network = scenario.network_spec()
+    if network is not None and any(getattr(a, "external_plant", None) is not None
+                                   for a in agents):
+        raise SpecError("is not simulated with an external plant (engine = \"mujoco\") "
+                        "yet: remove [network] or the external plant", "network")
+    if network is not None:
+        for sub in [network, *network.edges.values()]:
+            if sub.timeout <= sub.delay:
+                warns.append(f"{sub.key}.timeout: {sub.timeout:g} s is not above the delay "
+                             f"{sub.delay:g} s: every message arrives stale and the agents "
+                             "only fall back")
+    system = System(agents, graph, name=scenario.name,
+                    tubes=[infos[a.name].tube_radius for a in agents], warnings=warns,
+                    network=network)
     return Build(scenario, system, warns, infos)
 
 
@@ -150,42 +167,49 @@ def build_system(source: Any) -> Any:
 
 
 def _post_run(b: Build, res: Any) -> list[str]:
-    """Checks of a finished run: tube left, wheel speed limit."""
+    """Checks of a finished run: wheel speed limit (leaving the tube stops the run)."""
     out: list[str] = []
-    for name, info in b.agents.items():
-        d = np.asarray(res.signals[f"{name}.dist"])
-        if d.size and float(np.max(d)) >= info.tube_radius:
-            k = int(np.argmax(d))
-            out.append(f"agents.{name}: the output left the tube of radius "
-                       f"{info.tube_radius:.4g} m (distance {float(d[k]):.4g} m at t = "
-                       f"{float(res.t[k]):.4g} s); the normal form is not valid there")
+    for name in b.agents:
         spec = b.scenario.agents[name]
         if isinstance(spec, UnicycleSpec):
             agent = b.system.agents[b.scenario.agent_index(name)]
-            vl, vr = agent.plant.wheel_speeds(res.signals[f"{name}.x4"], res.signals[f"{name}.u2"])
+            plant = agent.true_plant or agent.plant  # the wheels of the integrated plant
+            vl, vr = plant.wheel_speeds(res.signals[f"{name}.x4"], res.signals[f"{name}.u2"])
             peak = float(max(np.max(np.abs(vl)), np.max(np.abs(vr))))
             res.summary["agents"][name]["wheel_speed_peak"] = peak
-            if spec.wheel_speed_limit is not None:
-                chk = agent.plant.check_wheel_speeds(res.t, res.signals[f"{name}.x4"],
-                                                     res.signals[f"{name}.u2"])
+            if plant.wheel_speed_limit is not None:
+                chk = plant.check_wheel_speeds(res.t, res.signals[f"{name}.x4"],
+                                               res.signals[f"{name}.u2"])
+                key = "plant.wheel_speed_limit" if "wheel_speed_limit" in spec.plant else \
+                    "wheel_speed_limit"
                 if not chk.ok:
-                    out.append(f"agents.{name}.wheel_speed_limit: exceeded from t = "
+                    out.append(f"agents.{name}.{key}: exceeded from t = "
                                f"{chk.first_violation_time:.4g} s ({chk.wheel} wheel; peak "
                                f"{chk.peak:.4g} m/s > {chk.limit:g} m/s)")
     return out
 
 
 def run(b: Build) -> Any:
-    """Simulate a :class:`Build`; returns the SimulationResult with ``.warnings``."""
-    from ..sim.simulator import simulate_system
+    """Simulate a :class:`Build`; returns the SimulationResult with ``.warnings``.
+
+    Raises
+    ------
+    SimulationError
+        When the run stops before its horizon (its ``result`` holds the trajectory up to
+        the stop, with the warnings; the message says when and why).
+    """
+    from ..sim.simulator import SimulationError, simulate_system
 
     sim = b.scenario.simulation
     res = catch_warnings(lambda: simulate_system(
         b.system, sim.t_final, output_dt=sim.output_dt, rtol=sim.rtol, atol=sim.atol,
-        control_rate=sim.control_rate), b.warnings)
+        control_rate=sim.control_rate, interpolate=sim.interpolate, max_steps=sim.max_steps,
+        max_wall_time=sim.max_wall_time), b.warnings)
     res.warnings = list(b.warnings) + _post_run(b, res)
     res.scenario = b.scenario
     res.summary["warnings"] = list(res.warnings)
+    if not res.ok:
+        raise SimulationError(res.message, res)
     return res
 
 

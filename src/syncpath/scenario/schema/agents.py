@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, ClassVar, Literal
+from collections.abc import Mapping
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import (
     BeforeValidator,
@@ -11,6 +12,7 @@ from pydantic import (
     model_validator,
 )
 
+from ...control import defaults as d
 from .curves import (
     _CURVE_DOC,
     CurveSpec,
@@ -25,12 +27,65 @@ from .fields import (
     _arm_gains,
     _choice,
     _err,
+    _expression,
     _Table,
     _vector,
+    did_you_mean,
+    show,
 )
+from .urdf import UrdfSpec
+
+_PHASE_DOC = ('the phase of a leaderless position graph, a circle map of the curve onto '
+              'R mod 1: an expression in s and L (default "s/L")')
+#: ``phase``: an expression in the arc length s and the curve length L.
+Phase = Annotated[str | None, _expression(["s", "L"], 'an expression string in s and L, '
+                                                      'e.g. "s/L"', optional=True)]
 
 #: Agent models.
-MODELS: tuple[str, ...] = ("unicycle", "arm4")
+MODELS: tuple[str, ...] = ("unicycle", "arm4", "urdf")
+
+# --------------------------------------------------------------------------- plant overrides
+
+#: Parameters of each model's plant that ``plant = {...}`` may override, with the rule each
+#: value must satisfy (the names of ``ARM4_PARAM_NAMES`` and ``UNICYCLE_PARAM_NAMES``).
+PLANT_PARAMS: dict[str, dict[str, str]] = {
+    "unicycle": {"track": "positive", "wheel_speed_limit": "positive"},
+    "arm4": {"d1": "finite", "l2": "positive", "l3": "positive", "l4": "positive",
+             "m2": "positive", "m3": "positive", "m4": "positive", "m_tool": "non-negative",
+             "I1": "positive", "g": "finite"},
+}
+_RULES = {"positive": (lambda x: x > 0, "a positive number"),
+          "non-negative": (lambda x: x >= 0, "a number >= 0"),
+          "finite": (lambda x: True, "a finite number")}
+
+
+def _plant(model: str) -> BeforeValidator:
+    """``plant = {name = value, ...}``: overrides of the integrated plant's parameters."""
+    names = PLANT_PARAMS[model]
+
+    def validate(v: Any) -> dict[str, float]:
+        if not isinstance(v, Mapping):
+            raise _err(f"expected a table of {model} plant parameters, e.g. "
+                       f"{{{next(iter(names))} = ...}} (names: {', '.join(names)}), got {show(v)}")
+        out: dict[str, float] = {}
+        for key, value in v.items():
+            if key not in names:
+                raise _err(f"unknown {model} plant parameter{did_you_mean(key, names)} "
+                           f"(parameters: {', '.join(names)})", f".{key}")
+            check, expect = _RULES[names[key]]
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise _err(f"expected {expect}, got {show(value)}", f".{key}")
+            x = float(value)
+            if not math.isfinite(x) or not check(x):
+                raise _err(f"expected {expect}, got {show(value)}", f".{key}")
+            out[str(key)] = x
+        return out
+
+    return BeforeValidator(validate)
+
+
+_PLANT_DOC = ("a table overriding parameters of the integrated plant only (the controller "
+              "keeps the nominal model): ")
 
 # --------------------------------------------------------------------------- agents
 
@@ -48,16 +103,19 @@ class UnicycleSpec(_Table):
     ] = Field(description="four finite numbers [x1, x2, x3, x4]: position (m), heading (rad), "
                           "speed (m/s)")
     curve: CurveSpec = Field(description=_CURVE_DOC + "; planar")
-    transversal_gains: NegPair = Field((-1.0, -1.0),
+    transversal_gains: NegPair = Field(d.TRANSVERSAL_GAINS,
                                        description="two negative numbers [K1, K2]")
-    singular_band: Positive = Field(0.01, description="delta, a positive number (m/s)")
-    singular_gains: PosPair = Field((1.0, math.sqrt(2.0)),
+    singular_band: Positive = Field(d.SINGULAR_BAND, description="delta, a positive number (m/s)")
+    singular_gains: PosPair = Field(d.SINGULAR_GAINS,
                                     description="two positive numbers [a, b]")
-    singular_hysteresis: AboveOne = Field(2.0, description="a number > 1")
-    speed: Finite = Field(0.2, description="a finite number (m/s)")
-    speed_gain: Positive = Field(1.0, description="a positive number (1/s)")
+    singular_hysteresis: AboveOne = Field(d.SINGULAR_HYSTERESIS, description="a number > 1")
+    speed: Finite = Field(d.UNICYCLE_SPEED, description="a finite number (m/s)")
+    speed_gain: Positive = Field(d.SPEED_GAIN, description="a positive number (1/s)")
     track: Positive = Field(0.5, description="a positive number (m)")
     wheel_speed_limit: OptPositive = Field(None, description="a positive number (m/s)")
+    phase: Phase = Field(None, description=_PHASE_DOC)
+    plant: Annotated[dict[str, float], _plant("unicycle")] = Field(
+        default_factory=dict, description=_PLANT_DOC + ", ".join(PLANT_PARAMS["unicycle"]))
 
 
 _JOINTS_DOC = "four finite numbers [q1, q2, q3, q4] (rad)"
@@ -84,12 +142,15 @@ class Arm4Spec(_Table):
     curve: CurveSpec = Field(description=_CURVE_DOC + "; in R^3")
     transversal_gains: Annotated[
         tuple[tuple[float, float], tuple[float, float]], BeforeValidator(_arm_gains)
-    ] = Field(((-1.0, -1.0), (-1.0, -1.0)),
+    ] = Field((d.TRANSVERSAL_GAINS, d.TRANSVERSAL_GAINS),
               description="[K1, K2] (negative) or [[K1, K2], [K1, K2]]")
     wrist_setpoint: Finite = Field(0.0, description="a finite number (rad)")
-    wrist_gains: PosPair = Field((1.0, 1.0), description="two positive numbers [K1, K2]")
-    speed: Finite = Field(0.1, description="a finite number (m/s)")
-    speed_gain: Positive = Field(1.0, description="a positive number (1/s)")
+    wrist_gains: PosPair = Field(d.EXTRA_JOINT_GAINS, description="two positive numbers [K1, K2]")
+    speed: Finite = Field(d.ARM_SPEED, description="a finite number (m/s)")
+    speed_gain: Positive = Field(d.SPEED_GAIN, description="a positive number (1/s)")
+    phase: Phase = Field(None, description=_PHASE_DOC)
+    plant: Annotated[dict[str, float], _plant("arm4")] = Field(
+        default_factory=dict, description=_PLANT_DOC + ", ".join(PLANT_PARAMS["arm4"]))
 
     @model_validator(mode="after")
     def _one_start(self) -> Arm4Spec:
@@ -103,5 +164,5 @@ class Arm4Spec(_Table):
         return self
 
 
-AgentSpec = Annotated[UnicycleSpec | Arm4Spec, Field(discriminator="model")]
+AgentSpec = Annotated[UnicycleSpec | Arm4Spec | UrdfSpec, Field(discriminator="model")]
 
