@@ -15,14 +15,21 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from ..codegen import load_generated, values_callback_source
 from ..errors import SpecError
 from ..geometry.expression_limits import MAX_CONSTRAINT_OPS, N_CONSTRAINT_CHECK
 from ..geometry.expressions import parse_expression
+from ..geometry.symbolic import small_derivatives
 from ..geometry.tape import build_tape, compile_callback, discontinuity, tape_values
 
 __all__ = ["Constraint"]
 
 _S = sp.Symbol("s", real=True)
+
+
+def _constraint_source(exprs: list[sp.Expr]) -> str:
+    """Module text of the constraint callback (CONSTRAINT_SIG) and its Python twin."""
+    return values_callback_source("constraint", ["s"], exprs, "CONSTRAINT_SIG")
 
 
 @dataclass
@@ -55,9 +62,11 @@ class Constraint:
 
     def __post_init__(self) -> None:
         names = list(self.variables)
-        values = dict(zip(names[1:], (self.L1, self.L2), strict=False))
-        expr = parse_expression(self.text, names, where=self.key, symbols={"s": _S},
-                                constants=values)
+        syms = {"s": _S, **{n: sp.Symbol(n) for n in names[1:]}}
+        expr = parse_expression(self.text, names, where=self.key, symbols=syms)
+        # the lengths enter after parsing, as SymPy floats (1/L1^2 rounded once: the
+        # coefficients, hence the runs, stay those of earlier versions)
+        expr = expr.subs({syms[n]: v for n, v in zip(names[1:], (self.L1, self.L2), strict=False)})
         self.expr = expr
         self._tape = build_tape([expr], [_S], where=self.key, max_ops=MAX_CONSTRAINT_OPS)
         # before compiling: f, f', f'' finite on a dense grid, and no pole or restricted
@@ -71,7 +80,14 @@ class Constraint:
             raise SpecError(f"{_quote(self.text)} is not continuous on [0, L1] = "
                             f"[0, {self.L1:.6g}] (f, f' or f'' is not finite at or near "
                             f"s = {where:.6g})", self.key)
-        self._callback = compile_callback(self._tape, "constraint")
+        self._module = None
+        if small_derivatives([expr], [_S], 2):  # as generated code (geometry.symbolic)
+            d1 = sp.diff(expr, _S)
+            self._module = load_generated("constraint",
+                                          _constraint_source([expr, d1, sp.diff(d1, _S)]))
+            self._callback = self._module.constraint
+        else:
+            self._callback = compile_callback(self._tape, "constraint")
         self.linear = _affine(expr)
         f0, fL = vals[0, 0], vals[-1, 0]
         k = (fL - f0) / self.L2
@@ -94,6 +110,9 @@ class Constraint:
 
     def __call__(self, s: float) -> tuple[float, float, float]:
         """(f, f', f'') at s."""
+        if self._module is not None:
+            f, d1, d2 = self._module.constraint_values(float(s))
+            return float(f), float(d1), float(d2)
         v = tape_values(self._tape, np.array([float(s)]), 2)[0, :, 0]
         return float(v[0]), float(v[1]), float(v[2])
 

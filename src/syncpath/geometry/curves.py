@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from ..codegen import code_printer, load_generated, values_callback_source
 from ..errors import CurveError, SpecError
 from ..kernel_types import address
 from . import kernels as _k
@@ -29,6 +30,7 @@ from .expression_limits import (
     N_IMPLICIT_CHECK,
 )
 from .expressions import parse_expression
+from .symbolic import small_derivatives
 from .tape import Tape, build_tape, compile_callback, discontinuity, polarize, tape_values
 
 __all__ = [
@@ -504,7 +506,13 @@ class Curve:
                 f"the gradient of {text!r} vanishes on the curve at lam = {lam[i]:.4g}",
                 where,
             )
-        self._implicit = compile_callback(tape, "implicit")
+        exprs = [F, *(sp.diff(F, v) for v in (_X, _Y))]
+        if small_derivatives([F], [_X, _Y], 2):  # as generated code (see .symbolic)
+            Fx, Fy = exprs[1], exprs[2]
+            exprs += [sp.diff(Fx, _X), sp.diff(Fx, _Y), sp.diff(Fy, _Y)]
+            self._implicit = load_generated("implicit", _implicit_source(exprs)).implicit
+        else:
+            self._implicit = compile_callback(tape, "implicit")
 
     def jet(self, y: Any, ydot: Any, lam: float | None = None) -> PathJet:
         """Path-coordinate jet at (y, ydot), exact everywhere in the tubular neighbourhood.
@@ -638,7 +646,10 @@ class ExpressionCurve(Curve):
         self._kind = 2
         tape = self._tape(exprs)
         self.eval_cost = tape.n_ops
-        self._fn = compile_callback(tape, "derivs")
+        if small_derivatives(exprs, [_T], self.kmax):  # as generated code (see .symbolic)
+            self._fn = load_generated("curve", _derivs_source(exprs, self.kmax)).derivs
+        else:
+            self._fn = compile_callback(tape, "derivs")
         self._prm = np.zeros(4)
         self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
         self._check_periodic()
@@ -689,6 +700,49 @@ class ExpressionCurve(Curve):
                 f"{self.period:.12g}-periodic",
                 self.where,
             )
+
+
+def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:
+    """Module text of a ``derivs`` callback for expression curves (DERIVS_SIG).
+
+    Two common-subexpression-eliminated blocks: orders 0..2 (projection) and 0..kmax.
+    """
+    printer = code_printer()
+
+    def block(order: int, indent: str) -> list[str]:
+        items = []
+        for k in range(order + 1):
+            for c, e in enumerate(exprs):
+                items.append(((k, c), sp.diff(e, _T, k) if k else e))
+        subs, reduced = sp.cse([e for _, e in items], symbols=sp.numbered_symbols("w"))
+        lines = [f"{indent}{printer.doprint(sym)} = {printer.doprint(val)}" for sym, val in subs]
+        for ((k, c), _), e in zip(items, reduced, strict=True):
+            guard = f"if nrows > {k}: " if k else ""
+            value = printer.doprint(sp.Float(e) if e.is_number else e)
+            lines.append(f"{indent}{guard}out[{k}, {c}] = {value}")
+        return lines
+
+    body = ["    out = carray(outp, (nrows, p))", "    if nrows <= 3:"]
+    body += block(2, "        ")
+    body += ["    else:", *block(kmax, "        ")]
+    return "\n".join(
+        [
+            "import math",
+            "from numba import carray, cfunc",
+            "from syncpath.kernel_types import DERIVS_SIG",
+            "",
+            "",
+            '@cfunc(DERIVS_SIG, error_model="numpy", cache=CACHE)',
+            "def derivs(t, outp, nrows, p):",
+            *body,
+            "",
+        ]
+    )
+
+
+def _implicit_source(exprs: list[sp.Expr]) -> str:
+    """Module text of the implicit callback (IMPLICIT_SIG) and a Python-callable twin."""
+    return values_callback_source("implicit", ["x", "y"], exprs, "IMPLICIT_SIG")
 
 
 class WaypointCurve(Curve):
