@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import sys
 from collections.abc import Mapping
 from typing import Annotated, Any, ClassVar
 
@@ -15,10 +16,10 @@ from pydantic import (
 from ...sim import defaults as sim_defaults
 from .agents import AgentSpec
 from .fields import (
-    OpenUnit,
     OptPositive,
     Positive,
     _err,
+    _number,
     _one_line,
     _Table,
     did_you_mean,
@@ -31,6 +32,13 @@ from .sync import FINITE_TIME_DEFAULT_RATE, SyncSpec  # noqa: F401 (re-exported)
 RESERVED_NAMES: tuple[str, ...] = ("sync", "t")
 #: Agent names: identifiers, as TOML bare keys allow them.
 NAME_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*")
+#: Smallest relative tolerance: 100 machine epsilons. A step's local error cannot be
+#: estimated below the rounding of the state it is added to, so a tighter rtol makes the
+#: step size shrink until it underflows (scipy's solve_ivp raises it to this bound too).
+MIN_RTOL = 100 * sys.float_info.epsilon
+_RTOL_DOC = (f"a number in [{MIN_RTOL:.3g}, 1) (100 machine epsilons: double precision "
+             "cannot meet a tighter relative tolerance)")
+Rtol = Annotated[float, _number(_RTOL_DOC, lambda x: MIN_RTOL <= x < 1)]
 #: Largest number of output rows of a run (t_final / output_dt + 1).
 MAX_OUTPUT_ROWS = 10_000_000
 #: Largest number of sampling instants of a run (t_final times the fastest rate); at about
@@ -61,7 +69,7 @@ class SimulationSpec(_Table):
     looks_like: ClassVar[str] = "a table [simulation] with t_final = ... (s)"
     t_final: Positive = Field(description="the horizon, a positive number (s)")
     output_dt: Positive = Field(sim_defaults.OUTPUT_DT, description="a positive number (s)")
-    rtol: OpenUnit = Field(sim_defaults.RTOL, description="a number in (0, 1)")
+    rtol: Rtol = Field(sim_defaults.RTOL, description=_RTOL_DOC)
     atol: Positive = Field(sim_defaults.ATOL, description="a positive number")
     control_rate: OptPositive = Field(None, description="a positive number (Hz)")
     interpolate: Annotated[bool, BeforeValidator(_bool)] = Field(
@@ -130,6 +138,11 @@ class Scenario(_Table):
                            f"{did_you_mean(s.pacer, s.agents)}", "sync.pacer")
         self._check_network()
         self._check_timing()
+        from .stiffness import check_stiffness
+
+        stiff = check_stiffness(self)
+        if stiff is not None:
+            raise _err(stiff[1], stiff[0])
         return self
 
     def _check_network(self) -> None:
@@ -233,6 +246,25 @@ class Scenario(_Table):
                                f"{dt:.6g} s", "sync.rate")
 
     # ---- conveniences ------------------------------------------------------------------
+
+    def output_rows(self) -> int:
+        """Rows of trajectory.csv a complete run writes (the header aside).
+
+        The output instants are ``k output_dt`` up to t_final, on the grid of the fastest
+        sampling rate when the run is sampled (as :mod:`syncpath.sim.simulator` lays them
+        out): ``round(t_final / dt)`` ticks of dt, cut to whole outputs, plus the start.
+        Bounded by :data:`MAX_OUTPUT_ROWS` (larger ones are refused).
+        """
+        sim = self.simulation
+        rates, _ = sampling_rates(self)
+        if rates:
+            dt = 1.0 / max(rates)
+            per_out = round(sim.output_dt / dt)
+        else:
+            dt, per_out = sim.output_dt, 1
+        ticks = round(sim.t_final / dt)
+        return (ticks - ticks % per_out) // per_out + 1
+
 
     def with_t_final(self, t_final: float) -> Scenario:
         """A copy with another horizon, validated again (s)."""
