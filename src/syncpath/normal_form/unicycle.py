@@ -81,9 +81,14 @@ def linearize(C, P, x, lam_hint, window, z, zd, D, drift, info):
     info[4] = dist
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def feedback(chart, v_par, v2, zd, D, drift, info, u):
-    """u for chart 0 (v2 = v_perp) or chart 1 (v2 = u0, so that theta_tilde_dot = u0)."""
+    """u for chart 0 (v2 = v_perp) or chart 1 (v2 = u0, so that theta_tilde_dot = u0).
+
+    A singular decoupling matrix (chart 1 with the heading perpendicular to the curve:
+    D[0, 0] = 0) gives inf or NaN, never an exception: this runs inside compiled
+    callbacks, and the integrator stops on non-finite values with its reason.
+    """
     if chart == 0:
         r0 = v_par - drift[0]
         r1 = v2 - drift[1]
