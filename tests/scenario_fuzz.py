@@ -14,6 +14,7 @@ import json
 import math
 import re
 from collections.abc import Iterator
+from dataclasses import dataclass
 from typing import Any
 
 from hypothesis import strategies as st
@@ -293,10 +294,10 @@ def mutation(draw: st.DrawFn, d: dict[str, Any]) -> str:
     elif kind == "deep":
         depth = draw(st.sampled_from([30, 200, 1000, 5000]))
         obj[k] = deep_list(depth) if draw(st.booleans()) else deep_table(depth)
-    elif kind == "huge":
-        obj[k] = draw(st.sampled_from([
+    elif kind == "huge":  # a copy: later mutations must not edit the strategy's values
+        obj[k] = copy.deepcopy(draw(st.sampled_from([
             [0.5] * 20_000, "x" * 100_000, {f"k{i}": i for i in range(2000)},
-            10**400, -(10**400), [[0.1, 0.2]] * 5_000]))
+            10**400, -(10**400), [[0.1, 0.2]] * 5_000])))
     elif kind == "odd_string":
         obj[k] = draw(st.sampled_from(ODD_STRINGS))
     elif kind == "list_length":
@@ -318,3 +319,161 @@ def mutated_scenarios(draw: st.DrawFn, max_mutations: int = 3) -> tuple[str, dic
             break
         log.append(draw(mutation(d)))
     return base, d, log
+
+
+# --------------------------------------------------------------------------- running cases
+
+
+@dataclass
+class Outcome:
+    """What one command did: exit status, stderr, wall time (s) and the outputs it left."""
+
+    argv: list[str]
+    code: int
+    stdout: str
+    stderr: str
+    seconds: float
+    wrote_trajectory: bool = False
+
+    def problems(self) -> list[str]:
+        """How this outcome breaks the contract (empty when it keeps it).
+
+        ``check`` exits 0 or 2; ``run`` also 1, but only for a valid input whose run
+        failed, which writes trajectory.csv (exit 1 without it is an internal error). Every
+        failure prints exactly one ``error:`` line; nothing prints a traceback.
+        """
+        out = []
+        allowed = (0, 1, 2) if self.argv[0] == "run" else (0, 2)
+        if self.code not in allowed:
+            out.append(f"exit status {self.code}")
+        errors = [ln for ln in self.stderr.splitlines() if ln.startswith("error:")]
+        if len(errors) > 1:
+            out.append(f"{len(errors)} error lines")
+        if self.code != 0 and len(errors) != 1:
+            out.append("failed without an error line")
+        if "Traceback" in self.stderr or "Exception ignored" in self.stderr:
+            out.append("traceback")
+        if self.code == 1 and not self.wrote_trajectory:
+            out.append("exit 1 without trajectory.csv (an internal error)")
+        if self.code == 1 and errors and "internal error" in errors[0]:
+            out.append("internal error")
+        return out
+
+
+def run_cli(argv: list[str]) -> Outcome:
+    """``syncpath.cli.main(argv)`` in this process, stdout and stderr captured at the file
+    descriptors too (compiled code writes there directly)."""
+    import io
+    import os
+    import sys
+    import tempfile
+    import time
+    from contextlib import redirect_stderr, redirect_stdout
+
+    from syncpath.cli import main
+
+    py_out, py_err = io.StringIO(), io.StringIO()
+    with tempfile.TemporaryFile(mode="w+b") as fd_out, tempfile.TemporaryFile(mode="w+b") as fd_err:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        saved = os.dup(1), os.dup(2)
+        os.dup2(fd_out.fileno(), 1)
+        os.dup2(fd_err.fileno(), 2)
+        t0 = time.perf_counter()
+        try:
+            with redirect_stdout(py_out), redirect_stderr(py_err):
+                code = main(argv)
+        except SystemExit as exc:  # argparse
+            code = exc.code if isinstance(exc.code, int) else 2
+        finally:
+            seconds = time.perf_counter() - t0
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+        fd_out.seek(0)
+        fd_err.seek(0)
+        raw_out = fd_out.read().decode(errors="replace")
+        raw_err = fd_err.read().decode(errors="replace")
+    return Outcome(argv, int(code), py_out.getvalue() + raw_out, py_err.getvalue() + raw_err,
+                   seconds)
+
+
+#: Wall-clock budget of a fuzzed run (s): the simulator's own safeguard
+#: (``[simulation] max_wall_time``) for runs that are valid but slow (stiff, say).
+RUN_WALL_TIME = 20.0
+
+
+def fuzz_case(directory: Any, case: tuple[str, dict, list[str]], command: str,
+              index: int) -> Outcome:
+    """Write a mutated scenario into ``directory`` and run ``check`` or ``run --t-final 2``."""
+    from pathlib import Path
+
+    d = case[1]
+    root = Path(directory)
+    path = root / f"case{index}.toml"
+    if command == "run":
+        sim = d.get("simulation")
+        if isinstance(sim, dict) and "max_wall_time" not in sim:
+            sim["max_wall_time"] = RUN_WALL_TIME
+    try:
+        text = to_toml(d)
+    except (TypeError, RecursionError):  # the mutation made something TOML cannot hold
+        text = "name = 1\n"
+    path.write_text(text, encoding="utf-8")
+    if command == "check":
+        return run_cli(["check", str(path)])
+    out = root / f"out{index}"
+    outcome = run_cli(["run", str(path), "--out", str(out), "--t-final", "2"])
+    outcome.wrote_trajectory = (out / "trajectory.csv").exists()
+    return outcome
+
+
+def fuzz(n_check: int, n_run: int, directory: Any) -> dict[str, Any]:
+    """Run ``n_check`` mutated scenarios through ``check`` and ``n_run`` through ``run``.
+
+    Hypothesis draws them derandomized (the same cases on every machine and run), without
+    shrinking or an example database, so the counts are exactly those asked for. Returns
+    counts per exit status, the longest case and every contract violation found.
+    """
+    from hypothesis import HealthCheck, Phase, given, settings
+
+    report: dict[str, Any] = {}
+    for command, n in (("check", n_check), ("run", n_run)):
+        stats: dict[str, Any] = {"cases": 0, "exit": {}, "max_seconds": 0.0,
+                                 "total_seconds": 0.0, "slowest": None, "problems": []}
+        report[command] = stats
+        if n <= 0:
+            continue
+
+        @settings(max_examples=n, derandomize=True, database=None, deadline=None,
+                  phases=[Phase.generate], suppress_health_check=list(HealthCheck))
+        @given(case=mutated_scenarios())
+        def one(case: tuple[str, dict, list[str]], command: str = command,
+                stats: dict[str, Any] = stats) -> None:
+            k = stats["cases"]
+            stats["cases"] += 1
+            o = fuzz_case(directory, case, command, k)
+            stats["exit"][o.code] = stats["exit"].get(o.code, 0) + 1
+            stats["total_seconds"] += o.seconds
+            if o.seconds > stats["max_seconds"]:
+                stats["max_seconds"] = o.seconds
+                stats["slowest"] = (case[0], case[2])
+            bad = o.problems()
+            if bad:
+                stats["problems"].append({"base": case[0], "mutations": case[2],
+                                          "problems": bad, "stderr": o.stderr[-2000:]})
+
+        one()
+    return report
+
+
+if __name__ == "__main__":  # the acceptance figures: python tests/scenario_fuzz.py 2000 200
+    import sys
+    import tempfile
+
+    n_check = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
+    n_run = int(sys.argv[2]) if len(sys.argv) > 2 else 200
+    with tempfile.TemporaryDirectory() as tmp:
+        result = fuzz(n_check, n_run, tmp)
+    print(json.dumps(result, indent=1, default=str))

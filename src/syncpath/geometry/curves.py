@@ -45,8 +45,10 @@ __all__ = [
 
 TWO_PI = 2.0 * math.pi
 #: Work budget of the arc-length table: 32 evaluations per panel times the operations of
-#: one evaluation (about 0.1 ns per operation).
-ARC_TABLE_BUDGET = 3e7
+#: one evaluation (about 0.1 ns per operation). It allows the full 2^17 panels to curves
+#: of up to 8 operations (circles, ellipses, splines, small expressions), fewer to longer
+#: expressions.
+ARC_TABLE_BUDGET = 32 * 2**17 * 8
 _NO_BREAKS = np.zeros(2)
 _NO_COEFS = np.zeros((1, 1, 1))
 _T = sp.Symbol("t", real=True)

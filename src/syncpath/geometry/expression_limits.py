@@ -2,13 +2,14 @@
 
 An expression (at most :data:`~syncpath.geometry.expressions.MAX_LENGTH` characters) is
 parsed into a SymPy graph, turned into a tape (:mod:`.tape`: one operation per node of the
-graph, whatever the derivative order), evaluated by the compiled tape interpreter on a
-grid, and only then given a callback, whose compilation does not depend on the
-expression. The work of every step is linear in the number of operations of the tape,
-which is bounded here: each evaluation of a curve runs its whole tape, so a tape of
-:data:`MAX_TAPE_OPS` operations makes a simulation about that many times slower than a
-circle (8 operations) but keeps ``syncpath check`` within seconds
-(``benchmarks/expression_limits.py``).
+graph, whatever the derivative order) and evaluated by the compiled tape interpreter on a
+grid before anything specific to it is compiled. Its callback is then generated code when
+its symbolic derivatives are small (:mod:`.symbolic`, bounded by
+:data:`~syncpath.geometry.symbolic.MAX_SYMBOLIC_NODES`) and the tape otherwise. The work of
+every step is linear in the number of operations of the tape, which is bounded here: each
+evaluation of a curve runs its whole tape, so a tape of :data:`MAX_TAPE_OPS` operations
+makes a simulation about that many times slower than a circle (8 operations) but keeps
+``syncpath check`` within seconds.
 """
 
 from __future__ import annotations
