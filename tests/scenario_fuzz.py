@@ -248,7 +248,11 @@ def mutation(draw: st.DrawFn, d: dict[str, Any]) -> str:
         if nums:
             p = draw(st.sampled_from(nums))
             obj, k = parent(d, p)
-            obj[k] = float(obj[k] or 1.0) * 10.0 ** draw(st.integers(-12, 12))
+            try:
+                x = float(obj[k] or 1.0)
+            except OverflowError:  # an integer of 400 digits from an earlier mutation
+                x = 1e308 if obj[k] > 0 else -1e308
+            obj[k] = x * 10.0 ** draw(st.integers(-12, 12))
             return f"scale {p} -> {obj[k]!r}"
         kind = "extreme"
     if kind == "delete":
@@ -429,14 +433,17 @@ def fuzz_case(directory: Any, case: tuple[str, dict, list[str]], command: str,
     return outcome
 
 
-def fuzz(n_check: int, n_run: int, directory: Any) -> dict[str, Any]:
+def fuzz(n_check: int, n_run: int, directory: Any, progress: bool = False,
+         seed: int | None = None) -> dict[str, Any]:
     """Run ``n_check`` mutated scenarios through ``check`` and ``n_run`` through ``run``.
 
-    Hypothesis draws them derandomized (the same cases on every machine and run), without
-    shrinking or an example database, so the counts are exactly those asked for. Returns
+    Hypothesis draws them derandomized (the same cases on every machine and run), or from
+    ``seed`` (so that several processes can share a long run), without shrinking or an
+    example database, so the counts are exactly those asked for. Returns
     counts per exit status, the longest case and every contract violation found.
     """
     from hypothesis import HealthCheck, Phase, given, settings
+    from hypothesis import seed as fixed_seed
 
     report: dict[str, Any] = {}
     for command, n in (("check", n_check), ("run", n_run)):
@@ -446,25 +453,38 @@ def fuzz(n_check: int, n_run: int, directory: Any) -> dict[str, Any]:
         if n <= 0:
             continue
 
-        @settings(max_examples=n, derandomize=True, database=None, deadline=None,
-                  phases=[Phase.generate], suppress_health_check=list(HealthCheck))
-        @given(case=mutated_scenarios())
-        def one(case: tuple[str, dict, list[str]], command: str = command,
-                stats: dict[str, Any] = stats) -> None:
-            k = stats["cases"]
-            stats["cases"] += 1
-            o = fuzz_case(directory, case, command, k)
-            stats["exit"][o.code] = stats["exit"].get(o.code, 0) + 1
-            stats["total_seconds"] += o.seconds
-            if o.seconds > stats["max_seconds"]:
-                stats["max_seconds"] = o.seconds
-                stats["slowest"] = (case[0], case[2])
-            bad = o.problems()
-            if bad:
-                stats["problems"].append({"base": case[0], "mutations": case[2],
-                                          "problems": bad, "stderr": o.stderr[-2000:]})
+        def make(command: str = command, stats: dict[str, Any] = stats, n: int = n) -> Any:
+            @settings(max_examples=n, derandomize=seed is None, database=None, deadline=None,
+                      phases=[Phase.generate], suppress_health_check=list(HealthCheck))
+            @given(case=mutated_scenarios())
+            @fixed_seed(0 if seed is None else seed)
+            def one(case: tuple[str, dict, list[str]]) -> None:
+                k = stats["cases"]
+                stats["cases"] += 1
+                o = fuzz_case(directory, case, command, k)
+                stats["exit"][o.code] = stats["exit"].get(o.code, 0) + 1
+                stats["total_seconds"] += o.seconds
+                if o.seconds > stats["max_seconds"]:
+                    stats["max_seconds"] = o.seconds
+                    stats["slowest"] = (case[0], case[2])
+                if progress and stats["cases"] % 50 == 0:
+                    import sys
 
-        one()
+                    print(f"{command}: {stats['cases']} cases, exits {stats['exit']}, "
+                          f"{len(stats['problems'])} problems, max {stats['max_seconds']:.1f} s",
+                          file=sys.stderr, flush=True)
+                bad = o.problems()
+                if bad:
+                    stats["problems"].append({"base": case[0], "mutations": case[2],
+                                              "problems": bad, "stderr": o.stderr[-2000:]})
+                    if progress:
+                        import sys
+
+                        print(f"problem: {stats['problems'][-1]}", file=sys.stderr, flush=True)
+
+            return one
+
+        make()()
     return report
 
 
@@ -474,6 +494,7 @@ if __name__ == "__main__":  # the acceptance figures: python tests/scenario_fuzz
 
     n_check = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
     n_run = int(sys.argv[2]) if len(sys.argv) > 2 else 200
+    seed_arg = int(sys.argv[3]) if len(sys.argv) > 3 else None
     with tempfile.TemporaryDirectory() as tmp:
-        result = fuzz(n_check, n_run, tmp)
+        result = fuzz(n_check, n_run, tmp, progress=True, seed=seed_arg)
     print(json.dumps(result, indent=1, default=str))

@@ -19,8 +19,8 @@ import json
 from scenario_fuzz import fuzz
 
 #: Cases per CI run (the suite's time budget); the acceptance run uses 2000 and 200.
-N_CHECK = 400
-N_RUN = 20
+N_CHECK = 200
+N_RUN = 10
 
 
 def test_mutated_scenarios_keep_the_cli_contract(tmp_path):

@@ -249,7 +249,8 @@ def test_stiffness_bounds():
     # zero-order hold: poles -1 and -2 at 1 kHz: the radius is 1 - T |lambda_slow| up to
     # O(T^2) = 1e-6
     assert sampled_radius(-2.0, -3.0, 1e-3) == pytest.approx(1.0 - 1e-3, abs=2e-6)
-    assert sampled_radius(-1e6, -2e3, 1e-3) > 1.0
+    # T = 1 ms with gains (-4e6, -4e3): eigenvalues -2 +- sqrt(5), radius 4.24
+    assert sampled_radius(-4e6, -4e3, 1e-3) == pytest.approx(2.0 + math.sqrt(5.0), rel=1e-12)
 
 
 def test_output_rows_are_bounded_with_the_key(capfd, tmp_path):
