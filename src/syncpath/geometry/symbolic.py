@@ -18,13 +18,16 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-__all__ = ["MAX_SYMBOLIC_NODES", "bounded_size", "small_derivatives"]
+__all__ = ["MAX_SYMBOLIC_DEPTH", "MAX_SYMBOLIC_NODES", "bounded_size", "small_derivatives"]
 
 #: Nodes of all symbolic derivatives of one callback (a curve's components up to order 5,
 #: an implicit function's or a constraint's up to order 2) above which the tape is used.
 #: The bundled limacons need about 600; 2,000 nodes of generated code compile in about a
 #: second.
 MAX_SYMBOLIC_NODES = 2_000
+#: Levels of an expression tree above which the tape is used (SymPy's differentiation
+#: recurses along the tree, about ten Python frames per level).
+MAX_SYMBOLIC_DEPTH = 24
 
 
 def bounded_size(expr: sp.Expr, cap: int) -> int:
@@ -59,6 +62,29 @@ def small_derivatives(exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
     bool
         False as soon as the budget is spent (later orders are never built).
     """
+    if any(not _shallow(e, MAX_SYMBOLIC_DEPTH) for e in exprs):
+        return False  # SymPy differentiates recursively: deep trees exhaust the stack
+    if sum(bounded_size(e, cap) for e in exprs) * (order + 1) > cap:
+        return False  # every order is at least as large as the expression
+    try:
+        return _fits(exprs, variables, order, cap)
+    except RecursionError:  # pragma: no cover - excluded by the depth bound
+        return False
+
+
+def _shallow(expr: sp.Expr, limit: int) -> bool:
+    """Whether the tree of ``expr`` is at most ``limit`` levels deep (iterative)."""
+    stack = [(expr, 1)]
+    while stack:
+        node, d = stack.pop()
+        if d > limit:
+            return False
+        stack.extend((a, d + 1) for a in node.args)
+    return True
+
+
+def _fits(exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol], order: int,
+          cap: int) -> bool:
     used = 0
     for e in exprs:
         level = [e]
