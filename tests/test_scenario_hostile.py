@@ -269,3 +269,28 @@ def test_run_writes_the_rows_the_scenario_announces(tmp_path):
     sc = load_scenario(_vehicle())
     res = syncpath.simulate(sc)
     assert len(res.t) == sc.output_rows()
+
+
+def test_huge_integer_in_urdf_joints_is_too_large_not_an_internal_error(capfd, tmp_path):
+    # found by the fuzz: math.isfinite(10**400) raised OverflowError inside the URDF table
+    data = copy.deepcopy(bundled.read("ur5"))
+    name = next(n for n, a in data["agents"].items() if a.get("model") == "urdf")
+    data["agents"][name]["initial_joints"][0] = 10**400
+    code, _, errors = _cli(capfd, tmp_path, data, "check")
+    assert code == 2 and errors[0].startswith(f"error: agents.{name}.initial_joints"), errors
+
+
+def test_deep_expression_is_not_differentiated_symbolically():
+    # found by the fuzz: atan nested 190 deep sent SymPy's recursive diff to the stack
+    # limit (61 s); deep trees go to the tape without symbolic derivatives
+    from syncpath.geometry.symbolic import MAX_SYMBOLIC_DEPTH, small_derivatives
+
+    t = sp.Symbol("t", real=True)
+    deep = parse_expression("atan(" * 190 + "sin(t)" + ")" * 190, ["t"], symbols={"t": t})
+    assert not small_derivatives([deep], [t], 5)
+    shallow = parse_expression("atan(" * (MAX_SYMBOLIC_DEPTH - 3) + "t" + ")" * (
+        MAX_SYMBOLIC_DEPTH - 3), ["t"], symbols={"t": t})
+    assert small_derivatives([shallow], [t], 0)
+    c = syncpath.curve({"type": "expression", "components": [
+        "0.4*cos(t)", "atan(" * 190 + "sin(t)" + ")" * 190]})
+    assert c.derivatives(np.array([0.0]), 1)[1, 0, 1] == pytest.approx(1.0, rel=1e-12)

@@ -9,7 +9,6 @@ defaults for ``end_effector``, ``joints`` and ``locked_joints``.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
@@ -26,6 +25,7 @@ from .fields import (
     _arm_gains,
     _choice,
     _err,
+    _finite,
     _Table,
     _vector,
     did_you_mean,
@@ -65,9 +65,10 @@ def _joint_values(v: Any) -> dict[str, float]:
         raise _err(f"expected {expect}, got {show(v)}")
     out = {}
     for k, x in v.items():
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+        y = _finite(x)  # None for non-numbers, non-finite ones and integers past float range
+        if y is None:
             raise _err(f"expected a finite number (rad, or m), got {show(x)}", f".{k}")
-        out[str(k)] = float(x)
+        out[str(k)] = y
     return out
 
 
@@ -77,9 +78,10 @@ def _floats(v: Any) -> tuple[float, ...]:
         raise _err(f"expected {expect}, got {show(v)}")
     out = []
     for x in v:
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+        y = _finite(x)
+        if y is None:
             raise _err(f"expected {expect}, got {show(v)}")
-        out.append(float(x))
+        out.append(y)
     return tuple(out)
 
 
