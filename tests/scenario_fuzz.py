@@ -403,9 +403,12 @@ def run_cli(argv: list[str]) -> Outcome:
                    seconds)
 
 
-#: Wall-clock budget of a fuzzed run (s): the simulator's own safeguard
-#: (``[simulation] max_wall_time``) for runs that are valid but slow (stiff, say).
+#: Wall-clock budget (s) and step budget of a fuzzed run that sets neither: the
+#: simulator's own safeguards (``[simulation] max_wall_time``, ``max_steps``) for runs
+#: that are valid but slow (stiff, say). The wall clock is only read between chunks of
+#: compiled integration, so the step budget is what bounds a chunk that crawls.
 RUN_WALL_TIME = 20.0
+RUN_MAX_STEPS = 1_000_000
 
 
 def fuzz_case(directory: Any, case: tuple[str, dict, list[str]], command: str,
@@ -418,8 +421,9 @@ def fuzz_case(directory: Any, case: tuple[str, dict, list[str]], command: str,
     path = root / f"case{index}.toml"
     if command == "run":
         sim = d.get("simulation")
-        if isinstance(sim, dict) and "max_wall_time" not in sim:
-            sim["max_wall_time"] = RUN_WALL_TIME
+        if isinstance(sim, dict):
+            sim.setdefault("max_wall_time", RUN_WALL_TIME)
+            sim.setdefault("max_steps", RUN_MAX_STEPS)
     try:
         text = to_toml(d)
     except (TypeError, RecursionError):  # the mutation made something TOML cannot hold
