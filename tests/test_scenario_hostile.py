@@ -294,3 +294,18 @@ def test_deep_expression_is_not_differentiated_symbolically():
     c = syncpath.curve({"type": "expression", "components": [
         "0.4*cos(t)", "atan(" * 190 + "sin(t)" + ")" * 190]})
     assert c.derivatives(np.array([0.0]), 1)[1, 0, 1] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_derivatives_outside_the_printed_language_fall_back_to_the_tape(capfd, tmp_path):
+    # found by the fuzz: the symbolic derivative of sinh(abs(t)) holds DiracDelta, which the
+    # code printer cannot write (an internal error); such expressions run on the tape, whose
+    # abs has the one-sided derivatives sign(u) u^(k)
+    c = syncpath.curve({"type": "expression", "components": [
+        "0.6*cos(t)", "0.3*sin(t) + 0.01*sinh(abs(2 + sin(t)))"]})
+    D = c.derivatives(np.array([1.0]), 2)[:, 0, 1]
+    # 2 + sin t > 0: d/dt of 0.01 sinh(2 + sin t) is 0.01 cosh(2 + sin t) cos t (rounding)
+    want = 0.3 * math.cos(1.0) + 0.01 * math.cosh(2.0 + math.sin(1.0)) * math.cos(1.0)
+    assert D[1] == pytest.approx(want, rel=1e-14)
+    code, _, errors = _cli(capfd, tmp_path, _expression_vehicle(
+        "0.6*cos(t)", "0.3*sin(t) + 0.01*sinh(abs(2 + sin(t)))"), "check")
+    assert code in (0, 2) and not any("internal error" in e for e in errors), errors

@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from ..codegen import load_generated, values_callback_source
+from ..codegen import values_callback_source
 from ..errors import SpecError
 from ..geometry.expression_limits import MAX_CONSTRAINT_OPS, N_CONSTRAINT_CHECK
 from ..geometry.expressions import parse_expression
-from ..geometry.symbolic import small_derivatives
+from ..geometry.symbolic import generated, small_derivatives
 from ..geometry.tape import build_tape, compile_callback, discontinuity, tape_values
 
 __all__ = ["Constraint"]
@@ -82,12 +82,12 @@ class Constraint:
                             f"s = {where:.6g})", self.key)
         self._module = None
         if small_derivatives([expr], [_S], 2):  # as generated code (geometry.symbolic)
-            d1 = sp.diff(expr, _S)
-            self._module = load_generated("constraint",
-                                          _constraint_source([expr, d1, sp.diff(d1, _S)]))
-            self._callback = self._module.constraint
-        else:
-            self._callback = compile_callback(self._tape, "constraint")
+            def source() -> str:
+                d1 = sp.diff(expr, _S)
+                return _constraint_source([expr, d1, sp.diff(d1, _S)])
+            self._module = generated("constraint", source)
+        self._callback = (compile_callback(self._tape, "constraint") if self._module is None
+                          else self._module.constraint)
         self.linear = _affine(expr)
         f0, fL = vals[0, 0], vals[-1, 0]
         k = (fL - f0) / self.L2

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..codegen import code_printer, load_generated, values_callback_source
+from ..codegen import code_printer, values_callback_source
 from ..errors import CurveError, SpecError
 from ..kernel_types import address
 from . import kernels as _k
@@ -30,7 +30,7 @@ from .expression_limits import (
     N_IMPLICIT_CHECK,
 )
 from .expressions import parse_expression
-from .symbolic import small_derivatives
+from .symbolic import generated, small_derivatives
 from .tape import Tape, build_tape, compile_callback, discontinuity, polarize, tape_values
 
 __all__ = [
@@ -508,13 +508,15 @@ class Curve:
                 f"the gradient of {text!r} vanishes on the curve at lam = {lam[i]:.4g}",
                 where,
             )
-        exprs = [F, *(sp.diff(F, v) for v in (_X, _Y))]
+        module = None
         if small_derivatives([F], [_X, _Y], 2):  # as generated code (see .symbolic)
-            Fx, Fy = exprs[1], exprs[2]
-            exprs += [sp.diff(Fx, _X), sp.diff(Fx, _Y), sp.diff(Fy, _Y)]
-            self._implicit = load_generated("implicit", _implicit_source(exprs)).implicit
-        else:
-            self._implicit = compile_callback(tape, "implicit")
+            def source() -> str:
+                Fx, Fy = sp.diff(F, _X), sp.diff(F, _Y)
+                return _implicit_source([F, Fx, Fy, sp.diff(Fx, _X), sp.diff(Fx, _Y),
+                                         sp.diff(Fy, _Y)])
+            module = generated("implicit", source)
+        self._implicit = (compile_callback(tape, "implicit") if module is None
+                          else module.implicit)
 
     def jet(self, y: Any, ydot: Any, lam: float | None = None) -> PathJet:
         """Path-coordinate jet at (y, ydot), exact everywhere in the tubular neighbourhood.
@@ -648,10 +650,10 @@ class ExpressionCurve(Curve):
         self._kind = 2
         tape = self._tape(exprs)
         self.eval_cost = tape.n_ops
+        module = None
         if small_derivatives(exprs, [_T], self.kmax):  # as generated code (see .symbolic)
-            self._fn = load_generated("curve", _derivs_source(exprs, self.kmax)).derivs
-        else:
-            self._fn = compile_callback(tape, "derivs")
+            module = generated("curve", lambda: _derivs_source(exprs, self.kmax))
+        self._fn = compile_callback(tape, "derivs") if module is None else module.derivs
         self._prm = np.zeros(4)
         self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
         self._check_periodic()

@@ -14,11 +14,13 @@ spends on any input.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import sympy as sp
 
-__all__ = ["MAX_SYMBOLIC_DEPTH", "MAX_SYMBOLIC_NODES", "bounded_size", "small_derivatives"]
+__all__ = ["MAX_SYMBOLIC_DEPTH", "MAX_SYMBOLIC_NODES", "bounded_size", "generated",
+           "small_derivatives"]
 
 #: Nodes of all symbolic derivatives of one callback (a curve's components up to order 5,
 #: an implicit function's or a constraint's up to order 2) above which the tape is used.
@@ -102,3 +104,22 @@ def _fits(exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol], order: int,
                     nxt.append(dd)
             level = nxt
     return True
+
+
+def generated(prefix: str, make_source: Callable[[], str]) -> Any | None:
+    """The compiled module of ``make_source()``, or None when it cannot be generated.
+
+    SymPy's derivatives may leave the language the printer knows (``abs`` gives ``sign``,
+    whose derivative is a ``DiracDelta``), and numba may refuse the printed code: the
+    caller then uses the tape, which has neither limitation.
+    """
+    from ..codegen import GeneratedCodeError, load_generated
+
+    try:
+        source = make_source()
+    except Exception:  # printing failed: not expressible as generated code
+        return None
+    try:
+        return load_generated(prefix, source)
+    except GeneratedCodeError:
+        return None
