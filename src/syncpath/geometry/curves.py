@@ -18,13 +18,20 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
-from sympy.printing.pycode import PythonCodePrinter
 
-from ..codegen import load_generated, values_callback_source
+from ..codegen import code_printer, values_callback_source
 from ..errors import CurveError, SpecError
 from ..kernel_types import address
 from . import kernels as _k
+from .expression_limits import (
+    MAX_CURVE_OPS,
+    MAX_IMPLICIT_OPS,
+    N_FINITE_CHECK,
+    N_IMPLICIT_CHECK,
+)
 from .expressions import parse_expression
+from .symbolic import generated, small_derivatives
+from .tape import Tape, build_tape, compile_callback, discontinuity, polarize, tape_values
 
 __all__ = [
     "Circle",
@@ -37,6 +44,11 @@ __all__ = [
 ]
 
 TWO_PI = 2.0 * math.pi
+#: Work budget of the arc-length table: 32 evaluations per panel times the operations of
+#: one evaluation (about 0.1 ns per operation). It allows the full 2^17 panels to curves
+#: of up to 8 operations (circles, ellipses, splines, small expressions), fewer to longer
+#: expressions.
+ARC_TABLE_BUDGET = 32 * 2**17 * 8
 _NO_BREAKS = np.zeros(2)
 _NO_COEFS = np.zeros((1, 1, 1))
 _T = sp.Symbol("t", real=True)
@@ -92,8 +104,11 @@ def _number(
         raise SpecError(f"missing required key {key!r}", f"{where}")
     v = spec[key]
     if isinstance(v, bool) or not isinstance(v, int | float):
-        raise SpecError(f"expected a number, got {v!r}", f"{where}.{key}")
-    v = float(v)
+        raise SpecError(f"expected a number, got {v!r:.60}", f"{where}.{key}")
+    try:
+        v = float(v)
+    except OverflowError:
+        v = math.inf
     if not math.isfinite(v):
         raise SpecError(f"expected a finite number, got {v!r}", f"{where}.{key}")
     if positive and v <= 0.0:
@@ -113,8 +128,14 @@ def _vector(
         raise SpecError(f"expected a list of {n} numbers, got {v!r}", f"{where}.{key}")
     out = []
     for i, x in enumerate(v):
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
-            raise SpecError(f"expected a finite number at index {i}, got {x!r}", f"{where}.{key}")
+        ok = not isinstance(x, bool) and isinstance(x, int | float)
+        try:
+            ok = ok and math.isfinite(float(x))
+        except OverflowError:
+            ok = False
+        if not ok:
+            raise SpecError(f"expected a finite number at index {i}, got {x!r:.60}",
+                            f"{where}.{key}")
         out.append(float(x))
     return np.asarray(out)
 
@@ -156,6 +177,8 @@ class Curve:
     _coefs: np.ndarray
     #: number of coarse samples for the global projection
     n_coarse: int = 512
+    #: operations of one evaluation of the derivatives (the tape's for expression curves)
+    eval_cost: int = 8
     where: str = "curve"
 
     # ---- construction helpers -------------------------------------------------------
@@ -237,9 +260,15 @@ class Curve:
     def _arc_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(cum, spd, dspd) at lam_j = j P / M, refined until the quintic Hermite
         interpolant of p(lam) matches 16-point Gauss-Legendre at the panel midpoints to
-        1e-14 L."""
+        1e-14 L, or until M reaches 2^17 or the work budget :data:`ARC_TABLE_BUDGET`
+        (operations of the curve's derivatives times evaluations; a curve of many
+        oscillations given by a long expression then gets a less accurate table instead
+        of taking minutes). The reached accuracy is ``arc_table_error`` (m)."""
         base = self._placeholder_record
         M = 256
+        m_max = 2**17
+        while m_max > 256 and 32 * m_max * max(self.eval_cost, 8) > ARC_TABLE_BUDGET:
+            m_max //= 2
         while True:
             h = self.period / M
             nodes = np.arange(M + 1) * h
@@ -264,7 +293,8 @@ class Curve:
                 ]
             )
             err = np.max(np.abs(herm - exact[:: max(1, M // 512)]))
-            if err <= 1e-14 * cum[-1] or M >= 2**17:
+            if err <= 1e-14 * cum[-1] or M >= m_max:
+                self.arc_table_error = float(err)
                 return cum, spd, dspd
             M *= 2
 
@@ -450,36 +480,43 @@ class Curve:
                 f"an implicit form is supported for planar curves only (p = {self.p})",
                 f"{self.where}.implicit",
             )
-        F = parse_expression(
-            text, ["x", "y"], where=f"{self.where}.implicit", symbols={"x": _X, "y": _Y}
-        )
-        Fx, Fy = sp.diff(F, _X), sp.diff(F, _Y)
-        exprs = [F, Fx, Fy, sp.diff(Fx, _X), sp.diff(Fx, _Y), sp.diff(Fy, _Y)]
-        mod = load_generated("implicit", _implicit_source(exprs))
-        # check: F = 0 and grad F != 0 on the curve
-        lam = np.linspace(0.0, self.period, 257)[:-1]
+        where = f"{self.where}.implicit"
+        F = parse_expression(text, ["x", "y"], where=where, symbols={"x": _X, "y": _Y})
+        tape = build_tape([F], [_X, _Y], where=where, max_ops=MAX_IMPLICIT_OPS)
+        # check before compiling: F = 0 and grad F != 0 on the curve
+        lam = np.linspace(0.0, self.period, N_IMPLICIT_CHECK, endpoint=False)
         pts = self(lam)
-        vals = np.array([mod.implicit_values(x, y) for x, y in pts])
+        a, b, c = (tape_values(tape, pts, 2, d)[0] for d in ((1, 0), (0, 1), (1, 1)))
+        vals = np.stack([a[0], a[1], b[1], a[2], polarize(a[2], b[2], c[2]), b[2]], axis=1)
         scale = max(1.0, float(np.max(np.abs(pts))))
         if not np.all(np.isfinite(vals)):
             raise CurveError(
-                f"implicit function {text!r} is not finite on the curve", f"{self.where}.implicit"
+                f"implicit function {text!r} or its first two derivatives are not finite on "
+                "the curve", where
             )
         if np.max(np.abs(vals[:, 0])) > 1e-9 * scale:
             i = int(np.argmax(np.abs(vals[:, 0])))
             raise CurveError(
                 f"implicit function {text!r} is not zero on the curve: "
                 f"{vals[i, 0]:.3g} at lam = {lam[i]:.4g}",
-                f"{self.where}.implicit",
+                where,
             )
         gn = np.hypot(vals[:, 1], vals[:, 2])
         if np.min(gn) < 1e-9:
             i = int(np.argmin(gn))
             raise CurveError(
                 f"the gradient of {text!r} vanishes on the curve at lam = {lam[i]:.4g}",
-                f"{self.where}.implicit",
+                where,
             )
-        self._implicit = mod.implicit
+        module = None
+        if small_derivatives([F], [_X, _Y], 2):  # as generated code (see .symbolic)
+            def source() -> str:
+                Fx, Fy = sp.diff(F, _X), sp.diff(F, _Y)
+                return _implicit_source([F, Fx, Fy, sp.diff(Fx, _X), sp.diff(Fx, _Y),
+                                         sp.diff(Fy, _Y)])
+            module = generated("implicit", source)
+        self._implicit = (compile_callback(tape, "implicit") if module is None
+                          else module.implicit)
 
     def jet(self, y: Any, ydot: Any, lam: float | None = None) -> PathJet:
         """Path-coordinate jet at (y, ydot), exact everywhere in the tubular neighbourhood.
@@ -633,11 +670,43 @@ class ExpressionCurve(Curve):
             "period": self.period,
         }
         self._kind = 2
-        self._fn = load_generated("curve", _derivs_source(exprs, self.kmax)).derivs
+        tape = self._tape(exprs)
+        self.eval_cost = tape.n_ops
+        module = None
+        if small_derivatives(exprs, [_T], self.kmax):  # as generated code (see .symbolic)
+            module = generated("curve", lambda: _derivs_source(exprs, self.kmax))
+        self._fn = compile_callback(tape, "derivs") if module is None else module.derivs
         self._prm = np.zeros(4)
         self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
         self._check_periodic()
         self._finish()
+
+    def _tape(self, exprs: list[sp.Expr]) -> Tape:
+        """The tape of the components (:mod:`.tape`), after bounding its size and checking
+        that every derivative is finite on a dense grid, before anything is compiled."""
+        where = f"{self.where}.components"
+        for i, e in enumerate(exprs):  # name the component that is too large
+            build_tape([e], [_T], where=f"{where}[{i}]", max_ops=MAX_CURVE_OPS)
+        tape = build_tape(exprs, [_T], where=where, max_ops=MAX_CURVE_OPS)
+        lam = np.linspace(0.0, self.period, N_FINITE_CHECK, endpoint=False)
+        values = tape_values(tape, lam, self.kmax)  # (p, kmax + 1, n)
+        bad = ~np.all(np.isfinite(values), axis=(0, 1))
+        if not bad.any():  # poles between the grid points (tan(t) is finite at fl(pi/2))
+            x = discontinuity(tape, 0.0, self.period)
+            if x is not None:
+                raise CurveError(
+                    f"the curve is not continuous: a component has a pole or leaves the domain "
+                    f"of a function near t = {x:.6g} (division by zero, tan at pi/2, log or "
+                    "sqrt of a negative number?)", self.where)
+        if bad.any():
+            i = int(np.argmax(bad))
+            comp, order = np.argwhere(~np.isfinite(values[:, :, i]))[0]
+            what = "its value" if order == 0 else f"its derivative of order {order}"
+            raise CurveError(
+                f"the curve is not finite: {what} of components[{comp}] is "
+                f"{values[comp, order, i]} at t = {lam[i]:.6g} (division by zero, log or "
+                "sqrt of a negative number, overflow?)", self.where)
+        return tape
 
     def _check_periodic(self) -> None:
         lam = np.linspace(0.0, self.period, 7)[:-1]
@@ -664,7 +733,7 @@ def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:
 
     Two common-subexpression-eliminated blocks: orders 0..2 (projection) and 0..kmax.
     """
-    printer = PythonCodePrinter({"fully_qualified_modules": True})
+    printer = code_printer()
 
     def block(order: int, indent: str) -> list[str]:
         items = []
@@ -689,7 +758,7 @@ def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:
             "from syncpath.kernel_types import DERIVS_SIG",
             "",
             "",
-            "@cfunc(DERIVS_SIG, cache=CACHE)",
+            '@cfunc(DERIVS_SIG, error_model="numpy", cache=CACHE)',
             "def derivs(t, outp, nrows, p):",
             *body,
             "",

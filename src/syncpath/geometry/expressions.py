@@ -46,6 +46,13 @@ FUNCTIONS: dict[str, sp.Function] = {
 
 CONSTANTS: dict[str, sp.Expr] = {"pi": sp.pi, "e": sp.E}
 
+#: The functions in floating point, for constant arguments.
+_FLOAT_FUNCTIONS = {
+    "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp, "log": math.log,
+    "sqrt": math.sqrt, "abs": abs, "sinh": math.sinh, "cosh": math.cosh, "tanh": math.tanh,
+    "atan": math.atan,
+}
+
 MAX_LENGTH = 10_000
 
 _BINOPS = {
@@ -61,9 +68,14 @@ class ExpressionError(SpecError):
     """An expression is not in the language; the message says where and why."""
 
 
+def _quote(text: str, limit: int = 80) -> str:
+    """``repr`` of an expression for messages, cut after ``limit`` characters."""
+    return repr(text) if len(text) <= limit else repr(text[: limit - 3] + "...")
+
+
 def _describe(node: ast.AST) -> str:
     try:
-        return repr(ast.unparse(node))
+        return _quote(ast.unparse(node))
     except Exception:  # pragma: no cover - unparse handles every parsed node
         return type(node).__name__
 
@@ -74,6 +86,7 @@ def parse_expression(
     *,
     where: str = "expression",
     symbols: Mapping[str, sp.Symbol] | None = None,
+    constants: Mapping[str, float] | None = None,
 ) -> sp.Expr:
     """Parse ``text`` into a SymPy expression without evaluating any Python.
 
@@ -87,6 +100,10 @@ def parse_expression(
         Name of the setting the text came from; it starts every error message.
     symbols : mapping, optional
         SymPy symbols to use for the variables (created as real symbols otherwise).
+    constants : mapping, optional
+        Values of some of the variables (e.g. the curve lengths ``L1``, ``L2`` of a
+        constraint): they enter as numbers, so that functions of them are evaluated in
+        floating point like every other constant.
 
     Returns
     -------
@@ -111,18 +128,30 @@ def parse_expression(
     clash = [v for v in allowed if v in FUNCTIONS or v in CONSTANTS]
     if clash:  # pragma: no cover - programming error, not user input
         raise ValueError(f"variable names {clash} clash with the language")
-    syms = dict(symbols or {})
+    syms: dict[str, sp.Expr] = dict(symbols or {})
     for v in allowed:
         syms.setdefault(v, sp.Symbol(v, real=True))
+    for name, value in (constants or {}).items():
+        syms[name] = sp.Float(float(value))
 
     source = text.replace("^", "**")
     try:
         tree = ast.parse(source.strip(), mode="eval")
     except SyntaxError as exc:
         col = f" at column {exc.offset}" if exc.offset else ""
-        raise ExpressionError(f"{where}: cannot parse {text!r}{col}: {exc.msg}") from None
+        raise ExpressionError(f"{where}: cannot parse {_quote(text)}{col}: {exc.msg}") from None
     except (RecursionError, MemoryError, ValueError):
-        raise ExpressionError(f"{where}: cannot parse {text!r}: nested too deeply") from None
+        raise ExpressionError(f"{where}: cannot parse {_quote(text)}: nested too deeply") from None
+
+    def _fold(name: str, arg: sp.Expr, node: ast.AST) -> sp.Expr:
+        try:
+            value = _FLOAT_FUNCTIONS[name](float(arg))
+        except (OverflowError, ValueError, TypeError, ZeroDivisionError):
+            raise ExpressionError(f"{where}: {_describe(node)} cannot be evaluated (overflow, "
+                                  "or outside the domain of the function)") from None
+        if not math.isfinite(value):
+            raise ExpressionError(f"{where}: {_describe(node)} is not a finite real number")
+        return sp.Float(value)
 
     def build(node: ast.AST) -> sp.Expr:
         if isinstance(node, ast.Constant):
@@ -143,9 +172,27 @@ def parse_expression(
                 )
             names = ", ".join(allowed) or "none"
             raise ExpressionError(
-                f"{where}: unknown name {node.id!r} in {text!r}; allowed variables: {names}; "
+                f"{where}: unknown name {node.id!r} in {_quote(text)}; allowed variables: {names}; "
                 f"constants: pi, e"
             )
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub):
+            # a chain a + b - c + ...: one n-ary sum (SymPy builds a chain of binary sums in
+            # quadratic time) and no recursion along the chain
+            terms = []
+            while isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub):
+                right = build(node.right)
+                terms.append(-right if isinstance(node.op, ast.Sub) else right)
+                node = node.left
+            terms.append(build(node))
+            return sp.Add(*reversed(terms))
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult | ast.Div):
+            factors = []
+            while isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult | ast.Div):
+                right = build(node.right)
+                factors.append(sp.Pow(right, -1) if isinstance(node.op, ast.Div) else right)
+                node = node.left
+            factors.append(build(node))
+            return sp.Mul(*reversed(factors))
         if isinstance(node, ast.BinOp):
             op = _BINOPS.get(type(node.op))
             if op is None:
@@ -180,16 +227,21 @@ def parse_expression(
                 raise ExpressionError(
                     f"{where}: {node.func.id}() takes exactly one argument, got {_describe(node)}"
                 )
-            return FUNCTIONS[node.func.id](build(node.args[0]))
+            arg = build(node.args[0])
+            if arg.is_number:
+                # a function of a constant, in floating point: SymPy would evaluate e.g.
+                # sin(exp(99999999)) with as many digits as the argument has (unbounded)
+                return _fold(node.func.id, arg, node)
+            return FUNCTIONS[node.func.id](arg)
         kind = type(node).__name__.lower()
         raise ExpressionError(f"{where}: {kind} not allowed in an expression: {_describe(node)}")
 
     try:
         expr = build(tree.body)
     except RecursionError:
-        raise ExpressionError(f"{where}: cannot parse {text!r}: nested too deeply") from None
+        raise ExpressionError(f"{where}: cannot parse {_quote(text)}: nested too deeply") from None
     except (ZeroDivisionError, OverflowError) as exc:
-        raise ExpressionError(f"{where}: {text!r} cannot be evaluated: {exc}") from None
+        raise ExpressionError(f"{where}: {_quote(text)} cannot be evaluated: {exc}") from None
     if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
-        raise ExpressionError(f"{where}: {text!r} is not finite (division by zero?)")
+        raise ExpressionError(f"{where}: {_quote(text)} is not finite (division by zero?)")
     return expr
