@@ -49,6 +49,8 @@ def test_check_default_reports_the_checks(capsys):
            "radius 0.15 m)" in out
     assert "arm: arm4, curve length 2.663667 m" in out
     assert "finite-time law, pacer arm, communication full, sampled at 1000 Hz" in out
+    # the size of the run's output, said before running (60 s every 0.01 s, both ends)
+    assert "output: 6001 rows of trajectory.csv (60 s every 0.01 s)" in out
 
 
 def test_check_prints_warnings_on_stderr(capsys):

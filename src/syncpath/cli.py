@@ -214,6 +214,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
                   f"{s.controller} law, pacer {pacer}, communication {s.communication}, {when}")
         else:
             print(f"  sync: velocity of {s.agents[0]} and {s.agents[1]}, {when}")
+    sim = sc.simulation
+    print(f"  output: {sc.output_rows()} rows of trajectory.csv ({sim.t_final:g} s every "
+          f"{sim.output_dt:g} s)")
     return 0
 
 

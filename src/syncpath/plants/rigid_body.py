@@ -339,7 +339,12 @@ def _alloc(N):
 
 @njit(cache=True)
 def _chol_solve(A, Rhs):
-    """Solve A X = Rhs in place for SPD A (n, n); A <- its Cholesky factor, Rhs <- X."""
+    """Solve A X = Rhs in place for SPD A (n, n); A <- its Cholesky factor, Rhs <- X.
+
+    A matrix that is not positive definite (or not finite) gives X = NaN, as the generated
+    models' ``chol_solve`` does: these kernels run inside compiled callbacks, which must
+    never raise (the integrator rejects a non-finite step and the run stops with a reason).
+    """
     n = A.shape[0]
     k = Rhs.shape[1]
     for j in range(n):
@@ -347,7 +352,10 @@ def _chol_solve(A, Rhs):
         for l in range(j):
             s -= A[j, l] * A[j, l]
         if not s > 0.0:
-            raise ValueError("mass matrix is not positive definite")
+            for i in range(n):
+                for c in range(k):
+                    Rhs[i, c] = math.nan
+            return
         d = math.sqrt(s)
         A[j, j] = d
         for i in range(j + 1, n):
