@@ -79,3 +79,25 @@ def test_leaving_the_tube_stops_the_run():
     res = info.value.result
     assert res.signals["vehicle.dist"][-1] >= 0.15 > res.signals["vehicle.dist"][-2]
     assert 0.0 < res.t[-1] < 1.0
+
+
+def test_wall_time_budget_is_checked_within_a_second_of_stiff_simulated_time():
+    # a continuously coupled team whose vehicle has poles near -1e5 (allowed: 10 s need
+    # about 3e5 steps, within max_steps) takes about 3e4 steps per simulated second; a chunk
+    # also ends after 20,000 steps, at a tick, so the budget is checked long before 1 s
+    vehicle = {"model": "unicycle", "initial_state": [0.7, 0.0, 1.5707963, 0.1],
+               "transversal_gains": [-1e10, -2e5],
+               "curve": {"type": "ellipse", "a": 0.6, "b": 0.3}}
+    arm = {"model": "arm4", "initial_joints": [1.5708, 2.2383, -2.6176, 0.0],
+           "curve": {"type": "expression",
+                     "components": ["0.4*cos(t)", "0.4*sin(t)", "0.2*cos(t)+0.07"]}}
+    data = {"name": "stiff", "simulation": {"t_final": 10.0, "output_dt": 0.01,
+                                            "max_wall_time": 1e-3},
+            "agents": {"vehicle": vehicle, "arm": arm},
+            "sync": {"type": "velocity", "agents": ["vehicle", "arm"]}}
+    with pytest.raises(SimulationError, match="max_wall_time") as info:
+        syncpath.simulate(data)
+    res = info.value.result
+    steps = res.stats["vehicle"]["steps"] + res.stats["vehicle"]["rejected"]
+    assert 20_000 <= steps < 40_000  # one chunk: the steps of the first ticks past 20,000
+    assert 0.0 < res.t[-1] < 0.5 and not res.ok

@@ -31,9 +31,11 @@ from .systems import system_event, system_on_event, system_rhs
 
 __all__ = ["NEVER", "N_STATS", "integrate", "new_stats"]
 
-#: stats entries: accepted, rejected, events, status, step budget, pause count.
-ACCEPTED, REJECTED, EVENTS, STATUS, BUDGET, PAUSE = 0, 1, 2, 3, 4, 5
-N_STATS = 6
+#: stats entries: accepted, rejected, events, status, step budget, pause count, and the
+#: step count at which a tick loop ends its chunk at the next tick (the integrator itself
+#: ignores it; a tick must not be cut in the middle).
+ACCEPTED, REJECTED, EVENTS, STATUS, BUDGET, PAUSE, CHUNK_END = 0, 1, 2, 3, 4, 5, 6
+N_STATS = 7
 #: A pause count that never pauses.
 NEVER = 2**62
 
@@ -65,6 +67,7 @@ def new_stats(max_steps: int) -> np.ndarray:
     s = np.zeros(N_STATS, dtype=np.int64)
     s[BUDGET] = int(max_steps)
     s[PAUSE] = NEVER
+    s[CHUNK_END] = NEVER
     return s
 
 

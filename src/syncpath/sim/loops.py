@@ -28,7 +28,7 @@ from ..sync import tables as tb
 from ..sync.laws import node_input
 from ..sync.network import complete, deliver, send, view_of
 from . import status as st
-from .integrate import STATUS, integrate
+from .integrate import ACCEPTED, CHUNK_END, REJECTED, STATUS, integrate
 from .recording import record_system, record_team
 from .systems import HELD, SOLO, agent_of, member
 
@@ -92,6 +92,14 @@ def first_out_of_tube(rec, r0, r1, dist_cols, tubes):
 
 
 @njit(cache=True, inline="always")
+def _chunk_spent(stats):
+    """Whether a tick loop has taken the steps of its chunk (it then ends at this tick, so
+    that the driver checks the wall clock and SIGINT even when one second of simulated
+    time takes millions of steps)."""
+    return stats[ACCEPTED] + stats[REJECTED] >= stats[CHUNK_END]
+
+
+@njit(cache=True, inline="always")
 def solo_ticks(S, Sh, x, par, paru, dt, per_out, zoh, rtol, atol, h, stats, rec, cols, k0, k1):
     """One agent over ticks [k0, k1), recording every per_out ticks (row 0 at k0 = 0).
 
@@ -106,6 +114,8 @@ def solo_ticks(S, Sh, x, par, paru, dt, per_out, zoh, rtol, atol, h, stats, rec,
             return k, h
         if (k + 1) % per_out == 0:
             record_row(agent_of(S), x, par, rec[(k + 1) // per_out, cols[0]:])
+        if _chunk_spent(stats):
+            return k + 1, h
     return k1, h
 
 
@@ -207,6 +217,9 @@ def sampled_ticks(team, n, G, goff, xs, pars, parus, off, uoff, dt, per_sync, pe
                             zoh, rtol, atol, hs[a], stats[a])
             if stats[a, STATUS] != st.OK:
                 return k
+        for a in range(n):
+            if _chunk_spent(stats[a]):
+                return k + 1
     return k1
 
 
@@ -260,6 +273,8 @@ def continuous_ticks(S, x, par, dt, per_out, rtol, atol, h, stats, rec, cols, k0
             return k, h
         if (k + 1) % per_out == 0:
             _output(S, x, par, off, rec[(k + 1) // per_out], cols)
+        if _chunk_spent(stats):
+            return k + 1, h
     return k1, h
 
 

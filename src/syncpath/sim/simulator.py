@@ -40,7 +40,7 @@ from ..sync.network import NO_NETWORK, NetworkTables
 from ..sync.tables import N_M
 from . import defaults
 from . import status as st
-from .integrate import PAUSE, STATUS, new_stats
+from .integrate import CHUNK_END, PAUSE, STATUS, new_stats
 from .loops import (
     CONTINUOUS_DENSE,
     CONTINUOUS_TICKS,
@@ -182,6 +182,9 @@ class _Group:
             k1 = min(self.tick + sim.chunk_ticks, sim.n_ticks + 1)
         else:
             k1 = min(self.tick + sim.chunk_ticks, sim.n_ticks)
+        if self.kind not in (SOLO_DENSE, CONTINUOUS_DENSE):
+            # a chunk ends after about 1 s of simulated time or _CHUNK_STEPS steps
+            self.stats[:, CHUNK_END] = self.stats[:, 0] + self.stats[:, 1] + _CHUNK_STEPS
         tick, self.t, self.h, self.j = engine(
             self.kind, self.S, self.Sh, self.team, self.n, self.G, self.goff, self.x,
             self.par, self.paru, self.off, self.uoff, sim.dt, self.per_sync, sim.per_out,
