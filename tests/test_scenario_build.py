@@ -32,6 +32,10 @@ LENGTHS = {
     "panda": {"vehicle": 2.906534, "panda": 0.652744},
     "ur5": {"vehicle": 2.906534, "ur5": 0.785712},
     "delay-margin": {"arm": 2.663667, "pacer": 1.689115},
+    # a circle of radius 0.5 (pi); the second arm's curve is linear-constraint's (1.689115)
+    "team-tree": {"vehicle": 2.906534, "arm": 2.663667, "vehicle2": math.pi},
+    "team-ring": {"v1": 2.906534, "a1": 2.663667, "v2": math.pi},
+    "network-tree": {"v1": 2.906534, "a1": 2.663667, "v2": math.pi, "a2": 1.689115},
 }
 WARNINGS = {
     "linear-constraint": "self-intersecting: the curve crosses itself at point (0, 0)",
@@ -67,7 +71,13 @@ def test_bundled_scenario_loads_and_builds(name):
         assert b.warnings == []
     assert system.warnings == b.warnings
     cols = trajectory_columns(system)
-    assert cols[0] == "t" and ("sync.error" in cols) == (sc.sync.type != "none")
+    assert cols[0] == "t"
+    edges = sc.sync.edges or ()
+    if len(edges) > 1:  # a graph: one pair of error columns per edge, no single sync.error
+        assert "sync.error" not in cols
+        assert all(f"sync.{e.from_}-{e.to}.e1" in cols for e in edges)
+    else:
+        assert ("sync.error" in cols) == (sc.sync.type != "none")
 
 
 def test_bundled_scenario_choices():
