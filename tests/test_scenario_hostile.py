@@ -309,3 +309,23 @@ def test_derivatives_outside_the_printed_language_fall_back_to_the_tape(capfd, t
     code, _, errors = _cli(capfd, tmp_path, _expression_vehicle(
         "0.6*cos(t)", "0.3*sin(t) + 0.01*sinh(abs(2 + sin(t)))"), "check")
     assert code in (0, 2) and not any("internal error" in e for e in errors), errors
+
+
+@pytest.mark.parametrize(("change", "key"), [
+    ({"pacer_gain": 1e4}, "sync.pacer_gain"),  # T k_p = 200 at 50 Hz: |1 - T k_p| = 199
+    ({"error_gains": [-1e6, -1e3]}, "sync.error_gains"),
+])
+def test_sync_gains_unstable_at_the_sync_rate_are_refused(tmp_path, capsys, change, key):
+    # found by the fuzz: the delay-margin scenario (laws sampled at 50 Hz) with pacer_gain
+    # scaled by 1e4 spent its whole step budget inside one tick (232 s) instead of exiting 2
+    import syncpath
+    from syncpath.cli import main
+    from test_scenario_validation import to_toml
+
+    data = syncpath.load_scenario("delay-margin").model_dump(exclude_unset=True, by_alias=True)
+    data["sync"].update(change)
+    path = tmp_path / "s.toml"
+    path.write_text(to_toml(data))
+    assert main(["check", str(path)]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert len(err) == 1 and err[0].startswith(f"error: {key}") and "50 Hz" in err[0], err

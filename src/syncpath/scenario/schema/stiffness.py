@@ -15,7 +15,9 @@ A law sampled at a rate (``simulation.control_rate``) holds its output for a per
 loop of a double integrator under a zero-order hold is then the discrete system
 ``x+ = (A_d + B_d K) x`` with ``A_d = [[1, T], [0, 1]]``, ``B_d = [T^2/2, T]``, which is
 unstable when its spectral radius reaches 1 (gains too fast for the rate); such gains are
-refused with the reason too.
+refused with the reason too. The synchronization laws sampled at ``sync.rate`` are checked
+the same way: the linear law's PD loop of each edge error and the pacer's first-order speed
+loop (stable while ``T k_p < 2``).
 """
 
 from __future__ import annotations
@@ -112,6 +114,28 @@ def _loops(scenario: Any) -> list[tuple[str, float, tuple[float, float] | None, 
     return loops
 
 
+def _sampled_sync_loops(scenario: Any) -> list[tuple[str, tuple[float, float] | float]]:
+    """(key, PD gains or a first-order gain) of the laws sampled at the sync rate."""
+    s = scenario.sync
+    out: list[tuple[str, tuple[float, float] | float]] = []
+    if s.type != "position":
+        return out
+    edges = s.edges or ()
+    # the linear law (5.12) is a PD loop of the edge error: the top-level gains serve the
+    # linear edges that do not set their own
+    top_used = (s.controller == "linear" and not edges) or any(
+        (e.controller or s.controller) == "linear" and e.error_gains is None for e in edges)
+    if top_used:
+        out.append(("sync.error_gains", (float(s.error_gains[0]), float(s.error_gains[1]))))
+    for k, e in enumerate(edges):
+        if e.error_gains is not None and (e.controller or s.controller) == "linear":
+            out.append((f"sync.edges[{k}].error_gains",
+                        (float(e.error_gains[0]), float(e.error_gains[1]))))
+    # the pacer's (and every fallback's) speed regulation: eta'' = -k_p (eta' - c), held
+    out.append(("sync.pacer_gain", abs(float(s.pacer_gain))))
+    return out
+
+
 def check_stiffness(scenario: Any) -> tuple[str, str] | None:
     """(key, message) of the first loop the scenario's budgets cannot integrate, or None.
 
@@ -139,4 +163,20 @@ def check_stiffness(scenario: Any) -> tuple[str, str] | None:
                     f"unstable with these gains (zero-order hold of period {T:.3g} s: spectral "
                     f"radius {rho:.3g} >= 1; the fastest pole {pole:.3g} 1/s needs a higher "
                     "rate)")
+    rate = scenario.sync.effective_rate if scenario.sync.type != "none" else None
+    if rate is None:
+        return None
+    T = 1.0 / rate
+    for key, gains in _sampled_sync_loops(scenario):
+        if isinstance(gains, tuple):
+            rho = sampled_radius(*gains, T)
+            what = f"spectral radius {rho:.3g} >= 1"
+        else:
+            # eta'(k + 1) - c = (1 - T k_p) (eta'(k) - c): stable while T k_p < 2
+            rho = abs(1.0 - T * gains)
+            what = f"|1 - T k_p| = {rho:.3g} >= 1"
+        if not rho < 1.0:
+            return key, (
+                f"the law sampled at {rate:g} Hz is unstable with this gain (zero-order hold "
+                f"of period {T:.3g} s: {what}); use a slower gain or set a higher sync.rate")
     return None
