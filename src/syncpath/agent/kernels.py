@@ -34,6 +34,7 @@ from numba import carray, cfunc, njit
 from ..kernel_types import CONTROL_SIG, as_fptr, as_iptr, call_p4, call_p7
 from ..normal_form import euler_lagrange as nf_el
 from ..normal_form import unicycle as nf_uni
+from ..scratch import local1, local2
 from . import records as pk
 from .layout import (
     BAND,
@@ -69,8 +70,12 @@ __all__ = [
 def solve_into(D, r, out):
     """out <- D^-1 r by Gaussian elimination with partial pivoting (small systems)."""
     n = D.shape[0]
-    M = D.copy()
-    b = r.copy()
+    M = local2(n, n)
+    b = local1(n)
+    for i in range(n):
+        b[i] = r[i]
+        for j in range(n):
+            M[i, j] = D[i, j]
     for k in range(n):
         piv = k
         big = abs(M[k, k])
@@ -100,8 +105,8 @@ def agent_control(A, x, par, u, z, zd, info):
     C = A[1]
     P = A[2]
     if A[0] == 0:
-        D = np.empty((2, 2))
-        drift = np.empty(2)
+        D = local2(2, 2)
+        drift = local1(2)
         nf_uni.linearize(C, P, x, par[LAM_HINT], A[4], z, zd, D, drift, info)
         par[LAM_HINT] = info[0]
         v_par = par[V_HELD] - par[K_SPEED] * (zd[0] - par[SPEED])
@@ -116,11 +121,11 @@ def agent_control(A, x, par, u, z, zd, info):
         p = P[2]
         ex = carray(as_iptr(A[3]), (A[7],))
         nw = A[7]
-        D = np.empty((N, N))
-        drift = np.empty(N)
+        D = local2(N, N)
+        drift = local1(N)
         nf_el.linearize(C, P, ex, x, par[LAM_HINT], A[4], z, zd, D, drift, info)
         par[LAM_HINT] = info[0]
-        v = np.empty(N)
+        v = local1(N)
         v[0] = par[V_HELD] - par[K_SPEED] * (zd[0] - par[SPEED])
         for k in range(1, p):
             g = EL_TRANSVERSAL + 2 * (k - 1)
@@ -175,10 +180,10 @@ def plant_rhs(r, x, u, xdot):
 @njit(cache=True, inline="always")
 def agent_rhs(r, t, x, par, xdot):
     """Closed-loop state derivative of the agent with packed record r."""
-    u = np.empty(np.int64(r[pk.N_U]))
-    z = np.empty(np.int64(r[pk.N_Z]))
-    zd = np.empty(np.int64(r[pk.N_Z]))
-    info = np.empty(np.int64(r[pk.N_INFO]))
+    u = local1(np.int64(r[pk.N_U]))
+    z = local1(np.int64(r[pk.N_Z]))
+    zd = local1(np.int64(r[pk.N_Z]))
+    info = local1(np.int64(r[pk.N_INFO]))
     control(r, x, par, u, z, zd, info)
     plant_rhs(r, x, u, xdot)
 
@@ -203,10 +208,10 @@ def agent_on_event(r, x, par):
 @njit(cache=True)
 def tangential(r, x, par):
     """(eta unwrapped, eta_dot) at x (updates the hint)."""
-    u = np.empty(np.int64(r[pk.N_U]))
-    z = np.empty(np.int64(r[pk.N_Z]))
-    zd = np.empty(np.int64(r[pk.N_Z]))
-    info = np.empty(np.int64(r[pk.N_INFO]))
+    u = local1(np.int64(r[pk.N_U]))
+    z = local1(np.int64(r[pk.N_Z]))
+    zd = local1(np.int64(r[pk.N_Z]))
+    info = local1(np.int64(r[pk.N_INFO]))
     control(r, x, par, u, z, zd, info)
     return z[0], zd[0]
 
@@ -218,10 +223,10 @@ def record_row(r, x, par, row):
     nu = np.int64(r[pk.N_U])
     nz = np.int64(r[pk.N_Z])
     ni = np.int64(r[pk.N_INFO])
-    u = np.empty(nu)
-    z = np.empty(nz)
-    zd = np.empty(nz)
-    info = np.empty(ni)
+    u = local1(nu)
+    z = local1(nz)
+    zd = local1(nz)
+    info = local1(ni)
     hint = par[LAM_HINT]
     control(r, x, par, u, z, zd, info)
     par[LAM_HINT] = hint

@@ -46,6 +46,7 @@ import numpy as np
 from numba import carray, cfunc, njit, prange
 
 from ..kernel_types import DERIVS_SIG, IMPLICIT_SIG, as_fptr, call_derivs, call_implicit
+from ..scratch import local1, local2, local3
 
 # Gauss-Legendre nodes/weights on [0, 1] used to build the arc-length table.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
@@ -308,7 +309,7 @@ def arc_inverse_many(C, ss, out):
 @njit(cache=True, inline="always")
 def refine(C, y, lo, hi, lam0):
     """:func:`refine_into` with its own scratch buffer."""
-    return refine_into(C, y, lo, hi, lam0, np.empty((3, C[2])))
+    return refine_into(C, y, lo, hi, lam0, local2(3, C[2]))
 
 
 @njit(cache=True)
@@ -548,7 +549,7 @@ def track(C, y, lam_prev, window):
         nscan = 64
         best = lam_prev
         bestd = np.inf
-        D = np.empty((1, p))
+        D = local2(1, p)
         for i in range(nscan + 1):
             li = lam_prev - window + 2.0 * window * i / nscan
             derivs(C, li, D)
@@ -589,7 +590,7 @@ def frame_gs_jet(D, p, V):
     Returns the smallest Gram-Schmidt residual norm (a Frenet-condition indicator).
     """
     wmin = np.inf
-    w = np.empty((3, p))
+    w = local2(3, p)
     for k in range(p - 1):
         # w = sigma^(k+1) - sum_i <sigma^(k+1), v_i> v_i, as a jet (value, ', '')
         for j in range(3):
@@ -639,7 +640,7 @@ def frame_gs_jet(D, p, V):
     else:
         # value: orthogonal complement of v1..v_{p-1}, sign fixed by orientation
         best = -1.0
-        cand = np.empty(p)
+        cand = local1(p)
         for e in range(p):
             for c in range(p):
                 cand[c] = 0.0
@@ -653,7 +654,7 @@ def frame_gs_jet(D, p, V):
                 best = nrm
                 for c in range(p):
                     V[0, last, c] = cand[c] / nrm
-        F = np.empty((p, p))
+        F = local2(p, p)
         for i in range(p):
             for c in range(p):
                 F[c, i] = V[0, i, c]
@@ -702,11 +703,11 @@ def path_jet(C, y, ydot, lam, z, zd, A, c):
     """
     p = C[2]
     K = max(3, p + 1)
-    D = np.empty((K + 1, p))
-    V = np.empty((3, p, p))
+    D = local2(K + 1, p)
+    V = local3(3, p, p)
     derivs(C, lam, D)
     frame_gs_jet(D, p, V)
-    r = np.empty(p)
+    r = local1(p)
     for k in range(p):
         r[k] = y[k] - D[0, k]
     s1y = _dot(D[1], ydot)
@@ -737,7 +738,7 @@ def path_jet(C, y, ydot, lam, z, zd, A, c):
             A[k, j] = v0[j] + v1r * D[1, j] / m
         c[k] = v1r * c_lam + ld * ld * (_dot(v2, r) - _dot(v1, D[1])) + 2.0 * ld * _dot(v1, ydot)
     if C[18] == 1:
-        f = np.empty(6)
+        f = local1(6)
         call_implicit(C[19], y[0], y[1], f.ctypes)
         z[1] = f[0]
         zd[1] = f[1] * ydot[0] + f[2] * ydot[1]

@@ -26,6 +26,7 @@ from ..geometry import kernels as gk
 from ..geometry.curves import Curve
 from ..kernel_types import as_fptr, call_p4, call_p6
 from ..plants.euler_lagrange import EulerLagrangeSystem
+from ..scratch import local1, local2
 
 __all__ = ["EulerLagrangeNormalForm"]
 
@@ -191,16 +192,16 @@ def linearize(C, P, ex, x, lam_hint, window, z, zd, D, drift, info):
     nx = P[0]
     N = nx // 2
     p = P[2]
-    y = np.empty(p)
-    yd = np.empty(p)
-    ay = np.empty(p)
-    by = np.empty((p, N))
+    y = local1(p)
+    yd = local1(p)
+    ay = local1(p)
+    by = local2(p, N)
     call_p6(P[5], x.ctypes, as_fptr(P[3]), y.ctypes, yd.ctypes, ay.ctypes, by.ctypes)
     lam, dist = gk.project(C, y, lam_hint, window)
-    A = np.empty((p, p))
-    c = np.empty(p)
-    zp = np.empty(p)
-    zdp = np.empty(p)
+    A = local2(p, p)
+    c = local1(p)
+    zp = local1(p)
+    zdp = local1(p)
     gk.path_jet(C, y, yd, lam, zp, zdp, A, c)
     for i in range(p):
         z[i] = zp[i]
@@ -216,8 +217,8 @@ def linearize(C, P, ex, x, lam_hint, window, z, zd, D, drift, info):
             D[i, j] = s
     nw = ex.shape[0]
     if nw > 0:
-        aq = np.empty(N)
-        bq = np.empty((N, N))
+        aq = local1(N)
+        bq = local2(N, N)
         call_p4(P[6], x.ctypes, as_fptr(P[3]), aq.ctypes, bq.ctypes)
         for r in range(nw):
             jj = ex[r]

@@ -25,6 +25,7 @@ from ..geometry import kernels as gk
 from ..geometry.curves import Curve
 from ..kernel_types import as_fptr, call_p6
 from ..plants.unicycle import Unicycle
+from ..scratch import local1, local2
 
 __all__ = ["INFO_FIELDS", "UnicycleNormalForm", "UnicycleState"]
 
@@ -55,20 +56,20 @@ def linearize(C, P, x, lam_hint, window, z, zd, D, drift, info):
     drift (2,) with [eta_dd; xi1_dd] = D u + drift, and info = (lam, l, theta_tilde,
     kappa, dist).
     """
-    y = np.empty(2)
-    ydot = np.empty(2)
-    a = np.empty(2)
-    b = np.empty((2, 2))
+    y = local1(2)
+    ydot = local1(2)
+    a = local1(2)
+    b = local2(2, 2)
     call_p6(P[5], x.ctypes, as_fptr(P[3]), y.ctypes, ydot.ctypes, a.ctypes, b.ctypes)
     lam, dist = gk.project(C, y, lam_hint, window)
-    A = np.empty((2, 2))
-    c = np.empty(2)
+    A = local2(2, 2)
+    c = local1(2)
     gk.path_jet(C, y, ydot, lam, z, zd, A, c)
     for i in range(2):
         drift[i] = c[i] + A[i, 0] * a[0] + A[i, 1] * a[1]
         for j in range(2):
             D[i, j] = A[i, 0] * b[0, j] + A[i, 1] * b[1, j]
-    S = np.empty((3, 2))
+    S = local2(3, 2)
     gk.derivs(C, lam, S)
     n = math.sqrt(S[1, 0] * S[1, 0] + S[1, 1] * S[1, 1])
     tx = S[1, 0] / n

@@ -26,6 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..scratch import local1, local2
 from . import status as st
 from .systems import system_event, system_on_event, system_rhs
 
@@ -164,9 +165,9 @@ def integrate(S, t0, t1, x, par, rtol, atol, h, stats, tout, xout, pout, j):
         says why).
     """
     n = x.shape[0]
-    K = np.empty((7, n))
-    xt = np.empty(n)
-    xn = np.empty(n)
+    K = local2(7, n)
+    xt = local1(n)
+    xn = local1(n)
     t = t0
     span = t1 - t0
     if span <= 0.0:

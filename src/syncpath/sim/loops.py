@@ -24,6 +24,7 @@ from ..agent import layout
 from ..agent import records as pk
 from ..agent.kernels import agent_event, agent_on_event, control, record_row, tangential
 from ..kernel_types import as_iptr
+from ..scratch import local1, local2
 from ..sync import tables as tb
 from ..sync.laws import node_input
 from ..sync.network import complete, deliver, send, view_of
@@ -52,8 +53,8 @@ __all__ = [
 @njit(cache=True, inline="always")
 def _step_to(S, t0, t1, x, par, rtol, atol, h, stats):
     """Integrate without recording (no output instants); returns the next step size."""
-    h, _, _ = integrate(S, t0, t1, x, par, rtol, atol, h, stats, np.zeros(0), np.zeros((0, 1)),
-                        np.zeros((0, 1)), np.int64(0))
+    h, _, _ = integrate(S, t0, t1, x, par, rtol, atol, h, stats, local1(0), local2(0, 1),
+                        local2(0, 1), np.int64(0))
     return h
 
 
@@ -67,10 +68,10 @@ def advance(S, Sh, t0, t1, x, par, paru, zoh, rtol, atol, h, stats):
     if agent_event(r, x, par) <= 0.0:
         agent_on_event(r, x, par)
         stats[2] += 1
-    u = np.empty(paru.shape[0])
-    z = np.empty(np.int64(r[pk.N_Z]))
-    zd = np.empty(np.int64(r[pk.N_Z]))
-    info = np.empty(np.int64(r[pk.N_INFO]))
+    u = local1(paru.shape[0])
+    z = local1(np.int64(r[pk.N_Z]))
+    zd = local1(np.int64(r[pk.N_Z]))
+    info = local1(np.int64(r[pk.N_INFO]))
     control(r, x, par, u, z, zd, info)
     for i in range(u.shape[0]):
         paru[i] = u[i]

@@ -14,8 +14,10 @@ import numpy as np
 from numba import carray, njit
 
 from ..agent import layout
+from ..agent import records as pk
 from ..agent.kernels import record_row, tangential
 from ..kernel_types import as_iptr
+from ..scratch import local1, local2
 from ..sync import tables as tb
 from ..sync.laws import edge_errors, node_input
 from .systems import SOLO, TEAM, agent_of, member
@@ -35,19 +37,19 @@ def record_team(team, n, G, xs, pars, off, row, cols, ages, fallbacks):
     ``off`` (int64, 2 (n + 1)) their offsets (state offsets, then parameter offsets).
     ``ages`` and ``fallbacks`` (n,) are the per-agent extras. The hints are kept.
     """
-    meas = np.empty((n, 2))
-    vs = np.empty(n)
+    meas = local2(n, 2)
+    vs = local1(n)
     for k in range(n):
         x = xs[off[k] : off[k + 1]]
         p = pars[off[n + 1 + k] : off[n + 2 + k]]
-        hint = p[layout.LAM_HINT]
-        e, ed = tangential(member(team, k), x, p)
-        p[layout.LAM_HINT] = hint
-        meas[k, 0] = e
-        meas[k, 1] = ed
+        r = member(team, k)
+        record_row(r, x, p, row[cols[k] :])
+        # (eta, eta') as the row holds them: after the state and the inputs
+        z0 = cols[k] + np.int64(r[pk.N_X]) + np.int64(r[pk.N_U])
+        meas[k, 0] = row[z0]
+        meas[k, 1] = row[z0 + np.int64(r[pk.N_Z])]
         vs[k] = p[layout.V_HELD]
-        record_row(member(team, k), x, p, row[cols[k] :])
-    err = np.empty(2)
+    err = local1(2)
     for e in range(G[1]):
         edge_errors(G, e, meas, vs, err)
         row[cols[n] + 2 * e] = err[0]

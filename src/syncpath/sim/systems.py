@@ -27,6 +27,7 @@ from ..agent import layout
 from ..agent import records as pk
 from ..agent.kernels import agent_event, agent_on_event, agent_rhs, plant_rhs, tangential
 from ..kernel_types import address, as_fptr, as_iptr
+from ..scratch import local1, local2
 from ..sync import tables as tb
 from ..sync.laws import node_input
 
@@ -82,7 +83,8 @@ def _team_inputs(S, x, par):
     n = S[3]
     G = S[4]
     off = carray(as_iptr(S[5]), (2 * (n + 1),))
-    view = np.zeros((n, tb.N_M))
+    view = local2(n, tb.N_M)
+    view[:] = 0.0
     fresh = np.ones(n, dtype=np.int64)
     for k in range(n):
         e, ed = tangential(member(S[2], k), x[off[k] : off[k + 1]],
@@ -90,7 +92,8 @@ def _team_inputs(S, x, par):
         view[k, tb.M_ETA] = e
         view[k, tb.M_ETA_DOT] = ed
     order = carray(as_iptr(G[7]), (G[8],))
-    out = np.zeros(1)
+    out = local1(1)
+    out[0] = 0.0
     for r in range(G[8]):
         k = order[r]
         v = node_input(G, k, view[k, tb.M_ETA], view[k, tb.M_ETA_DOT], view, fresh, out)

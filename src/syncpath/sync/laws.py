@@ -34,11 +34,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import carray, njit
 
 from ..control.sync import error_input, wrap_centered
 from ..kernel_types import as_fptr, as_iptr, call_constraint
+from ..scratch import local1
 from .tables import (
     A_INC_COUNT,
     A_INC_START,
@@ -111,7 +111,7 @@ def _wrap_arc(eta, L):
 @njit(cache=True, inline="always")
 def _phase(addr, eta, etad, L, out):
     """out <- (phi, phi', g'') of the phase map at arc length eta, speed etad."""
-    f = np.empty(3)
+    f = local1(3)
     call_constraint(addr, _wrap_arc(eta, L), f.ctypes)
     out[0] = f[0]
     out[1] = f[1] * etad
@@ -154,7 +154,7 @@ def node_input(G, i, eta, etad, view, fresh, out):
     pg = af[i, AF_PACER_GAIN]
     ps = af[i, AF_PACER_SPEED]
     out[0] = 0.0
-    f = np.empty(3)
+    f = local1(3)
     if role == ROLE_ROOT:
         v = -pg * (etad - ps)
         coupling = 0.0
@@ -232,8 +232,8 @@ def node_input(G, i, eta, etad, view, fresh, out):
             return -pg * (etad - ps)
         return v
     if role == ROLE_PHASE:
-        me = np.empty(3)
-        other = np.empty(3)
+        me = local1(3)
+        other = local1(3)
         g1 = _phase(ai[i, A_PHASE_ADDR], eta, etad, af[i, AF_LENGTH], me)
         omega = af[i, AF_PHASE_RATE]
         w = 0.0
@@ -281,7 +281,7 @@ def edge_errors(G, e, meas, vs, err):
     b = ei[e, E_TO]
     kind = ei[e, E_KIND]
     if kind == KIND_POSITION:
-        f = np.empty(3)
+        f = local1(3)
         e1, e2 = _position_errors(ei, ef, e, meas[a, 0], meas[a, 1], meas[b, 0], meas[b, 1], f)
         err[0] = e1
         err[1] = e2
@@ -289,8 +289,8 @@ def edge_errors(G, e, meas, vs, err):
         err[0] = meas[a, 1] - meas[b, 1]
         err[1] = vs[a] - vs[b]
     elif kind == KIND_PHASE:
-        pa = np.empty(3)
-        pb = np.empty(3)
+        pa = local1(3)
+        pb = local1(3)
         _phase(ai[a, A_PHASE_ADDR], meas[a, 0], meas[a, 1], af[a, AF_LENGTH], pa)
         _phase(ai[b, A_PHASE_ADDR], meas[b, 0], meas[b, 1], af[b, AF_LENGTH], pb)
         err[0] = wrap_centered(pb[0] - pa[0] - ef[e, EF_OFFSET], 1.0)
