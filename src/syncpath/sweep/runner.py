@@ -111,12 +111,21 @@ def client(scheduler: Any = None, workers: int | None = None,
         finally:
             c.close(timeout=10)
         return
+    import dask
+
     n = workers or os.cpu_count() or 1
-    # everything on loopback; the HTTP servers (health, metrics) on free ports
-    cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                                       worker_dashboard_address="127.0.0.1:0",
-                                       silence_logs=logging.CRITICAL)
+    # everything on loopback; the HTTP servers (health, metrics) on free ports. Two of
+    # Dask's defaults for workers slow a run down by a third: the statistical profiler (a
+    # stack sample every 10 ms) and MALLOC_TRIM_THRESHOLD_ = 65536, which fixes glibc's
+    # mmap threshold, so that every array over 128 KiB (a run's output rows) is mapped and
+    # unmapped, page faults included, each time. Both off (the workers get the
+    # configuration and environment at their start).
+    with dask.config.set({"distributed.worker.profile.enabled": False,
+                          "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                           host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                           worker_dashboard_address="127.0.0.1:0",
+                                           silence_logs=logging.CRITICAL)
     c = distributed.Client(cluster, set_as_default=False)
     try:
         yield c
