@@ -72,7 +72,6 @@ def _row_loop(r, x, par, row, n):
 def _agents() -> dict[str, object]:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bench_sweep import base_scenario
-
     from syncpath.scenario.build import build
     from syncpath.scenario.schema import validate_scenario
 

@@ -9,6 +9,8 @@ first call whose time is reported separately):
   unicycle and of the 4-DOF arm (``Agent.control``), and of the normal forms'
   ``feedback``;
 * the default scenario: 60 s simulated, rtol 1e-10, synchronization law sampled at 1 kHz;
+* :mod:`bench_kernels`: the control law, the closed-loop right-hand side and an output row
+  per evaluation inside compiled code;
 * :mod:`bench_team`: the unit circle at output_dt 0.001 against a sympy + solve_ivp
   DOP853 script of the same experiment, and wall time against the number of agents.
 
@@ -186,8 +188,11 @@ def main() -> int:
     except Exception as exc:  # the scenario layer may be absent in a partial checkout
         results["default scenario"] = {"error": repr(exc)}
     sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_kernels
     import bench_team
 
+    for name, fig in bench_kernels.measure(calls=200_000, repeats=7).items():
+        results[f"compiled kernel, {name}"] = fig
     bench_team.bench_circle(results, repeats=3)
     bench_team.bench_growth(results, repeats=3, t_final=20.0)
     out = {"machine": machine(), "results": results}

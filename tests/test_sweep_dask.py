@@ -212,3 +212,24 @@ def test_sigint_half_way_then_the_rest_gives_the_same_table(reference, base_file
     proc = subprocess.run(argv, capture_output=True, text=True, timeout=WAIT, env=_env())
     assert proc.returncode == 0 and f"sweep: {N} of {N} runs already done" in proc.stderr
     assert pq.read_table(out / "sweep.parquet").equals(pq.read_table(ref_out / "sweep.parquet"))
+
+
+def _worker_settings(_: int) -> tuple[object, bool, object]:
+    import dask
+    import distributed
+
+    worker = distributed.get_worker()
+    return (dask.config.get("distributed.worker.profile.enabled"),
+            "profile" in worker.periodic_callbacks, os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+
+
+def test_local_workers_run_without_the_profiler_and_the_trim_threshold():
+    """The two Dask defaults that cost a sweep about a fifth of its time are off in the
+    local cluster's workers, and the parent's environment is left alone."""
+    from syncpath.sweep.runner import client
+
+    before = os.environ.get("MALLOC_TRIM_THRESHOLD_")
+    with client(workers=1) as c:
+        settings = c.gather(c.map(_worker_settings, range(2), pure=False), errors="raise")
+    assert settings == [(False, False, None)] * 2
+    assert os.environ.get("MALLOC_TRIM_THRESHOLD_") == before
