@@ -35,7 +35,8 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 import sympy as sp
 
-from .euler_lagrange import EulerLagrangeSystem, _compile_lagrangian, _CompiledModel
+from .euler_lagrange import EulerLagrangeSystem
+from .lagrangian import _compile_lagrangian, _CompiledModel
 
 __all__ = [
     "ARM4_PARAM_NAMES",

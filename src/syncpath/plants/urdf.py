@@ -33,7 +33,8 @@ from typing import Any
 import numpy as np
 
 from . import rigid_body as rb
-from .euler_lagrange import EulerLagrangeSystem, _Kernels
+from .el_kernels import _Kernels
+from .euler_lagrange import EulerLagrangeSystem
 
 __all__ = ["ROBOTS", "UrdfArm", "UrdfError", "find_robot", "load_urdf"]
 
