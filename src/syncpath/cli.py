@@ -1,4 +1,5 @@
-"""The command line: ``syncpath run | check | scenarios | reproduce`` (``python -m syncpath``).
+"""The command line: ``syncpath run | check | scenarios | sweep | launch | node | plant |
+reproduce`` (``python -m syncpath``).
 
 Exit status: 0 on success; 2 for invalid input of any kind (a bad or missing file, a TOML
 syntax error, a schema violation, a curve, reachability or synchronization problem, an
@@ -69,6 +70,9 @@ def _parser() -> _Parser:
     sub.add_parser("scenarios", help="list the bundled scenarios",
                    description="List the bundled scenarios with a one-line description.")
     _sweep_parsers(sub)
+    from .launch.commands import add_parsers
+
+    add_parsers(sub, DEFAULT_OUT)
     sub.add_parser("reproduce", add_help=False,
                    help="run every experiment of the thesis (chapters 5, 6) and write a report "
                         "(see syncpath reproduce --help)")
@@ -353,8 +357,27 @@ def _cmd_sweeps(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_launch(args: argparse.Namespace) -> int:
+    from .launch.commands import cmd_launch
+
+    return cmd_launch(args, _warn, _error, summary_table)
+
+
+def _cmd_node(args: argparse.Namespace) -> int:
+    from .launch.commands import cmd_node
+
+    return cmd_node(args, "controller", _error)
+
+
+def _cmd_plant(args: argparse.Namespace) -> int:
+    from .launch.commands import cmd_node
+
+    return cmd_node(args, "plant", _error)
+
+
 _COMMANDS = {"run": _cmd_run, "check": _cmd_check, "scenarios": _cmd_scenarios,
-             "sweep": _cmd_sweep, "sweeps": _cmd_sweeps}
+             "sweep": _cmd_sweep, "sweeps": _cmd_sweeps, "launch": _cmd_launch,
+             "node": _cmd_node, "plant": _cmd_plant}
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:

@@ -160,6 +160,9 @@ class _DdsWriter(Writer):
         if self._w is not None:
             _assert_liveliness(self._w._ref)
 
+    def matched_readers(self) -> int:
+        return len(self._w.get_matched_subscriptions()) if self._w is not None else 0
+
     def close(self) -> None:
         if self._w is not None:
             _delete(self._w)

@@ -123,6 +123,10 @@ class Writer(abc.ABC):
     def close(self) -> None:
         """Stop publishing; readers see the writer ``gone``. Idempotent."""
 
+    @abc.abstractmethod
+    def matched_readers(self) -> int:
+        """How many readers this writer reaches now (a write before they match is lost)."""
+
     def _check_msg(self, msg: Any) -> None:
         if type(msg) is not self.msg_type:
             raise SpecError(
@@ -233,6 +237,10 @@ class _InprocWriter(Writer):
         if not self.closed:
             self._bus._remove_writer(self)
 
+    def matched_readers(self) -> int:
+        with self._bus._cond:
+            return 0 if self.closed else len(self._bus._readers.get(self.topic, []))
+
 
 class _InprocReader(Reader):
     def __init__(self, bus: InprocBus, topic: str, msg_type: type, depth: int) -> None:
@@ -276,6 +284,11 @@ class _InprocReader(Reader):
     def stats(self) -> dict[str, int]:
         with self._bus._cond:
             return {"malformed": 0, "incompatible_qos": 0, "samples_lost": self.dropped}
+
+    def matched_writers(self) -> int:
+        """How many writers of the topic are on the bus now (alive or not)."""
+        with self._bus._cond:
+            return 0 if self.closed else len(self._bus._writers.get(self.topic, []))
 
     def close(self) -> None:
         if not self.closed:

@@ -40,7 +40,7 @@ from .schema import (
     sampling_rates,
 )
 
-__all__ = ["AgentInfo", "Build", "build", "build_system", "simulate"]
+__all__ = ["AgentInfo", "Build", "build", "build_system", "post_run_checks", "simulate"]
 
 
 @dataclass
@@ -166,7 +166,7 @@ def build_system(source: Any) -> Any:
     return build(source).system
 
 
-def _post_run(b: Build, res: Any) -> list[str]:
+def post_run_checks(b: Build, res: Any) -> list[str]:
     """Checks of a finished run: wheel speed limit (leaving the tube stops the run)."""
     out: list[str] = []
     for name in b.agents:
@@ -205,7 +205,7 @@ def run(b: Build) -> Any:
         b.system, sim.t_final, output_dt=sim.output_dt, rtol=sim.rtol, atol=sim.atol,
         control_rate=sim.control_rate, interpolate=sim.interpolate, max_steps=sim.max_steps,
         max_wall_time=sim.max_wall_time), b.warnings)
-    res.warnings = list(b.warnings) + _post_run(b, res)
+    res.warnings = list(b.warnings) + post_run_checks(b, res)
     res.scenario = b.scenario
     res.summary["warnings"] = list(res.warnings)
     if not res.ok:

@@ -54,7 +54,8 @@ from .recording import EXTRAS
 from .result import SimulationError, SimulationResult
 from .systems import NO_GRAPH, held_record, solo_record, team_record
 
-__all__ = ["SimulationError", "SimulationResult", "System", "simulate_system"]
+__all__ = ["SimulationError", "SimulationResult", "System", "prepare_stepped_run", "result_of_run",
+           "simulate_system"]
 
 #: Chunks: simulated seconds of a tick loop, steps of a dense sweep.
 _CHUNK_SECONDS = 1.0
@@ -477,6 +478,26 @@ def simulate_system(
         status, who, wall = simulate_stepped(run)
     else:
         status, who, wall = run.run()
+    return result_of_run(run, status, who, wall, t_final)
+
+
+def prepare_stepped_run(system: System, t_final: float, *, output_dt: float,
+                        rtol: float, atol: float, control_rate: float,
+                        max_steps: int = defaults.MAX_STEPS) -> _Run:
+    """The tick plan and empty record of a sampled run whose robots are stepped elsewhere.
+
+    For drivers outside this package (the nodes of :mod:`syncpath.launch`): they fill
+    ``run.rec`` (rows in ``run.layout``), ``run.rows`` and ``run.step_stats`` as
+    :mod:`.stepped` does, then call :func:`result_of_run`.
+    """
+    return _Run(system, t_final, output_dt, rtol, atol, control_rate, True, max_steps,
+                math.inf, stepped=True)
+
+
+def result_of_run(run: _Run, status: int, who: str, wall: float,
+                  t_final: float) -> SimulationResult:
+    """The :class:`SimulationResult` of a finished (or stopped) run: signals and summary."""
+    system = run.system
     rows = run.rows
     rec = run.rec[:rows]
     t = run.tout[:rows]

@@ -17,6 +17,8 @@ LEFT_TUBE = 4
 WALL_TIME = 5
 #: Interrupted by the user (SIGINT).
 INTERRUPTED = 6
+#: A node of a launch stopped (it failed, was killed, or waited for a peer in vain).
+NODE_STOPPED = 7
 
 #: What each status means, for the message of a failed run.
 MESSAGES = {
@@ -28,6 +30,7 @@ MESSAGES = {
     LEFT_TUBE: "an output left the tube around its curve, where the normal form is valid",
     WALL_TIME: "the run reached simulation.max_wall_time",
     INTERRUPTED: "interrupted",
+    NODE_STOPPED: "a node of the launch stopped",
 }
 
 

@@ -251,6 +251,18 @@ class SyncGraph:
         """The laws' sampling rate (Hz), None for continuous laws."""
         return self.spec.effective_rate
 
+    def parent(self, i: int) -> int:
+        """The index of agent i's parent in a leader tree (whose input its law reads), or -1."""
+        if self.roles[i] != tb.ROLE_FOLLOWER:
+            return -1
+        return int(self._arrays[0][i, tb.A_PARENT])
+
+    def pacer_coupling(self, i: int) -> float:
+        """The root's gain on its neighbours' position errors (0 for other agents)."""
+        if self.roles[i] != tb.ROLE_ROOT:
+            return 0.0
+        return float(self._arrays[1][i, tb.AF_PACER_COUPLING])
+
     def neighbours(self, i: int) -> list[int]:
         """Agents joined to agent i by an edge."""
         out = []

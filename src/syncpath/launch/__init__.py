@@ -1,0 +1,33 @@
+"""Every robot its own node: ``syncpath launch``, ``syncpath node`` and ``syncpath plant``.
+
+The layer above :mod:`syncpath.sim`, :mod:`syncpath.sync` and :mod:`syncpath.runtime`:
+
+* :mod:`.plan`: ticks, topics, and who waits for whose message at each instant;
+* :mod:`.robot_io`: plant states and commands as ROS 2 messages;
+* :mod:`.inbox`: a node's queue of one topic and its bounded waits;
+* :mod:`.plant_node` and :mod:`.controller_node`: the two nodes of an agent;
+* :mod:`.node_result`: what a node hands back to the launcher;
+* :mod:`.session`: the set-up every process shares, and the joining of the results;
+* :mod:`.launcher`: the launch itself (threads or processes);
+* :mod:`.commands`: the command line.
+
+See ``docs/launch.md``.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
+
+__all__ = ["Prepared", "launch", "prepare"]
+
+# imported on first use: the command line builds its parsers from .commands alone
+_LAZY = {"launch": ".launcher", "Prepared": ".session", "prepare": ".session"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

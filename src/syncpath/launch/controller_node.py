@@ -1,0 +1,283 @@
+"""The controller node: one robot's path-following controller and synchronization law.
+
+It runs the very objects :mod:`syncpath.sim.stepped` steps in one process, a
+:class:`~syncpath.agent.controller.PathFollowingController` and, in a graph, a
+:class:`~syncpath.sync.node.SyncNode`, on what comes over the transport: its plant's state
+(odometry or joint states), its neighbours' signed ``TangentialState`` messages (only those
+that pass :class:`~syncpath.runtime.security.ReceiveFilter` reach the law; the others are
+counted by reason). It sends the plant's command and its own message. The order of one
+sampling instant is in :mod:`.plan`.
+
+It also keeps the rows of ``trajectory.csv`` for its agent (the launcher joins them), so
+the outputs of a launch are those of ``syncpath run``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..agent.kernels import record_row
+from ..runtime.clock import ManualClock
+from ..runtime.ros_types import (
+    Float64MultiArray,
+    JointState,
+    Odometry,
+    TangentialState,
+    Twist,
+    time_from_seconds,
+    time_to_ns,
+    time_to_seconds,
+)
+from ..runtime.security import ReceiveFilter, sign
+from ..runtime.transport import Transport
+from ..sim import status as st
+from ..sync.messages import TangentialMessage
+from ..sync.node import SyncNode
+from . import robot_io as rio
+from .inbox import Inbox, NodeStoppedError, wait_matched
+from .node_result import NodeResult
+from .plan import LaunchPlan
+from .plant_node import reader_for
+
+__all__ = ["ControllerNode"]
+
+#: Messages a node keeps that are not due yet (of an instant it has not reached); beyond,
+#: the oldest is checked at once (and rejected as from the future).
+_MAX_PENDING = 4096
+
+
+def _wrap(eta: float, length: float) -> float:
+    e = eta % length
+    return 0.0 if e >= length else e
+
+
+class ControllerNode:
+    """One robot's controller under a lockstep clock.
+
+    Parameters
+    ----------
+    run : _Run
+        The prepared stepped run of the scenario.
+    plan : LaunchPlan
+    name : str
+        The agent.
+    transport : Transport
+    key : bytes
+        The launch's key: signs this node's messages, checks the neighbours'.
+    peer_timeout : float
+        Longest wait (s) for the plant's state or a neighbour's message.
+    extra_readers : int
+        Readers of this node's topics besides the launch's nodes (a recorder).
+    """
+
+    role = "controller"
+
+    def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport,
+                 key: bytes, *, peer_timeout: float = 30.0, extra_readers: int = 0) -> None:
+        self.plan = plan
+        self.ap = ap = plan.agents[name]
+        self.agent = run.agents[ap.index]
+        self.key = key
+        self.peer_timeout = float(peer_timeout)
+        self.extra_readers = int(extra_readers)
+        self.ctl = self.agent.controller(self.agent.x0)
+        graph = run.system.graph
+        self.member = graph is not None and name in graph.names
+        self.clock = ManualClock(0.0)
+        base = ap.model == "unicycle"
+        self.decode = rio.OdometryDecoder(float(self.agent.x0[2])) if base else None
+        self.cmd = transport.writer(ap.command_topic, Twist if base else Float64MultiArray)
+        self.writers = [self.cmd]
+        self.state_in = Inbox(reader_for(transport, ap.state_topic,
+                                         Odometry if base else JointState), self._alive)
+        self.tan_out = None
+        self.inboxes: dict[str, Inbox] = {}
+        self.sync: SyncNode | None = None
+        if self.member:
+            self.ctl.drive_by_sync()
+            self.sync = SyncNode(graph, name)
+            self.tan_out = transport.writer(ap.tangential_topic, TangentialState)
+            self.writers.append(self.tan_out)
+            for j in ap.neighbours:
+                self.inboxes[j] = Inbox(reader_for(transport, plan.agents[j].tangential_topic,
+                                                   TangentialState), self._alive)
+            horizon = plan.n_ticks * plan.dt + 1.0
+            self.filter = ReceiveFilter(
+                key, {plan.agents[j].tangential_topic: j for j in ap.neighbours},
+                timeout=horizon, clock=self.clock, future_tolerance=0.0)
+        lay = run.layout
+        i = ap.index
+        end = lay.starts[i + 1] if i + 1 < len(lay.starts) else lay.edges
+        self.width = end - lay.starts[i]
+        n_out = plan.n_out
+        self.rows = np.full((n_out, self.width), np.nan)
+        self.meas = np.full((n_out, 2), np.nan)
+        self.v = np.full(n_out, np.nan)
+        self.fallback_col = np.zeros(n_out)
+        self.msg_age = np.zeros(n_out)
+        self.n_rows = 0
+        self.sent = 0
+        self.fallback = 0.0
+        self.ticks = 0
+
+    # ------------------------------------------------------------------ transport
+
+    def _alive(self) -> None:
+        for w in self.writers:
+            w.assert_liveliness()
+
+    def _state(self, t: float) -> np.ndarray:
+        inbox = self.state_in
+
+        def ready() -> bool:
+            if not inbox.queue and inbox.gone:
+                raise NodeStoppedError(f"the plant of {self.ap.name} went away at t = {t:.6g} s")
+            return bool(inbox.queue)
+
+        inbox.wait_until(ready, self.peer_timeout, f"state of t = {t:.6g} s")
+        msg = inbox.queue.popleft()
+        if self.decode is not None:
+            return self.decode(msg)
+        return rio.joint_state_to_x(msg, self.agent.n_inputs)
+
+    def _send_command(self, x: np.ndarray, u: np.ndarray) -> None:
+        if self.ap.model == "unicycle":
+            self.cmd.write(rio.twist_command(x, u, self.plan.dt))
+        else:
+            self.cmd.write(rio.arm_command(u))
+
+    def _publish(self, inst: int, t: float, eta: float, eta_dot: float, v: float) -> None:
+        L = float(self.agent.length)
+        msg = TangentialState(stamp=time_from_seconds(t), sender=self.ap.name, seq=inst,
+                              eta=_wrap(eta, L), eta_dot=float(eta_dot), v=float(v), length=L)
+        self.tan_out.write(sign(self.key, msg))
+        self.sent += 1
+
+    def _deliver(self, final: bool = False) -> None:
+        """Check the neighbours' messages that are due (stamped at or before now) and hand
+        the accepted ones to the law; ``final`` checks every message left."""
+        now_ns = round(self.clock() * 1e9)
+        for inbox in self.inboxes.values():
+            inbox.drain()
+            keep = []
+            for msg in inbox.queue:
+                due = final or not isinstance(msg, TangentialState) or \
+                    time_to_ns(msg.stamp) <= now_ns
+                if not due and len(keep) < _MAX_PENDING:
+                    keep.append(msg)
+                    continue
+                if self.filter.check(inbox.topic, msg) is None and not final:
+                    self.sync.receive(TangentialMessage(
+                        msg.sender, int(msg.seq), time_to_seconds(msg.stamp), msg.eta,
+                        msg.eta_dot, msg.v, msg.length))
+            inbox.queue.clear()
+            inbox.queue.extend(keep)
+
+    def _wait_neighbour(self, j: str, target: int, t: float) -> None:
+        if target < 0:
+            return
+        inbox = self.inboxes[j]
+
+        def ready() -> bool:
+            self._deliver()
+            last = self.filter.last_seq(j)
+            if last is not None and last >= target:
+                return True
+            if inbox.gone and not inbox.queue:
+                raise NodeStoppedError(f"neighbour {j} of {self.ap.name} went away at "
+                                       f"t = {t:.6g} s")
+            return False
+
+        inbox.wait_until(ready, self.peer_timeout, f"message {target} of {j} (t = {t:.6g} s)")
+
+    # ------------------------------------------------------------------ one instant
+
+    def _sample(self, k: int, t: float, x: np.ndarray) -> None:
+        m = self.ctl.measure(x)
+        inst = self.plan.instant(k)
+        if self.ap.early:
+            self._publish(inst, t, m.eta, m.eta_dot, self.ctl.state.v_held)
+        for j in self.ap.neighbours:
+            self._wait_neighbour(j, inst - self.ap.wait_lag[j], t)
+        self._deliver()
+        v = self.sync.step(m.eta, m.eta_dot)
+        self.fallback = float(self.sync.fallback)
+        self.ctl.state.v_held = v
+        if not self.ap.early:
+            self._publish(inst, t, m.eta, m.eta_dot, v)
+
+    def _record(self, r: int, x: np.ndarray) -> None:
+        row = np.empty(self.width)
+        record_row(self.agent.packed, x, self.ctl.par, row)
+        self.rows[r] = row
+        if self.member:
+            hint = self.ctl.state.lam_hint
+            m = self.ctl.measure(x)
+            self.ctl.state.lam_hint = hint
+            self.meas[r] = (m.eta, m.eta_dot)
+            self.v[r] = self.ctl.state.v_held
+            self.fallback_col[r] = self.fallback
+        self.n_rows = r + 1
+
+    def run(self) -> NodeResult:
+        """Measure, synchronize, record and command, tick by tick to the horizon."""
+        res = NodeResult(self.role, self.ap.name)
+        plan = self.plan
+        try:
+            ends = [(self.cmd, 1), (self.state_in.reader, 1)]
+            if self.tan_out is not None:
+                ends.append((self.tan_out, self.ap.readers_of_tangential + self.extra_readers))
+            ends += [(ib.reader, 1) for ib in self.inboxes.values()]
+            wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
+            for k in range(plan.n_ticks + 1):
+                t = k * plan.dt
+                self.clock.set(t)
+                x = self._state(t)
+                if self.member and plan.is_sync_tick(k):
+                    self._sample(k, t, x)
+                if k % plan.per_out == 0:
+                    self._record(k // plan.per_out, x)
+                if k == plan.n_ticks:
+                    self.ticks = k
+                    break
+                u = self.ctl.step(t, x)
+                if not np.all(np.isfinite(u)):
+                    res.status = st.NON_FINITE
+                    res.message = (f"the controller of {self.ap.name} computed a non-finite "
+                                   f"input at t = {t:.6g} s")
+                    break
+                self._send_command(x, u)
+                self.ticks = k + 1
+        except NodeStoppedError as exc:
+            res.status, res.message = st.NODE_STOPPED, str(exc)
+        except KeyboardInterrupt:
+            res.status, res.message = st.INTERRUPTED, "interrupted"
+        if self.member:
+            self._deliver(final=True)  # count what came and was never due
+        res.ticks = self.ticks
+        n = self.n_rows
+        res.arrays = {"rows": self.rows[:n], "meas": self.meas[:n], "v": self.v[:n],
+                      "fallback": self.fallback_col[:n], "msg_age": self.msg_age[:n]}
+        res.counts = self.counts()
+        return res
+
+    def counts(self) -> dict[str, Any]:
+        """The node's message counters (summary.json's per-agent figures)."""
+        inboxes = [self.state_in, *self.inboxes.values()]
+        malformed = sum(int(ib.reader.stats().get("malformed", 0)) for ib in inboxes)
+        rejected = (self.filter.rejected if self.member else 0) + malformed
+        out: dict[str, Any] = {
+            "messages_sent": self.sent,
+            "messages_rejected": rejected,
+            "peer_losses": sum(ib.losses for ib in inboxes),
+            "deadline_misses": 0,
+        }
+        if self.member:
+            reasons = self.filter.counts
+            if malformed:
+                reasons["undecodable"] = malformed
+            out["rejected_by_reason"] = {k: v for k, v in reasons.items() if v}
+            out["messages_accepted"] = self.filter.accepted
+        return out

@@ -1,0 +1,109 @@
+"""A node's view of one topic: the messages received and not yet used, and bounded waits.
+
+Every wait of a node is bounded in time (``NodeTimeoutError`` names what did not come) and keeps
+the node's own writers alive while it waits (a lockstep node that waits for a peer is not a
+dead node).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+from ..errors import SyncpathError
+from ..runtime.transport import Reader
+
+__all__ = ["Inbox", "NodeStoppedError", "NodeTimeoutError", "wait_matched"]
+
+#: Longest single wait on a reader (s); between two, the node asserts its liveliness.
+_SLICE = 0.05
+
+
+class NodeStoppedError(SyncpathError):
+    """A node cannot go on: its peer went away, or a message it needs is invalid."""
+
+
+class NodeTimeoutError(NodeStoppedError):
+    """A message a node waits for did not come within its time bound."""
+
+
+class Inbox:
+    """The messages of one reader, oldest first, and the peer events seen on it.
+
+    Parameters
+    ----------
+    reader : Reader
+    keep_alive : callable
+        Called between the slices of a wait (asserts the node's writers' liveliness).
+    """
+
+    def __init__(self, reader: Reader, keep_alive: Callable[[], None]) -> None:
+        self.reader = reader
+        self.topic = reader.topic
+        self.queue: deque[Any] = deque()
+        self.keep_alive = keep_alive
+        self.losses = 0
+        self.gone = 0
+        self.alive = 0
+
+    def drain(self) -> None:
+        """Move what the reader has into the queue; count the peer events."""
+        self.queue.extend(self.reader.take())
+        for ev in self.reader.events():
+            if ev.kind == "lost":
+                self.losses += 1
+            elif ev.kind == "gone":
+                self.gone += 1
+            else:
+                self.alive += 1
+
+    def wait_until(self, ready: Callable[[], bool], timeout: float, what: str) -> None:
+        """Drain until ``ready()`` holds; raise :class:`NodeTimeoutError` after ``timeout`` s."""
+        self.drain()
+        if ready():
+            return
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise NodeTimeoutError(f"no {what} on {self.topic} within {timeout:g} s")
+            self.reader.wait(min(_SLICE, left))
+            self.keep_alive()
+            self.drain()
+            if ready():
+                return
+
+    def pop(self, timeout: float, what: str) -> Any:
+        """The oldest message, waiting for one if there is none."""
+        self.wait_until(lambda: bool(self.queue), timeout, what)
+        return self.queue.popleft()
+
+
+def wait_matched(endpoints: list[tuple[Any, int]], timeout: float,
+                 keep_alive: Callable[[], None]) -> None:
+    """Wait until every (writer or reader, expected count) sees that many peers.
+
+    Writers count their matched readers, readers their matched writers; a transport
+    without such counts (none so far) passes at once.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        short = [(e.topic, n, _matched(e)) for e, n in endpoints if _matched(e) < n]
+        if not short:
+            return
+        if time.monotonic() > deadline:
+            topic, n, have = short[0]
+            raise NodeTimeoutError(f"{topic}: {have} of {n} peer(s) matched within {timeout:g} s "
+                              "(did a node of the launch not start?)")
+        keep_alive()
+        time.sleep(0.01)
+
+
+def _matched(endpoint: Any) -> int:
+    for name in ("matched_readers", "matched_writers"):
+        f = getattr(endpoint, name, None)
+        if f is not None:
+            return int(f())
+    return 1 << 30

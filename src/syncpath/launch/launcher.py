@@ -1,0 +1,333 @@
+"""``syncpath launch``: one controller node and one plant node per agent, and their outcome.
+
+Two transports (:mod:`syncpath.runtime.transport`):
+
+* ``inproc`` (the default, no middleware): the nodes run as threads of this process on an
+  in-process bus that hands every reader the message's CDR bytes decoded again, exactly
+  what a DDS reader gets;
+* ``dds``: every node is its own OS process (``syncpath node`` / ``syncpath plant``), on a
+  Cyclone DDS domain of its own (a free domain id and a random discovery tag unless given),
+  loopback only. The launcher starts them, watches them by process id, stops the others
+  when one fails, and ends what it started.
+
+Either way the nodes' results are joined into the outputs of ``syncpath run``
+(:func:`~.session.assemble`); ``--record`` writes every topic to an MCAP file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from ..errors import SpecError
+from ..runtime.topics import DEFAULT_NAMESPACE, TOPIC_KINDS
+from ..sim import status as st
+from .node_result import NodeResult, read_result
+from .session import Prepared, assemble, prepare
+
+__all__ = ["CLOCKS", "TRANSPORTS", "launch", "run_node"]
+
+TRANSPORTS = ("inproc", "dds")
+CLOCKS = ("lockstep",)
+#: Seconds a node gets to start (import, build, discovery) beyond the run's own budget.
+_START_BUDGET = 120.0
+#: Seconds the other nodes get to write their results after one failed.
+_STOP_GRACE = 10.0
+#: Depth of the recorder's readers (messages it may fall behind by).
+_RECORD_DEPTH = 8192
+
+
+def _topics(p: Prepared) -> list[tuple[str, type]]:
+    out = []
+    for ap in p.plan.agents.values():
+        for topic in (ap.state_topic, ap.command_topic):
+            out.append((topic, TOPIC_KINDS[topic.rsplit("/", 1)[1]]))
+        if ap.readers_of_tangential:
+            out.append((ap.tangential_topic, TOPIC_KINDS["tangential"]))
+    return out
+
+
+def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | None, *,
+             peer_timeout: float = 30.0, extra_readers: int = 0) -> NodeResult:
+    """Run one node of a prepared launch to its end and return its result."""
+    from .controller_node import ControllerNode
+    from .plant_node import PlantNode
+
+    if name not in p.plan.agents:
+        raise SpecError(f"no agent {name!r} in the scenario (agents: "
+                        f"{', '.join(p.plan.agents)})", "--agent")
+    if role == "plant":
+        node: Any = PlantNode(p.run, p.plan, name, transport, peer_timeout=peer_timeout,
+                              extra_readers=extra_readers)
+    else:
+        if key is None and p.plan.agents[name].readers_of_tangential:
+            raise SpecError("a controller in a synchronization graph signs its messages: "
+                            "give the launch's key file", "--key-file")
+        node = ControllerNode(p.run, p.plan, name, transport, key or bytes(32),
+                              peer_timeout=peer_timeout, extra_readers=extra_readers)
+    return node.run()
+
+
+def _recorder(path: str | os.PathLike[str] | None, transport: Any, p: Prepared) -> Any:
+    if path is None:
+        return None
+    from ..runtime.mcap_log import McapRecorder
+
+    rec = McapRecorder(path)
+    for topic, msg_type in _topics(p):
+        rec.subscribe(transport, topic, msg_type, depth=_RECORD_DEPTH)
+    return rec
+
+
+def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float) -> list[NodeResult]:
+    from ..runtime.transport import InprocBus
+
+    bus = InprocBus(lease=None, copy_messages="cdr", namespace=p.plan.namespace)
+    rec = _recorder(record, bus, p)
+    extra = 1 if rec is not None else 0
+    results: dict[tuple[str, str], NodeResult] = {}
+
+    def work(role: str, name: str) -> None:
+        try:
+            results[(role, name)] = run_node(p, role, name, bus, key, peer_timeout=peer_timeout,
+                                             extra_readers=extra)
+        except Exception as exc:  # a node's own failure: reported as its result
+            results[(role, name)] = NodeResult(role, name, st.NODE_STOPPED,
+                                               f"{type(exc).__name__}: {exc}")
+
+    threads = [threading.Thread(target=work, args=(role, name), daemon=True,
+                                name=f"{name}-{role}")
+               for name in p.plan.agents for role in ("plant", "controller")]
+    try:
+        for th in threads:
+            th.start()
+        while any(th.is_alive() for th in threads):
+            if rec is not None:
+                rec.poll()
+            for th in threads:
+                th.join(timeout=0.01)
+    finally:
+        if rec is not None:
+            rec.poll()
+            rec.close()
+        bus.close()
+    return [results.get((role, name), NodeResult(role, name, st.NODE_STOPPED, "no result"))
+            for name in p.plan.agents for role in ("plant", "controller")]
+
+
+class _Child:
+    """A node process started by the launcher (ended only by its pid)."""
+
+    def __init__(self, role: str, name: str, cmd: list[str], workdir: Path) -> None:
+        self.role, self.name = role, name
+        self.result = workdir / f"{name}.{role}.npz"
+        self.log_path = workdir / f"{name}.{role}.log"
+        self._log = open(self.log_path, "wb")
+        self.proc = subprocess.Popen([*cmd, "--result", str(self.result)], stdin=subprocess.DEVNULL,
+                                     stdout=self._log, stderr=subprocess.STDOUT,
+                                     start_new_session=True,
+                                     env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        self.pid = self.proc.pid
+
+    def signal(self, sig: int) -> None:
+        if self.proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.pid, sig)
+
+    def last_error(self) -> str:
+        self._log.flush()
+        try:
+            lines = self.log_path.read_text(errors="replace").splitlines()
+        except OSError:
+            return ""
+        errs = [ln[len("error: "):] for ln in lines if ln.startswith("error: ")]
+        return errs[-1] if errs else (lines[-1] if lines else "")
+
+    def outcome(self) -> NodeResult:
+        self._log.close()
+        rc = self.proc.returncode
+        if self.result.exists():
+            res = read_result(self.result)
+            if rc not in (0, 1) and res.status == st.OK:
+                res.status, res.message = st.NODE_STOPPED, f"exit status {rc}"
+            return res
+        why = self.last_error() or "no output"
+        if rc is not None and rc < 0:
+            why = f"killed by signal {-rc}"
+        return NodeResult(self.role, self.name, st.NODE_STOPPED,
+                          f"the {self.role} node of {self.name} left no result ({why})")
+
+
+def _scenario_argument(source: Any) -> str:
+    if isinstance(source, str | os.PathLike):
+        return os.fspath(source)
+    raise SpecError("a DDS launch starts its nodes as processes: give the scenario as a file "
+                    "or a bundled name", "scenario")
+
+
+def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
+                peer_timeout: float, domain_id: int | None, dds_tag: str | None,
+                t_final: float | None) -> list[NodeResult]:
+    from ..runtime.dds_config import free_domain_id, random_tag
+    from ..runtime.security import fresh_key, write_key
+
+    scenario = _scenario_argument(source)
+    domain = free_domain_id() if domain_id is None else domain_id
+    tag = random_tag() if dds_tag is None else dds_tag
+    budget = float(p.build.scenario.simulation.max_wall_time) + _START_BUDGET
+    with tempfile.TemporaryDirectory(prefix="syncpath-launch-") as tmp:
+        workdir = Path(tmp)
+        if key_file is None:
+            key_file = str(write_key(workdir / "launch.key", fresh_key()))
+        transport = None
+        rec = None
+        if record is not None:
+            from ..runtime.dds import DdsTransport
+
+            transport = DdsTransport(domain, tag=tag or None, namespace=p.plan.namespace)
+            rec = _recorder(record, transport, p)
+        base = [sys.executable, "-m", "syncpath"]
+        common = ["--transport", "dds", "--domain-id", str(domain), "--dds-tag", tag,
+                  "--namespace", p.plan.namespace, "--peer-timeout", repr(peer_timeout),
+                  "--extra-readers", "1" if rec is not None else "0"]
+        if t_final is not None:
+            common += ["--t-final", repr(t_final)]
+        children: list[_Child] = []
+        try:
+            for name in p.plan.agents:
+                children.append(_Child("plant", name, [*base, "plant", scenario, "--agent", name,
+                                                       *common], workdir))
+                children.append(_Child("controller", name,
+                                       [*base, "node", scenario, "--agent", name, "--key-file",
+                                        key_file, *common], workdir))
+            _supervise(children, rec, budget)
+        except KeyboardInterrupt:
+            for c in children:
+                c.signal(signal.SIGINT)
+            _wait_all(children, _STOP_GRACE)
+        finally:
+            for c in children:  # whatever is still running now is ended
+                c.signal(signal.SIGKILL)
+            for c in children:
+                c.proc.wait()
+            if rec is not None:
+                rec.poll()
+                rec.close()
+            if transport is not None:
+                transport.close()
+        return [c.outcome() for c in children]
+
+
+def _wait_all(children: list[_Child], seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    for c in children:
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+
+
+def _supervise(children: list[_Child], rec: Any, budget: float) -> None:
+    """Wait for every child; when one fails, give the others a grace period, then stop."""
+    deadline = time.monotonic() + budget
+    failed_at = None
+    while True:
+        if rec is not None:
+            rec.poll()
+        codes = [c.proc.poll() for c in children]
+        if all(rc is not None for rc in codes):
+            return
+        now = time.monotonic()
+        if failed_at is None and any(rc not in (None, 0) for rc in codes):
+            failed_at = now
+            for c, rc in zip(children, codes, strict=True):
+                if rc is None:
+                    c.signal(signal.SIGINT)  # writes its result and exits
+        if failed_at is not None and now - failed_at > _STOP_GRACE:
+            return
+        if now > deadline:
+            for c in children:
+                c.signal(signal.SIGINT)
+            _wait_all(children, _STOP_GRACE)
+            return
+        time.sleep(0.01)
+
+
+def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
+           t_final: float | None = None, key_file: str | None = None,
+           record: str | os.PathLike[str] | None = None, namespace: str = DEFAULT_NAMESPACE,
+           domain_id: int | None = None, dds_tag: str | None = None,
+           peer_timeout: float = 30.0, prepared: Prepared | None = None) -> Any:
+    """Run a scenario as one controller node and one plant node per agent.
+
+    Parameters
+    ----------
+    source : str, os.PathLike, Mapping or Scenario
+        The scenario (a file or a bundled name for ``transport="dds"``).
+    transport : {"inproc", "dds"}
+    clock : {"lockstep"}
+        Simulated time advanced tick by tick (deterministic; equals ``syncpath run`` with
+        the same ``simulation.control_rate``).
+    t_final : float, optional
+        Horizon (s) instead of the scenario's.
+    key_file : str, optional
+        The launch's key (:func:`syncpath.runtime.security.load_key`); default: a fresh
+        random key.
+    record : path, optional
+        Write every topic to this MCAP file (must not exist).
+    namespace : str
+        ROS 2 namespace of the topics.
+    domain_id, dds_tag : optional
+        DDS domain and discovery tag (default: a free domain and a random tag).
+    peer_timeout : float
+        Longest wait of a node for a message it needs (s).
+    prepared : Prepared, optional
+        The result of :func:`~.session.prepare` for ``source``, when already made.
+
+    Returns
+    -------
+    SimulationResult
+        As :func:`syncpath.simulate`, with ``summary["launch"]`` and per agent
+        ``messages_sent``, ``messages_rejected``, ``deadline_misses``, ``peer_losses``.
+
+    Raises
+    ------
+    SimulationError
+        When a node stopped before the horizon (``.result`` holds what was recorded).
+    """
+    from ..runtime.security import fresh_key, load_key
+    from ..sim.result import SimulationError
+
+    if transport not in TRANSPORTS:
+        raise SpecError(f"expected one of {', '.join(TRANSPORTS)}, got {transport!r}",
+                        "--transport")
+    if clock not in CLOCKS:
+        raise SpecError(f"expected {' or '.join(CLOCKS)}, got {clock!r} (a wall-clock launch "
+                        "is not available yet)", "--clock")
+    p = prepared if prepared is not None else prepare(source, t_final, namespace)
+    if record is not None:
+        rp = Path(record)
+        if rp.exists():
+            raise SpecError(f"{str(rp)!r} exists: expected a new file name", "--record")
+        if not rp.parent.is_dir():
+            raise SpecError(f"{str(rp)!r}: the directory does not exist", "--record")
+    start = time.perf_counter()
+    if transport == "inproc":
+        key = load_key(key_file) if key_file is not None else fresh_key()
+        results = _launch_inproc(p, key, record, peer_timeout)
+    else:
+        if key_file is not None:
+            load_key(key_file)  # a bad key file is the user's error, before anything starts
+        results = _launch_dds(p, source, key_file, record, peer_timeout, domain_id, dds_tag,
+                              t_final)
+    wall = time.perf_counter() - start
+    res = assemble(p, results, wall, transport=transport, clock=clock)
+    if not res.ok:
+        raise SimulationError(res.message, res)
+    return res

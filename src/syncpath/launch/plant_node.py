@@ -1,0 +1,144 @@
+"""The plant node: the stand-in for one robot's driver.
+
+It integrates the agent's plant model under the command it last received (held over the
+tick, as a driver holds a set point) and publishes what the robot publishes: odometry for a
+base, joint states for an arm (:mod:`.robot_io`). Under ``--clock lockstep`` it advances
+from tick k to k + 1 only when the command of tick k has come, so simulated time moves in
+step with its controller. A plant of the scenario that lives in an external engine
+(``engine = "mujoco"``) is advanced by that engine; the others by the same compiled
+integrator that ``syncpath run`` uses, carrying its step size from tick to tick.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..runtime.ros_types import Float64MultiArray, JointState, Odometry, Twist
+from ..runtime.transport import InprocBus, Transport
+from ..sim import status as st
+from ..sim.integrate import STATUS, integrate, new_stats
+from ..sim.systems import held_record
+from . import robot_io as rio
+from .inbox import Inbox, NodeStoppedError, wait_matched
+from .node_result import NodeResult
+from .plan import LaunchPlan
+
+__all__ = ["PlantNode", "reader_for"]
+
+_NONE_T = np.zeros(0)
+_NONE_OUT = np.zeros((0, 1))
+
+
+def reader_for(transport: Transport, topic: str, msg_type: type, depth: int = 64) -> Any:
+    """A reader that loses nothing a lockstep run needs (reliable on DDS)."""
+    if isinstance(transport, InprocBus):
+        return transport.reader(topic, msg_type, depth=depth)
+    return transport.reader(topic, msg_type, depth=depth, reliable=True)
+
+
+class PlantNode:
+    """One robot's driver under a lockstep clock.
+
+    Parameters
+    ----------
+    run : _Run
+        The prepared stepped run of the scenario (its agents, tolerances, ticks).
+    plan : LaunchPlan
+    name : str
+        The agent.
+    transport : Transport
+    peer_timeout : float
+        Longest wait (s) for a command.
+    extra_readers : int
+        Readers of the state topic besides the controller (a recorder).
+    """
+
+    role = "plant"
+
+    def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport, *,
+                 peer_timeout: float = 30.0, extra_readers: int = 0) -> None:
+        self.plan = plan
+        self.ap = plan.agents[name]
+        self.agent = run.agents[self.ap.index]
+        self.rtol, self.atol = run.rtol, run.atol
+        self.x = np.array(self.agent.x0, dtype=float)
+        self.external = getattr(self.agent, "external_plant", None)
+        if self.external is not None:
+            self.external.reset(self.x)
+        self.Sh = held_record(self.agent.packed)
+        self.stats = new_stats(run.max_steps)
+        self.h = 0.0
+        self.u = np.zeros(self.agent.n_inputs)
+        self.peer_timeout = float(peer_timeout)
+        self.extra_readers = int(extra_readers)
+        base = self.ap.model == "unicycle"
+        self.writer = transport.writer(self.ap.state_topic, Odometry if base else JointState)
+        self.inbox = Inbox(reader_for(transport, self.ap.command_topic,
+                                      Twist if base else Float64MultiArray),
+                           self.writer.assert_liveliness)
+        n = len(self.x) // 2
+        self.joint_names = list(self.agent.state_names[:n])
+        self.ticks = 0
+
+    def _publish(self, t: float) -> None:
+        if self.ap.model == "unicycle":
+            self.writer.write(rio.odometry(self.x, self.u[1], t))
+        else:
+            self.writer.write(rio.joint_state(self.x, self.u, self.joint_names, t))
+
+    def _command(self, t: float) -> np.ndarray:
+        def ready() -> bool:
+            if not self.inbox.queue and self.inbox.gone:
+                raise NodeStoppedError(f"the controller of {self.ap.name} went away at "
+                                       f"t = {t:.6g} s")
+            return bool(self.inbox.queue)
+
+        self.inbox.wait_until(ready, self.peer_timeout, f"command of t = {t:.6g} s")
+        msg = self.inbox.queue.popleft()
+        if self.ap.model == "unicycle":
+            return rio.unicycle_input(msg, self.x, self.plan.dt)
+        return rio.arm_input(msg, self.agent.n_inputs)
+
+    def _advance(self, t0: float, t1: float) -> None:
+        if self.external is not None:
+            self.external.advance(self.u, t0, t1)
+            x = np.array(self.external.state(), dtype=float)
+            if not np.all(np.isfinite(x)):
+                self.stats[STATUS] = st.NON_FINITE
+                return
+            self.x = x
+            return
+        self.h, _, _ = integrate(self.Sh, t0, t1, self.x, self.u.copy(), self.rtol, self.atol,
+                                 self.h, self.stats, _NONE_T, _NONE_OUT, _NONE_OUT, 0)
+
+    def run(self) -> NodeResult:
+        """Publish, take the command, integrate, tick by tick to the horizon."""
+        res = NodeResult(self.role, self.ap.name)
+        plan = self.plan
+        try:
+            wait_matched([(self.writer, 1 + self.extra_readers), (self.inbox.reader, 1)],
+                         max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
+            for k in range(plan.n_ticks + 1):
+                t = k * plan.dt
+                self._publish(t)
+                if k == plan.n_ticks:
+                    break
+                self.u = self._command(t)
+                self._advance(t, t + plan.dt)
+                if self.stats[STATUS] != st.OK:
+                    res.status = int(self.stats[STATUS])
+                    res.message = (f"the plant of {self.ap.name} stopped at t = "
+                                   f"{t:.6g} s: {st.MESSAGES[res.status]}")
+                    break
+                self.ticks = k + 1
+        except NodeStoppedError as exc:
+            res.status, res.message = st.NODE_STOPPED, str(exc)
+        except KeyboardInterrupt:
+            res.status, res.message = st.INTERRUPTED, "interrupted"
+        res.ticks = self.ticks
+        res.arrays = {"stats": np.array(self.stats), "x": self.x.copy()}
+        res.counts = {"peer_losses": self.inbox.losses,
+                      "samples_lost": int(self.inbox.reader.stats().get("samples_lost", 0))}
+        return res

@@ -1,0 +1,208 @@
+"""One launch's shared set-up and its outcome: what every node and the launcher agree on.
+
+Every process of a launch (the launcher, each controller node, each plant node) prepares the
+same :class:`Prepared` from the scenario: the checked build, the tick plan of a sampled run
+(:func:`~syncpath.sim.simulator.prepare_stepped_run`) and the :class:`~.plan.LaunchPlan`.
+The launcher then joins the nodes' results into the
+:class:`~syncpath.sim.result.SimulationResult` that ``syncpath run`` would give
+(:func:`assemble`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import SpecError
+from ..runtime.topics import DEFAULT_NAMESPACE
+from ..sim import status as st
+from ..sim.loops import first_out_of_tube
+from ..sim.recording import EXTRAS
+from ..sim.simulator import prepare_stepped_run, result_of_run
+from ..sync.laws import edge_errors
+from .node_result import NodeResult
+from .plan import LaunchPlan, make_plan
+
+__all__ = ["Prepared", "assemble", "control_rate_of", "prepare"]
+
+
+@dataclass
+class Prepared:
+    """A scenario made ready for a launch.
+
+    Attributes
+    ----------
+    build : Build
+        The checked scenario and its system (:func:`syncpath.scenario.build.build`).
+    run : _Run
+        The tick plan and the empty record of the run.
+    plan : LaunchPlan
+    control_rate : float
+        Rate of the controllers (Hz).
+    rate_source : str
+        The scenario key it comes from (``simulation.control_rate`` or ``sync.rate``).
+    notes : list of str
+        What the user should know about this launch (printed as warnings).
+    """
+
+    build: Any
+    run: Any
+    plan: LaunchPlan
+    control_rate: float
+    rate_source: str
+    notes: list[str] = field(default_factory=list)
+
+
+def control_rate_of(scenario: Any) -> tuple[float, str]:
+    """The controllers' rate (Hz) of a launch and the key it comes from.
+
+    A node computes its input once per tick and its plant holds it: a launch needs a
+    rate. It is ``simulation.control_rate``, else the sampling rate of the synchronization
+    laws.
+
+    Raises
+    ------
+    SpecError
+        Naming ``simulation.control_rate`` when neither is set.
+    """
+    from ..scenario.schema import sampling_rates
+
+    sim = scenario.simulation
+    if sim.control_rate is not None:
+        return float(sim.control_rate), "simulation.control_rate"
+    _, sync_rate = sampling_rates(scenario)
+    if sync_rate is not None:
+        return float(sync_rate), "sync.rate"
+    raise SpecError("is not set: a launch runs sampled controllers (each node computes its "
+                    "input once per tick and the plant holds it); set their rate in Hz, e.g. "
+                    "control_rate = 1000.0 under [simulation]", "simulation.control_rate")
+
+
+def prepare(source: Any, t_final: float | None = None,
+            namespace: str = DEFAULT_NAMESPACE) -> Prepared:
+    """Check and build a scenario and plan its launch (nothing is started).
+
+    Raises
+    ------
+    ScenarioError, SpecError
+        For invalid input (the same checks as ``syncpath run``), naming the key.
+    """
+    from ..scenario.build import build
+    from ..scenario.schema import load_scenario
+
+    sc = load_scenario(source)
+    if t_final is not None:
+        sc = sc.with_t_final(t_final)
+    rate, key = control_rate_of(sc)
+    b = build(sc)
+    sim = sc.simulation
+    run = prepare_stepped_run(b.system, sim.t_final, output_dt=sim.output_dt, rtol=sim.rtol,
+                              atol=sim.atol, control_rate=rate, max_steps=sim.max_steps)
+    plan = make_plan(run, namespace)
+    notes = []
+    if key != "simulation.control_rate":
+        notes.append(f"simulation.control_rate is not set: the controllers run at the laws' "
+                     f"{rate:g} Hz ({key}); syncpath run of this scenario integrates them "
+                     "continuously, so its figures differ by the sampling (set "
+                     "simulation.control_rate to compare)")
+    if b.system.network is not None:
+        notes.append("[network]: a launch does not simulate the network model; its messages "
+                     "go over the transport as they are")
+    for reader, sender in plan.delayed_reads:
+        notes.append(f"sync.pacer_coupling: {reader} reads the message of {sender} one "
+                     "sampling instant old (both send after their laws' step)")
+    return Prepared(b, run, plan, rate, key, notes)
+
+
+def _first_failure(results: list[NodeResult]) -> NodeResult | None:
+    """The failure that explains the others: a plant's or a law's own, before a node that
+    only stopped because a peer did."""
+    bad = [r for r in results if r.status != st.OK]
+    if not bad:
+        return None
+    own = [r for r in bad if r.status not in (st.NODE_STOPPED, st.INTERRUPTED)]
+    pool = own or bad
+    return min(pool, key=lambda r: r.ticks)
+
+
+def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
+             transport: str, clock: str) -> Any:
+    """The SimulationResult of a launch from its nodes' results.
+
+    Parameters
+    ----------
+    p : Prepared
+    results : list of NodeResult
+        One per node; a node that left none is given as a failed result with its message.
+    wall : float
+        Wall time of the launch (s).
+    transport, clock : str
+        Recorded in ``summary["launch"]``.
+    """
+    run = p.run
+    system = run.system
+    lay = run.layout
+    ctl = {r.agent: r for r in results if r.role == "controller"}
+    plant = {r.agent: r for r in results if r.role == "plant"}
+    for a in system.agents:
+        if a.name not in ctl or a.name not in plant:
+            raise SpecError(f"the launch has no result of every node of agent {a.name}")
+    rows = min(len(ctl[a.name].arrays.get("rows", ())) for a in system.agents)
+    for i, a in enumerate(system.agents):
+        block = ctl[a.name].arrays["rows"][:rows]
+        run.rec[:rows, lay.starts[i]:lay.starts[i] + block.shape[1]] = block
+        stats = plant[a.name].arrays.get("stats")
+        if stats is not None:
+            run.step_stats[i] = stats
+    graph = system.graph
+    if graph is not None and rows:
+        names = graph.names
+        err = np.empty(2)
+        for r in range(rows):
+            meas = np.array([ctl[n].arrays["meas"][r] for n in names])
+            vs = np.array([ctl[n].arrays["v"][r] for n in names])
+            row = run.rec[r]
+            for e in range(len(graph.edge_names)):
+                edge_errors(graph.record, e, meas, vs, err)
+                row[lay.edges + 2 * e: lay.edges + 2 * e + 2] = err
+            for j, n in enumerate(names):
+                i = run.index[n]
+                row[lay.extras + EXTRAS * i] = vs[j]
+                row[lay.extras + EXTRAS * i + 1] = ctl[n].arrays["msg_age"][r]
+                row[lay.extras + EXTRAS * i + 2] = ctl[n].arrays["fallback"][r]
+    status, who = st.OK, ""
+    failed = _first_failure(results)
+    if failed is not None:
+        status, who = failed.status, f"{failed.agent}, {failed.role} node: {failed.message}"
+    elif rows < run.n_out:
+        status, who = st.NODE_STOPPED, "a node ended before the horizon"
+    bad = first_out_of_tube(run.rec, 0, rows, run.dist_cols, run.tubes)
+    if bad >= 0:
+        status = st.LEFT_TUBE
+        who = ", ".join(system.agents[k].name for k in range(len(system.agents))
+                        if not run.rec[bad, run.dist_cols[k]] < run.tubes[k])
+        rows = bad + 1
+    run.rows = rows
+    if rows == 0:
+        msg = failed.message if failed is not None else "no node recorded a row"
+        raise SpecError(f"the launch recorded nothing: {msg}")
+    res = result_of_run(run, status, who, wall, float(run.tout[rows - 1]))
+    for a in system.agents:
+        entry = res.summary["agents"][a.name]
+        c = ctl[a.name].counts
+        for key in ("messages_sent", "messages_rejected", "deadline_misses", "peer_losses"):
+            entry[key] = int(c.get(key, 0)) + (int(plant[a.name].counts.get(key, 0))
+                                               if key == "peer_losses" else 0)
+        if c.get("rejected_by_reason"):
+            entry["rejected_by_reason"] = dict(c["rejected_by_reason"])
+    res.summary["launch"] = {"transport": transport, "clock": clock,
+                             "control_rate": p.control_rate, "control_rate_key": p.rate_source,
+                             "nodes": len(results)}
+    from ..scenario.build import post_run_checks
+
+    res.warnings = list(p.build.warnings) + list(p.notes) + post_run_checks(p.build, res)
+    res.summary["warnings"] = list(res.warnings)
+    res.scenario = p.build.scenario
+    return res
