@@ -109,10 +109,12 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
     from ..scenario.output import check_out_dir, write_outputs
     from ..scenario.schema import ScenarioError
     from ..sim.result import SimulationError
-    from .launcher import launch
+    from .launcher import check_options, launch
     from .session import prepare
 
     opts = _options(args)
+    check_options(transport=args.transport, clock=args.clock, key_file=args.key_file,
+                  record=args.record)
     out = check_out_dir(args.out)
     p = prepare(args.scenario, opts["t_final"], opts["namespace"])
     warn(p.build.warnings + p.notes)

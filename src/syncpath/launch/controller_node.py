@@ -14,6 +14,7 @@ the outputs of a launch are those of ``syncpath run``.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -36,7 +37,7 @@ from ..sim import status as st
 from ..sync.messages import TangentialMessage
 from ..sync.node import SyncNode
 from . import robot_io as rio
-from .inbox import Inbox, NodeStoppedError, wait_matched
+from .inbox import Inbox, NodeStoppedError, NodeTimeoutError, wait_matched
 from .node_result import NodeResult
 from .plan import LaunchPlan
 from .plant_node import reader_for
@@ -136,7 +137,12 @@ class ControllerNode:
                 raise NodeStoppedError(f"the plant of {self.ap.name} went away at t = {t:.6g} s")
             return bool(inbox.queue)
 
-        inbox.wait_until(ready, self.peer_timeout, f"state of t = {t:.6g} s")
+        try:
+            inbox.wait_until(ready, self.peer_timeout, f"state of t = {t:.6g} s")
+        except NodeTimeoutError:
+            lost = f" (its liveliness was lost {inbox.losses} time(s))" if inbox.losses else ""
+            raise NodeTimeoutError(f"the plant of {self.ap.name} sent no state of t = {t:.6g} s "
+                                   f"within {self.peer_timeout:g} s{lost}") from None
         msg = inbox.queue.popleft()
         if self.decode is not None:
             return self.decode(msg)
@@ -225,12 +231,14 @@ class ControllerNode:
         """Measure, synchronize, record and command, tick by tick to the horizon."""
         res = NodeResult(self.role, self.ap.name)
         plan = self.plan
+        clocks = None
         try:
             ends = [(self.cmd, 1), (self.state_in.reader, 1)]
             if self.tan_out is not None:
                 ends.append((self.tan_out, self.ap.readers_of_tangential + self.extra_readers))
             ends += [(ib.reader, 1) for ib in self.inboxes.values()]
             wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
+            clocks = (time.monotonic(), time.thread_time())
             for k in range(plan.n_ticks + 1):
                 t = k * plan.dt
                 self.clock.set(t)
@@ -258,9 +266,12 @@ class ControllerNode:
             self._deliver(final=True)  # count what came and was never due
         res.ticks = self.ticks
         n = self.n_rows
+        res.counts = self.counts()
+        if clocks is not None:
+            res.counts["loop_wall_s"] = time.monotonic() - clocks[0]
+            res.counts["loop_cpu_s"] = time.thread_time() - clocks[1]
         res.arrays = {"rows": self.rows[:n], "meas": self.meas[:n], "v": self.v[:n],
                       "fallback": self.fallback_col[:n], "msg_age": self.msg_age[:n]}
-        res.counts = self.counts()
         return res
 
     def counts(self) -> dict[str, Any]:

@@ -33,7 +33,7 @@ from ..sim import status as st
 from .node_result import NodeResult, read_result
 from .session import Prepared, assemble, prepare
 
-__all__ = ["CLOCKS", "TRANSPORTS", "launch", "run_node"]
+__all__ = ["CLOCKS", "TRANSPORTS", "check_options", "launch", "run_node"]
 
 TRANSPORTS = ("inproc", "dds")
 CLOCKS = ("lockstep",)
@@ -259,6 +259,44 @@ def _supervise(children: list[_Child], rec: Any, budget: float) -> None:
         time.sleep(0.01)
 
 
+def check_options(*, transport: str, clock: str, key_file: str | None = None,
+                  record: str | os.PathLike[str] | None = None) -> bytes | None:
+    """Check a launch's options before anything is built or started.
+
+    Returns
+    -------
+    bytes or None
+        The key read from ``key_file`` (None without one).
+
+    Raises
+    ------
+    SpecError
+        Naming the option: an unknown transport or clock, a key file that cannot be read,
+        a record file that exists (it is never overwritten) or has no directory.
+    """
+    from ..runtime.security import load_key
+
+    if transport not in TRANSPORTS:
+        raise SpecError(f"expected one of {', '.join(TRANSPORTS)}, got {transport!r}",
+                        "--transport")
+    if clock not in CLOCKS:
+        raise SpecError(f"expected {' or '.join(CLOCKS)}, got {clock!r} (a wall-clock launch "
+                        "is not available yet)", "--clock")
+    key = None
+    if key_file is not None:
+        try:
+            key = load_key(key_file)
+        except SpecError as exc:
+            raise SpecError(str(exc), "--key-file") from None
+    if record is not None:
+        rp = Path(record)
+        if rp.exists():
+            raise SpecError(f"{str(rp)!r} exists: expected a new file name", "--record")
+        if not rp.parent.is_dir():
+            raise SpecError(f"{str(rp)!r}: the directory does not exist", "--record")
+    return key
+
+
 def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
            t_final: float | None = None, key_file: str | None = None,
            record: str | os.PathLike[str] | None = None, namespace: str = DEFAULT_NAMESPACE,
@@ -301,29 +339,15 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
     SimulationError
         When a node stopped before the horizon (``.result`` holds what was recorded).
     """
-    from ..runtime.security import fresh_key, load_key
+    from ..runtime.security import fresh_key
     from ..sim.result import SimulationError
 
-    if transport not in TRANSPORTS:
-        raise SpecError(f"expected one of {', '.join(TRANSPORTS)}, got {transport!r}",
-                        "--transport")
-    if clock not in CLOCKS:
-        raise SpecError(f"expected {' or '.join(CLOCKS)}, got {clock!r} (a wall-clock launch "
-                        "is not available yet)", "--clock")
+    key = check_options(transport=transport, clock=clock, key_file=key_file, record=record)
     p = prepared if prepared is not None else prepare(source, t_final, namespace)
-    if record is not None:
-        rp = Path(record)
-        if rp.exists():
-            raise SpecError(f"{str(rp)!r} exists: expected a new file name", "--record")
-        if not rp.parent.is_dir():
-            raise SpecError(f"{str(rp)!r}: the directory does not exist", "--record")
     start = time.perf_counter()
     if transport == "inproc":
-        key = load_key(key_file) if key_file is not None else fresh_key()
-        results = _launch_inproc(p, key, record, peer_timeout)
+        results = _launch_inproc(p, key or fresh_key(), record, peer_timeout)
     else:
-        if key_file is not None:
-            load_key(key_file)  # a bad key file is the user's error, before anything starts
         results = _launch_dds(p, source, key_file, record, peer_timeout, domain_id, dds_tag,
                               t_final)
     wall = time.perf_counter() - start

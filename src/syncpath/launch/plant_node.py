@@ -11,6 +11,7 @@ integrator that ``syncpath run`` uses, carrying its step size from tick to tick.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -117,9 +118,11 @@ class PlantNode:
         """Publish, take the command, integrate, tick by tick to the horizon."""
         res = NodeResult(self.role, self.ap.name)
         plan = self.plan
+        clocks = None
         try:
             wait_matched([(self.writer, 1 + self.extra_readers), (self.inbox.reader, 1)],
                          max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
+            clocks = (time.monotonic(), time.thread_time())
             for k in range(plan.n_ticks + 1):
                 t = k * plan.dt
                 self._publish(t)
@@ -141,4 +144,7 @@ class PlantNode:
         res.arrays = {"stats": np.array(self.stats), "x": self.x.copy()}
         res.counts = {"peer_losses": self.inbox.losses,
                       "samples_lost": int(self.inbox.reader.stats().get("samples_lost", 0))}
+        if clocks is not None:
+            res.counts["loop_wall_s"] = time.monotonic() - clocks[0]
+            res.counts["loop_cpu_s"] = time.thread_time() - clocks[1]
         return res

@@ -127,6 +127,17 @@ def _first_failure(results: list[NodeResult]) -> NodeResult | None:
     return min(pool, key=lambda r: r.ticks)
 
 
+def _node_figures(r: NodeResult) -> dict[str, Any]:
+    out: dict[str, Any] = {"ticks": int(r.ticks), "status": "ok" if r.status == st.OK
+                           else "stopped"}
+    for key in ("loop_wall_s", "loop_cpu_s"):
+        if key in r.counts:
+            out[key] = float(r.counts[key])
+    if r.status != st.OK:
+        out["error"] = r.message
+    return out
+
+
 def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
              transport: str, clock: str) -> Any:
     """The SimulationResult of a launch from its nodes' results.
@@ -199,7 +210,8 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
             entry["rejected_by_reason"] = dict(c["rejected_by_reason"])
     res.summary["launch"] = {"transport": transport, "clock": clock,
                              "control_rate": p.control_rate, "control_rate_key": p.rate_source,
-                             "nodes": len(results)}
+                             "nodes": {f"{r.agent}.{r.role}": _node_figures(r)
+                                       for r in results}}
     from ..scenario.build import post_run_checks
 
     res.warnings = list(p.build.warnings) + list(p.notes) + post_run_checks(p.build, res)
