@@ -37,3 +37,18 @@ def test_lower_layers_do_not_import_runtime():
         for path in (SRC / layer).rglob("*.py"):
             bad = {n for n in imported_modules(path) if n.startswith("syncpath.runtime")}
             assert not bad, f"{path.relative_to(SRC)} imports {sorted(bad)}"
+
+
+def test_launch_sits_above_the_layers_it_drives():
+    allowed = ("syncpath.launch", "syncpath.scenario", "syncpath.sim", "syncpath.sync",
+               "syncpath.agent", "syncpath.runtime", "syncpath.errors")
+    for path in (SRC / "launch").rglob("*.py"):
+        for name in imported_modules(path):
+            if name == "syncpath" or name.startswith("syncpath."):
+                assert name.startswith(allowed), f"launch/{path.name} imports {name}"
+    # only the command line imports the launch layer
+    for path in SRC.rglob("*.py"):
+        if path.is_relative_to(SRC / "launch") or path == SRC / "cli.py":
+            continue
+        bad = {n for n in imported_modules(path) if n.startswith("syncpath.launch")}
+        assert not bad, f"{path.relative_to(SRC)} imports {sorted(bad)}"

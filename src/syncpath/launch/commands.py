@@ -122,6 +122,19 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
     print(f"launching {sc.name}: {sc.simulation.t_final:g} s, {len(sc.agents)} agent(s), "
           f"{2 * len(sc.agents)} nodes over {args.transport}, {args.clock} clock, controllers "
           f"at {p.control_rate:g} Hz", flush=True)
+    if args.transport == "dds":
+        from ..runtime.dds_config import free_domain_id, random_tag
+
+        if opts["domain_id"] is None:
+            opts["domain_id"] = free_domain_id()
+        if opts["dds_tag"] is None:
+            opts["dds_tag"] = random_tag()
+        tag = opts["dds_tag"]
+        print(f"dds: domain {opts['domain_id']}, discovery tag {tag or '(none)'}; to see the "
+              f"topics from ROS 2: python -m syncpath.runtime.dds_config"
+              f"{' --tag ' + tag if tag else ''} > cyclonedds.xml, then "
+              f"ROS_DOMAIN_ID={opts['domain_id']} CYCLONEDDS_URI=file://$PWD/cyclonedds.xml",
+              flush=True)
     failure = None
     try:
         res = launch(args.scenario, transport=args.transport, clock=args.clock,
