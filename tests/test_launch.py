@@ -41,13 +41,16 @@ def _flat(d: dict, prefix: str = "") -> dict[str, float]:
     return out
 
 
-def _sampled(name: str, tmp_path: Path, t_final: float, rate: float = 1000.0) -> Path:
+def _sampled(name: str, tmp_path: Path, t_final: float, rate: float = 1000.0,
+             output_dt: float | None = None) -> Path:
     """A bundled scenario with its controllers sampled at ``rate`` (Hz), cut to t_final."""
     text = bundled.text(name)
     lines = []
     for line in text.splitlines():
         if line.strip().startswith("t_final"):
             line = f"t_final = {t_final!r}"
+        if line.strip().startswith("output_dt") and output_dt is not None:
+            line = f"output_dt = {output_dt!r}"
         lines.append(line)
         if line.strip() == "[simulation]":
             lines.append(f"control_rate = {rate!r}")
@@ -85,6 +88,10 @@ def test_plan_of_a_leader_tree(tmp_path):
     assert root.wait_lag == {"arm": 0, "vehicle2": 0}
     assert arm.wait_lag == {"vehicle": 0} and v2.wait_lag == {"vehicle": 0}
     assert plan.delayed_reads == ()
+    # the root regulates its speed with a coupling to its followers (pacer_coupling 1.0 by
+    # default): it reads their state; each follower reads its parent
+    assert root.reads == ("arm", "vehicle2")
+    assert arm.reads == ("vehicle",) and v2.reads == ("vehicle",)
     assert root.state_topic == "/syncpath/vehicle/odom"
     assert root.command_topic == "/syncpath/vehicle/cmd_vel"
     assert arm.state_topic == "/syncpath/arm/joint_states"
@@ -285,7 +292,7 @@ def test_node_alone_reports_its_lost_plant(tmp_path):
 @pytest.mark.parametrize(("args", "words"), [
     (["launch", "circle-regular"], "simulation.control_rate"),
     (["launch", "team-tree", "--transport", "zmq"], "--transport"),
-    (["launch", "team-tree", "--clock", "wall"], "--clock"),
+    (["launch", "team-tree", "--clock", "sundial"], "--clock"),
     (["launch", "team-tree", "--peer-timeout", "-1"], "--peer-timeout"),
     (["launch", "team-tree", "--t-final", "0"], "--t-final"),
     (["launch", "team-tree", "--domain-id", "999"], "--domain-id"),
@@ -315,3 +322,51 @@ def test_record_file_that_exists_is_kept(tmp_path, capsys, monkeypatch):
                  str(log)]) == 2
     assert "--record" in capsys.readouterr().err
     assert log.read_bytes() == b"mine"
+
+
+# --------------------------------------------------------------------------- wall clock
+
+
+def test_wall_clock_plant_holds_the_last_command_through_a_missed_deadline(tmp_path):
+    """Under the wall clock a plant applies the newest command that came by its deadline
+    (0.8 of the period); a tick without one is a deadline miss and the last command is
+    held. The test plays the controller, at 20 Hz (50 ms ticks, so that a busy machine
+    does not make it late by accident), and answers every state but that of tick 3."""
+    import threading
+    import time
+
+    from syncpath.launch.plant_node import PlantNode
+    from syncpath.launch.schedule import ThreadGate
+    from syncpath.runtime.ros_types import Odometry, Twist, Vector3
+    from syncpath.runtime.transport import InprocBus
+
+    p = prepare(_sampled("circle-regular", tmp_path, 0.5, rate=20.0, output_dt=0.05))
+    assert p.plan.n_ticks == 10
+    ap = p.plan.agents["vehicle"]
+    bus = InprocBus(lease=None)
+    plant = PlantNode(p.run, p.plan, "vehicle", bus, wall=True, gate=ThreadGate(1))
+    states = bus.reader(ap.state_topic, Odometry)
+    cmd = bus.writer(ap.command_topic, Twist)
+    out: dict = {}
+    th = threading.Thread(target=lambda: out.update(result=plant.run()), daemon=True)
+    th.start()
+    turn_rates, stamps = [], []
+    deadline = time.monotonic() + 60.0
+    while th.is_alive() and time.monotonic() < deadline:
+        if not states.wait(0.05):
+            continue
+        for msg in states.take():
+            k = len(turn_rates)
+            turn_rates.append(msg.twist.twist.angular.z)
+            stamps.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+            if k != 3:
+                cmd.write(Twist(linear=Vector3(x=0.1), angular=Vector3(z=0.01 * (k + 1))))
+    th.join(timeout=30.0)
+    res = out["result"]
+    assert res.status == 0 and res.ticks == 10, res.message
+    assert res.counts["deadline_misses"] == 1, turn_rates
+    # the state of tick k shows the turn rate applied over tick k - 1: tick 3 held tick 2's
+    assert turn_rates[3] == pytest.approx(0.03) and turn_rates[4] == pytest.approx(0.03)
+    assert turn_rates[5] == pytest.approx(0.05)
+    # ticks start every 50 ms of wall time (stamps are the ticks' start times)
+    assert np.allclose(np.diff(stamps), 0.05, atol=1e-6)

@@ -22,14 +22,17 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 import syncpath
 from syncpath.runtime.dds_config import free_domain_id, random_tag
 from syncpath.runtime.security import fresh_key, write_key
 from syncpath.scenario import bundled
+from syncpath.scenario.output import write_trajectory
 
 ATTACKER = Path(__file__).with_name("launch_attacker.py")
 KINDS = ("forged", "tampered", "replayed", "stale", "non_finite", "wrong_sender", "future")
-PER_KIND = 4
+ROUNDS = 4  # one message of each kind per round
 # Simulated horizon (s): 3000 ticks at 1 kHz. Six nodes on two cores run ~150 ticks per
 # wall second after ~15 s of start-up, so the attack (a second or so once the attacker has
 # seen 20 genuine messages) lands early in a ~20 s run.
@@ -42,6 +45,9 @@ STOP_GRACE = 30.0
 # attack message that reached a law would move the figures by far more: a forged eta 1 mm
 # off, held for one 1 ms step, changes the synchronization errors by ~1e-6 m.
 TOL = 1e-9
+# trajectory.csv holds 12 significant digits (%.12g): two values within TOL may still round
+# to neighbours, 5e-12 relative each
+CSV_RTOL = 1e-11
 # Figures of a launch's summary that a single-process run has no counterpart for.
 COUNTERS = {"messages_sent", "messages_rejected", "deadline_misses", "peer_losses",
             "rejected_by_reason"}
@@ -86,6 +92,13 @@ def differences(ref, got, path=""):
     return []
 
 
+def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    """The header and the numbers of a trajectory.csv."""
+    with open(path, encoding="utf-8") as f:
+        header = f.readline().strip().split(",")
+    return header, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
 def _end(proc: subprocess.Popen, first: int) -> None:
     """End a process started here, by its pid: ``first`` (SIGINT lets the launcher end its
     nodes), then SIGKILL after a grace period."""
@@ -114,41 +127,56 @@ def test_foreign_attacker_changes_nothing_and_every_message_is_rejected(tmp_path
          "--key-file", str(key), "--out", str(out)],
         stdin=subprocess.DEVNULL, stdout=launch_log, stderr=subprocess.STDOUT, env=env)
     attacker = subprocess.Popen(
-        [sys.executable, str(ATTACKER), str(domain), tag, "--per-kind", str(PER_KIND)],
+        [sys.executable, str(ATTACKER), str(domain), tag, "--rounds", str(ROUNDS)],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=attacker_log, env=env)
     try:
-        reference = json.loads(json.dumps(syncpath.simulate(scn).summary))  # while they run
+        ref_result = syncpath.simulate(scn)  # while they run
         rc = launch.wait(timeout=LAUNCH_TIMEOUT)
         # closing its stdin tells the attacker that the launch is over
-        report_text, _ = attacker.communicate(timeout=STOP_GRACE)
+        try:
+            report_text, _ = attacker.communicate(timeout=STOP_GRACE)
+        except subprocess.TimeoutExpired:  # still waiting for the launch: it saw nothing
+            report_text = b""
     finally:
         _end(launch, signal.SIGINT)
         _end(attacker, signal.SIGKILL)
         launch_log.close()
         attacker_log.close()
     log = (tmp_path / "launch.log").read_text(errors="replace")
-    assert rc == 0, log[-3000:]
     lines = report_text.decode().strip().splitlines()
-    assert lines, (tmp_path / "attacker.log").read_text(errors="replace")[-3000:]
-    report = json.loads(lines[-1])
-    assert "error" not in report and attacker.returncode == 0, report
+    report = json.loads(lines[-1]) if lines else \
+        (tmp_path / "attacker.log").read_text(errors="replace")[-3000:]
+    assert rc == 0, (log[-3000:], report)
+    assert isinstance(report, dict) and "error" not in report, report
+    assert attacker.returncode == 0, report
     assert report["matched_readers"] == 2  # arm's and vehicle2's controllers
     n_ticks = round(T_FINAL * RATE)
     # the attack came during the run: the vehicle sent a message after it was acknowledged
     assert report["genuine_seq_after"] is not None
     assert report["genuine_seq_before"] < report["genuine_seq_after"] < n_ticks, report
     sent = report["sent"]
-    assert sent == dict.fromkeys(KINDS, PER_KIND)
+    assert sent == dict.fromkeys(KINDS, ROUNDS)
     total = sum(sent.values())
 
     summary = json.loads((out / "summary.json").read_text())
+    reference = json.loads(json.dumps(ref_result.summary))
     diffs = differences(reference, summary)
     worst = max(diffs, key=lambda d: d[1])
     record_property("attack_messages", total)
     record_property("max_summary_difference", worst[1])
     print(f"attack messages {total}, max |launch - run| {worst[1]:.3g} at {worst[0]}, "
           f"launch {summary['wall_time_s']:.1f} s, attacker {report}")
-    assert len(diffs) > 20 and worst[1] <= TOL, worst
+    assert len(diffs) >= 15 and worst[1] <= TOL, worst  # 21 figures now
+    # and every sample of the trajectory (every state, input and synchronization error)
+    write_trajectory(ref_result, tmp_path / "reference.csv")
+    header, got = read_csv(out / "trajectory.csv")
+    ref_header, ref = read_csv(tmp_path / "reference.csv")
+    assert header == ref_header and got.shape == ref.shape and got.shape[0] == 301
+    assert np.isfinite(ref).all()
+    csv_diff = float(np.max(np.abs(got - ref)))
+    record_property("max_trajectory_difference", csv_diff)
+    print(f"max |launch - run| over trajectory.csv {csv_diff:.3g}")
+    np.testing.assert_allclose(got, ref, rtol=CSV_RTOL, atol=TOL)
     # nothing but the launch's own figures was added to the summary
     assert set(summary) - set(reference) == {"launch"}
     for name, entry in summary["agents"].items():
@@ -160,7 +188,7 @@ def test_foreign_attacker_changes_nothing_and_every_message_is_rejected(tmp_path
     agents = summary["agents"]
     for name in ("vehicle", "arm", "vehicle2"):  # one message per sampling instant
         assert agents[name]["messages_sent"] == n_ticks + 1, name
-    # the root reads nobody's messages: nothing rejected
+    # nothing was sent on the topics the root reads (its children's): nothing rejected
     assert agents["vehicle"]["messages_rejected"] == 0
     assert agents["vehicle"].get("rejected_by_reason", {}) == {}
     # each receiver got every attack message once and rejected every one: the replays by

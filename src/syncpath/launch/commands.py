@@ -23,8 +23,9 @@ def _common(p: Any, *, node: bool) -> None:
                    help=("transport: dds (Cyclone DDS, ROS 2-compatible)" if node else
                          "transport: inproc (threads of this process, the default) or dds "
                          "(every node its own process over Cyclone DDS)"))
-    p.add_argument("--clock", default="lockstep", metavar="lockstep",
-                   help="lockstep: simulated time advances tick by tick (deterministic)")
+    p.add_argument("--clock", default="lockstep", metavar="lockstep|wall",
+                   help="lockstep: simulated time advances tick by tick (deterministic); "
+                        "wall: real time at the controllers' rate, late commands counted")
     p.add_argument("--t-final", dest="t_final", default=None, metavar="T",
                    help="horizon in seconds instead of the scenario's simulation.t_final")
     p.add_argument("--namespace", default=None, metavar="NS",
@@ -65,6 +66,8 @@ def add_parsers(sub: Any, default_out: str) -> None:
             p.add_argument("--key-file", dest="key_file", default=None, metavar="F",
                            help="the launch's key (needed by an agent in a sync graph)")
         p.add_argument("--result", default=None, help=argparse.SUPPRESS)
+        if role == "plant":
+            p.add_argument("--gate", default=None, help=argparse.SUPPRESS)
         p.add_argument("--extra-readers", dest="extra_readers", default="0",
                        help=argparse.SUPPRESS)
 
@@ -190,8 +193,13 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
 
     domain = opts["domain_id"] if opts["domain_id"] is not None else 0
     with DdsTransport(domain, tag=opts["dds_tag"] or None, namespace=opts["namespace"]) as tr:
+        gate = None
+        if getattr(args, "gate", None):
+            from .schedule import DirectoryGate
+
+            gate = DirectoryGate(args.gate)
         res = run_node(p, role, args.agent, tr, key, peer_timeout=opts["peer_timeout"],
-                       extra_readers=extra)
+                       extra_readers=extra, clock=args.clock, gate=gate)
     if args.result:
         write_result(res, args.result)
     if res.status != st.OK:

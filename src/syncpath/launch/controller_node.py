@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..agent.kernels import record_row
-from ..runtime.clock import ManualClock
+from ..runtime.clock import ManualClock, wall_clock
 from ..runtime.ros_types import (
     Float64MultiArray,
     JointState,
@@ -41,9 +41,15 @@ from .inbox import Inbox, NodeStoppedError, NodeTimeoutError, wait_matched
 from .node_result import NodeResult
 from .plan import LaunchPlan
 from .plant_node import reader_for
+from .schedule import WallSchedule
 
 __all__ = ["ControllerNode"]
 
+#: How far ahead of a receiver's wall clock a stamp may be (s): processes of one host.
+_WALL_FUTURE = 0.01
+#: Messages a neighbour's reader keeps between two takes: a flood of foreign messages
+#: must not push out the genuine ones before the receive checks see them.
+_TANGENTIAL_DEPTH = 1024
 #: Messages a node keeps that are not due yet (of an instant it has not reached); beyond,
 #: the oldest is checked at once (and rejected as from the future).
 _MAX_PENDING = 4096
@@ -76,8 +82,10 @@ class ControllerNode:
     role = "controller"
 
     def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport,
-                 key: bytes, *, peer_timeout: float = 30.0, extra_readers: int = 0) -> None:
+                 key: bytes, *, peer_timeout: float = 30.0, extra_readers: int = 0,
+                 wall: bool = False) -> None:
         self.plan = plan
+        self.wall = bool(wall)
         self.ap = ap = plan.agents[name]
         self.agent = run.agents[ap.index]
         self.key = key
@@ -86,7 +94,8 @@ class ControllerNode:
         self.ctl = self.agent.controller(self.agent.x0)
         graph = run.system.graph
         self.member = graph is not None and name in graph.names
-        self.clock = ManualClock(0.0)
+        # the receivers' time: simulated under lockstep, Unix time under the wall clock
+        self.clock = wall_clock if self.wall else ManualClock(0.0)
         base = ap.model == "unicycle"
         self.decode = rio.OdometryDecoder(float(self.agent.x0[2])) if base else None
         self.cmd = transport.writer(ap.command_topic, Twist if base else Float64MultiArray)
@@ -103,11 +112,13 @@ class ControllerNode:
             self.writers.append(self.tan_out)
             for j in ap.neighbours:
                 self.inboxes[j] = Inbox(reader_for(transport, plan.agents[j].tangential_topic,
-                                                   TangentialState), self._alive)
+                                                   TangentialState, depth=_TANGENTIAL_DEPTH),
+                                        self._alive)
             horizon = plan.n_ticks * plan.dt + 1.0
             self.filter = ReceiveFilter(
                 key, {plan.agents[j].tangential_topic: j for j in ap.neighbours},
-                timeout=horizon, clock=self.clock, future_tolerance=0.0)
+                timeout=horizon, clock=self.clock,
+                future_tolerance=_WALL_FUTURE if self.wall else 0.0)
         lay = run.layout
         i = ap.index
         end = lay.starts[i + 1] if i + 1 < len(lay.starts) else lay.edges
@@ -122,6 +133,10 @@ class ControllerNode:
         self.sent = 0
         self.fallback = 0.0
         self.ticks = 0
+        self.ages: list[float] = []  # wall clock: age (s) of every accepted message
+        self.late = 0  # wall clock: commands sent after the plant's deadline
+        self.skipped = 0  # wall clock: states never used (a newer one had come)
+        self.neighbour_misses = 0  # wall clock: messages of the instant not there in time
 
     # ------------------------------------------------------------------ transport
 
@@ -130,10 +145,63 @@ class ControllerNode:
             w.assert_liveliness()
 
     def _state(self, t: float) -> np.ndarray:
+        self._state_wait(t)
+        return self._decode_state(self.state_in.queue.popleft())
+
+    def _wall_state(self, k_last: int,
+                    sched: WallSchedule | None) -> tuple[int, np.ndarray, WallSchedule]:
+        """The newest state under the wall clock, its tick, and the schedule (from the
+        stamp of tick 0)."""
+        inbox = self.state_in
+        t = (k_last + 1) * self.plan.dt
+        for _ in range(_MAX_PENDING):  # states of ticks already done are dropped
+            self._state_wait(t)
+            msgs = list(inbox.queue)
+            inbox.queue.clear()
+            newer = []
+            for msg in msgs:
+                stamp = time_to_seconds(msg.header.stamp)
+                if sched is None:
+                    sched = WallSchedule(stamp, self.plan.dt)
+                k = sched.tick_of(stamp)
+                if k > k_last and k <= self.plan.n_ticks:
+                    newer.append((k, msg))
+            if newer:
+                break
+        else:
+            raise NodeStoppedError(f"the plant of {self.ap.name} repeats the states of ticks "
+                                   f"up to {k_last}")
+        # behind by more than a tick: the older states are only recorded (in order, so that
+        # the heading unwraps), the newest is the one the controller acts on
+        for k, msg in newer[:-1]:
+            x = self._decode_state(msg)
+            if k % self.plan.per_out == 0:
+                self._record(k // self.plan.per_out, x)
+        k, msg = newer[-1]
+        return k, self._decode_state(msg), sched
+
+    def _warm_up(self) -> None:
+        """Run the law once on a throw-away controller and node, so that loading their
+        machine code does not fall into tick 0 of a real-time run."""
+        ctl = self.agent.controller(self.agent.x0)
+        x = np.array(self.agent.x0, dtype=float)
+        m = ctl.measure(x)
+        ctl.step(0.0, x)
+        record_row(self.agent.packed, x, ctl.par, np.empty(self.width))
+        if self.sync is not None:
+            SyncNode(self.sync.graph, self.ap.name).step(m.eta, m.eta_dot, 0.0)
+            sign(self.key, TangentialState(sender=self.ap.name, length=1.0))
+
+    def _decode_state(self, msg: Any) -> np.ndarray:
+        if self.decode is not None:
+            return self.decode(msg)
+        return rio.joint_state_to_x(msg, self.agent.n_inputs)
+
+    def _state_wait(self, t: float) -> None:
         inbox = self.state_in
 
         def ready() -> bool:
-            if not inbox.queue and inbox.gone:
+            if not inbox.queue and inbox.left():
                 raise NodeStoppedError(f"the plant of {self.ap.name} went away at t = {t:.6g} s")
             return bool(inbox.queue)
 
@@ -143,10 +211,6 @@ class ControllerNode:
             lost = f" (its liveliness was lost {inbox.losses} time(s))" if inbox.losses else ""
             raise NodeTimeoutError(f"the plant of {self.ap.name} sent no state of t = {t:.6g} s "
                                    f"within {self.peer_timeout:g} s{lost}") from None
-        msg = inbox.queue.popleft()
-        if self.decode is not None:
-            return self.decode(msg)
-        return rio.joint_state_to_x(msg, self.agent.n_inputs)
 
     def _send_command(self, x: np.ndarray, u: np.ndarray) -> None:
         if self.ap.model == "unicycle":
@@ -169,19 +233,22 @@ class ControllerNode:
             inbox.drain()
             keep = []
             for msg in inbox.queue:
-                due = final or not isinstance(msg, TangentialState) or \
+                # under the wall clock every message is checked when it comes
+                due = final or self.wall or not isinstance(msg, TangentialState) or \
                     time_to_ns(msg.stamp) <= now_ns
                 if not due and len(keep) < _MAX_PENDING:
                     keep.append(msg)
                     continue
                 if self.filter.check(inbox.topic, msg) is None and not final:
+                    if self.wall:
+                        self.ages.append(time.time() - time_to_seconds(msg.stamp))
                     self.sync.receive(TangentialMessage(
                         msg.sender, int(msg.seq), time_to_seconds(msg.stamp), msg.eta,
                         msg.eta_dot, msg.v, msg.length))
             inbox.queue.clear()
             inbox.queue.extend(keep)
 
-    def _wait_neighbour(self, j: str, target: int, t: float) -> None:
+    def _wait_neighbour(self, j: str, target: int, t: float, until: float | None) -> None:
         if target < 0:
             return
         inbox = self.inboxes[j]
@@ -191,28 +258,38 @@ class ControllerNode:
             last = self.filter.last_seq(j)
             if last is not None and last >= target:
                 return True
-            if inbox.gone and not inbox.queue:
+            if inbox.left() and not inbox.queue:
                 raise NodeStoppedError(f"neighbour {j} of {self.ap.name} went away at "
                                        f"t = {t:.6g} s")
             return False
 
-        inbox.wait_until(ready, self.peer_timeout, f"message {target} of {j} (t = {t:.6g} s)")
+        if until is None:
+            inbox.wait_until(ready, self.peer_timeout, f"message {target} of {j} (t = {t:.6g} s)")
+        elif not inbox.wait_until(ready, max(until - time.time(), 0.0), "", quiet=True):
+            self.neighbour_misses += 1  # the law uses the newest it has
 
     # ------------------------------------------------------------------ one instant
 
-    def _sample(self, k: int, t: float, x: np.ndarray) -> None:
+    def _sample(self, k: int, t: float, x: np.ndarray, sched: WallSchedule | None) -> None:
         m = self.ctl.measure(x)
         inst = self.plan.instant(k)
+        stamp = t if sched is None else sched.start(k)
         if self.ap.early:
-            self._publish(inst, t, m.eta, m.eta_dot, self.ctl.state.v_held)
-        for j in self.ap.neighbours:
-            self._wait_neighbour(j, inst - self.ap.wait_lag[j], t)
+            self._publish(inst, stamp, m.eta, m.eta_dot, self.ctl.state.v_held)
+        until = None if sched is None else sched.neighbour_deadline(k)
+        # lockstep: every neighbour, for exactness and to bound the drift; wall clock: the
+        # ones the law reads (time itself keeps the nodes together)
+        for j in self.ap.neighbours if sched is None else self.ap.reads:
+            self._wait_neighbour(j, inst - self.ap.wait_lag[j], t, until)
         self._deliver()
-        v = self.sync.step(m.eta, m.eta_dot)
+        if sched is None:
+            v = self.sync.step(m.eta, m.eta_dot)
+        else:  # the messages aged to now (held as they are: SyncNode's "hold")
+            v = self.sync.step(m.eta, m.eta_dot, stamp)
         self.fallback = float(self.sync.fallback)
         self.ctl.state.v_held = v
         if not self.ap.early:
-            self._publish(inst, t, m.eta, m.eta_dot, v)
+            self._publish(inst, stamp, m.eta, m.eta_dot, v)
 
     def _record(self, r: int, x: np.ndarray) -> None:
         row = np.empty(self.width)
@@ -238,13 +315,23 @@ class ControllerNode:
                 ends.append((self.tan_out, self.ap.readers_of_tangential + self.extra_readers))
             ends += [(ib.reader, 1) for ib in self.inboxes.values()]
             wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
+            if self.wall:
+                self._warm_up()
             clocks = (time.monotonic(), time.thread_time())
-            for k in range(plan.n_ticks + 1):
+            sched: WallSchedule | None = None
+            k_last = -1
+            for step in range(plan.n_ticks + 1):
+                if self.wall:
+                    k, x, sched = self._wall_state(k_last, sched)
+                    self.skipped += k - k_last - 1
+                    k_last = k
+                else:
+                    k = step
+                    self.clock.set(k * plan.dt)
+                    x = self._state(k * plan.dt)
                 t = k * plan.dt
-                self.clock.set(t)
-                x = self._state(t)
                 if self.member and plan.is_sync_tick(k):
-                    self._sample(k, t, x)
+                    self._sample(k, t, x, sched)
                 if k % plan.per_out == 0:
                     self._record(k // plan.per_out, x)
                 if k == plan.n_ticks:
@@ -257,6 +344,8 @@ class ControllerNode:
                                    f"input at t = {t:.6g} s")
                     break
                 self._send_command(x, u)
+                if sched is not None and time.time() > sched.command_deadline(k):
+                    self.late += 1
                 self.ticks = k + 1
         except NodeStoppedError as exc:
             res.status, res.message = st.NODE_STOPPED, str(exc)
@@ -285,6 +374,14 @@ class ControllerNode:
             "peer_losses": sum(ib.losses for ib in inboxes),
             "deadline_misses": 0,
         }
+        if self.wall:
+            out.update(late_cycles=self.late, states_skipped=self.skipped,
+                       neighbour_misses=self.neighbour_misses)
+            if self.ages:
+                a = np.array(self.ages) * 1e3
+                out.update(msg_age_p50_ms=float(np.percentile(a, 50)),
+                           msg_age_p99_ms=float(np.percentile(a, 99)),
+                           msg_age_max_ms=float(a.max()))
         if self.member:
             reasons = self.filter.counts
             if malformed:

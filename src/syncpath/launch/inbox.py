@@ -48,6 +48,11 @@ class Inbox:
         self.gone = 0
         self.alive = 0
 
+    def left(self) -> bool:
+        """Whether the topic's writers have all gone (one leaving while another stays, a
+        foreign one say, is not the peer leaving)."""
+        return self.gone > 0 and self.reader.matched_writers() == 0
+
     def drain(self) -> None:
         """Move what the reader has into the queue; count the peer events."""
         self.queue.extend(self.reader.take())
@@ -59,21 +64,25 @@ class Inbox:
             else:
                 self.alive += 1
 
-    def wait_until(self, ready: Callable[[], bool], timeout: float, what: str) -> None:
-        """Drain until ``ready()`` holds; raise :class:`NodeTimeoutError` after ``timeout`` s."""
+    def wait_until(self, ready: Callable[[], bool], timeout: float, what: str, *,
+                   quiet: bool = False) -> bool:
+        """Drain until ``ready()`` holds; after ``timeout`` s raise
+        :class:`NodeTimeoutError`, or return False when ``quiet``."""
         self.drain()
         if ready():
-            return
+            return True
         deadline = time.monotonic() + timeout
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
+                if quiet:
+                    return False
                 raise NodeTimeoutError(f"no {what} on {self.topic} within {timeout:g} s")
             self.reader.wait(min(_SLICE, left))
             self.keep_alive()
             self.drain()
             if ready():
-                return
+                return True
 
     def pop(self, timeout: float, what: str) -> Any:
         """The oldest message, waiting for one if there is none."""

@@ -36,7 +36,7 @@ from .session import Prepared, assemble, prepare
 __all__ = ["CLOCKS", "TRANSPORTS", "check_options", "launch", "run_node"]
 
 TRANSPORTS = ("inproc", "dds")
-CLOCKS = ("lockstep",)
+CLOCKS = ("lockstep", "wall")
 #: Seconds a node gets to start (import, build, discovery) beyond the run's own budget.
 _START_BUDGET = 120.0
 #: Seconds the other nodes get to write their results after one failed.
@@ -56,7 +56,8 @@ def _topics(p: Prepared) -> list[tuple[str, type]]:
 
 
 def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | None, *,
-             peer_timeout: float = 30.0, extra_readers: int = 0) -> NodeResult:
+             peer_timeout: float = 30.0, extra_readers: int = 0, clock: str = "lockstep",
+             gate: Any = None) -> NodeResult:
     """Run one node of a prepared launch to its end and return its result."""
     from .controller_node import ControllerNode
     from .plant_node import PlantNode
@@ -66,13 +67,14 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
                         f"{', '.join(p.plan.agents)})", "--agent")
     if role == "plant":
         node: Any = PlantNode(p.run, p.plan, name, transport, peer_timeout=peer_timeout,
-                              extra_readers=extra_readers)
+                              extra_readers=extra_readers, wall=clock == "wall", gate=gate)
     else:
         if key is None and p.plan.agents[name].readers_of_tangential:
             raise SpecError("a controller in a synchronization graph signs its messages: "
                             "give the launch's key file", "--key-file")
         node = ControllerNode(p.run, p.plan, name, transport, key or bytes(32),
-                              peer_timeout=peer_timeout, extra_readers=extra_readers)
+                              peer_timeout=peer_timeout, extra_readers=extra_readers,
+                              wall=clock == "wall")
     return node.run()
 
 
@@ -87,18 +89,21 @@ def _recorder(path: str | os.PathLike[str] | None, transport: Any, p: Prepared) 
     return rec
 
 
-def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float) -> list[NodeResult]:
+def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
+                   clock: str) -> list[NodeResult]:
     from ..runtime.transport import InprocBus
+    from .schedule import ThreadGate
 
     bus = InprocBus(lease=None, copy_messages="cdr", namespace=p.plan.namespace)
     rec = _recorder(record, bus, p)
     extra = 1 if rec is not None else 0
     results: dict[tuple[str, str], NodeResult] = {}
+    gate = ThreadGate(len(p.plan.agents)) if clock == "wall" else None
 
     def work(role: str, name: str) -> None:
         try:
             results[(role, name)] = run_node(p, role, name, bus, key, peer_timeout=peer_timeout,
-                                             extra_readers=extra)
+                                             extra_readers=extra, clock=clock, gate=gate)
         except Exception as exc:  # a node's own failure: reported as its result
             results[(role, name)] = NodeResult(role, name, st.NODE_STOPPED,
                                                f"{type(exc).__name__}: {exc}")
@@ -175,7 +180,7 @@ def _scenario_argument(source: Any) -> str:
 
 def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                 peer_timeout: float, domain_id: int | None, dds_tag: str | None,
-                t_final: float | None) -> list[NodeResult]:
+                t_final: float | None, clock: str) -> list[NodeResult]:
     from ..runtime.dds_config import free_domain_id, random_tag
     from ..runtime.security import fresh_key, write_key
 
@@ -195,7 +200,10 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
             transport = DdsTransport(domain, tag=tag or None, namespace=p.plan.namespace)
             rec = _recorder(record, transport, p)
         base = [sys.executable, "-m", "syncpath"]
-        common = ["--transport", "dds", "--domain-id", str(domain), "--dds-tag", tag,
+        gate = workdir / "gate"
+        gate.mkdir()
+        common = ["--transport", "dds", "--clock", clock, "--domain-id", str(domain),
+                  "--dds-tag", tag,
                   "--namespace", p.plan.namespace, "--peer-timeout", repr(peer_timeout),
                   "--extra-readers", "1" if rec is not None else "0"]
         if t_final is not None:
@@ -203,12 +211,14 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
         children: list[_Child] = []
         try:
             for name in p.plan.agents:
+                wall = ["--gate", str(gate)] if clock == "wall" else []
                 children.append(_Child("plant", name, [*base, "plant", scenario, "--agent", name,
-                                                       *common], workdir))
+                                                       *common, *wall], workdir))
                 children.append(_Child("controller", name,
                                        [*base, "node", scenario, "--agent", name, "--key-file",
                                         key_file, *common], workdir))
-            _supervise(children, rec, budget)
+            _supervise(children, rec, budget,
+                       (gate, list(p.plan.agents)) if clock == "wall" else None)
         except KeyboardInterrupt:
             for c in children:
                 c.signal(signal.SIGINT)
@@ -233,11 +243,18 @@ def _wait_all(children: list[_Child], seconds: float) -> None:
             c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
 
 
-def _supervise(children: list[_Child], rec: Any, budget: float) -> None:
-    """Wait for every child; when one fails, give the others a grace period, then stop."""
+def _supervise(children: list[_Child], rec: Any, budget: float,
+               gate: tuple[Path, list[str]] | None) -> None:
+    """Wait for every child; when one fails, give the others a grace period, then stop.
+    Under the wall clock, open the plants' start gate once they are all ready."""
     deadline = time.monotonic() + budget
     failed_at = None
     while True:
+        if gate is not None and all((gate[0] / f"ready.{n}").exists() for n in gate[1]):
+            from .schedule import DirectoryGate
+
+            DirectoryGate.open(gate[0], gate[1], 0.0, lambda: True)
+            gate = None
         if rec is not None:
             rec.poll()
         codes = [c.proc.poll() for c in children]
@@ -280,8 +297,7 @@ def check_options(*, transport: str, clock: str, key_file: str | None = None,
         raise SpecError(f"expected one of {', '.join(TRANSPORTS)}, got {transport!r}",
                         "--transport")
     if clock not in CLOCKS:
-        raise SpecError(f"expected {' or '.join(CLOCKS)}, got {clock!r} (a wall-clock launch "
-                        "is not available yet)", "--clock")
+        raise SpecError(f"expected {' or '.join(CLOCKS)}, got {clock!r}", "--clock")
     key = None
     if key_file is not None:
         try:
@@ -309,9 +325,11 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
     source : str, os.PathLike, Mapping or Scenario
         The scenario (a file or a bundled name for ``transport="dds"``).
     transport : {"inproc", "dds"}
-    clock : {"lockstep"}
-        Simulated time advanced tick by tick (deterministic; equals ``syncpath run`` with
-        the same ``simulation.control_rate``).
+    clock : {"lockstep", "wall"}
+        ``lockstep``: simulated time advanced tick by tick (deterministic; equals
+        ``syncpath run`` with the same ``simulation.control_rate``). ``wall``: the plants
+        keep real time at the control rate; a command that misses its deadline is counted
+        and the plant holds the previous one.
     t_final : float, optional
         Horizon (s) instead of the scenario's.
     key_file : str, optional
@@ -346,10 +364,10 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
     p = prepared if prepared is not None else prepare(source, t_final, namespace)
     start = time.perf_counter()
     if transport == "inproc":
-        results = _launch_inproc(p, key or fresh_key(), record, peer_timeout)
+        results = _launch_inproc(p, key or fresh_key(), record, peer_timeout, clock)
     else:
         results = _launch_dds(p, source, key_file, record, peer_timeout, domain_id, dds_tag,
-                              t_final)
+                              t_final, clock)
     wall = time.perf_counter() - start
     res = assemble(p, results, wall, transport=transport, clock=clock)
     if not res.ok:

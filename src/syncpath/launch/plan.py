@@ -55,6 +55,10 @@ class AgentPlan:
         Per neighbour: 0 to wait for its message of the same instant, 1 for the one before.
     readers_of_tangential : int
         How many nodes read its tangential topic (its neighbours).
+    reads : tuple of str
+        The neighbours whose messages its law uses: a follower its parent, a root with
+        pacer coupling its followers, a leaderless agent all its neighbours. Under the wall
+        clock a node waits (until its deadline) only for these.
     """
 
     name: str
@@ -67,6 +71,7 @@ class AgentPlan:
     early: bool = True
     wait_lag: dict[str, int] = field(default_factory=dict)
     readers_of_tangential: int = 0
+    reads: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -154,6 +159,14 @@ def make_plan(run: Any, namespace: str = DEFAULT_NAMESPACE) -> LaunchPlan:
             # a root with pacer coupling reads its children's state (laws.node_input)
             if not same and graph is not None and graph.pacer_coupling(graph.index[n]) > 0:
                 delayed.append((n, j))
+        reads = nbrs[n]
+        if graph is not None and n in graph.names:
+            i = graph.index[n]
+            p = graph.parent(i)
+            if p >= 0:
+                reads = (graph.names[p],)
+            elif n in parents and graph.pacer_coupling(i) == 0.0:
+                reads = ()  # a root without coupling regulates its own speed
         model = _model(a)
         state_kind, cmd_kind = (("odom", "cmd_vel") if model == "unicycle"
                                 else ("joint_states", "joint_effort"))
@@ -163,7 +176,7 @@ def make_plan(run: Any, namespace: str = DEFAULT_NAMESPACE) -> LaunchPlan:
             command_topic=topic_name(n, cmd_kind, namespace),
             tangential_topic=topic_name(n, "tangential", namespace),
             neighbours=nbrs[n], early=n not in parents, wait_lag=lag,
-            readers_of_tangential=len(nbrs[n]))
+            readers_of_tangential=len(nbrs[n]), reads=reads)
     if run.zoh or run.sync_rate is not None:
         per_sync = 1 if run.sync_rate is None else round((1.0 / run.sync_rate) / run.dt)
     else:  # pragma: no cover - a launch always samples its controllers

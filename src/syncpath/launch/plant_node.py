@@ -19,15 +19,19 @@ import numpy as np
 from ..runtime.ros_types import Float64MultiArray, JointState, Odometry, Twist
 from ..runtime.transport import InprocBus, Transport
 from ..sim import status as st
-from ..sim.integrate import STATUS, integrate, new_stats
+from ..sim.integrate import ACCEPTED, BUDGET, REJECTED, STATUS, integrate, new_stats
 from ..sim.systems import held_record
 from . import robot_io as rio
 from .inbox import Inbox, NodeStoppedError, wait_matched
 from .node_result import NodeResult
 from .plan import LaunchPlan
+from .schedule import START_MARGIN, WallSchedule, sleep_until
 
 __all__ = ["PlantNode", "reader_for"]
 
+#: Integrator steps one tick may take under the wall clock (a diverging or very stiff loop
+#: would otherwise hold the plant far beyond its period).
+WALL_TICK_STEPS = 5000
 _NONE_T = np.zeros(0)
 _NONE_OUT = np.zeros((0, 1))
 
@@ -59,8 +63,11 @@ class PlantNode:
     role = "plant"
 
     def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport, *,
-                 peer_timeout: float = 30.0, extra_readers: int = 0) -> None:
+                 peer_timeout: float = 30.0, extra_readers: int = 0, wall: bool = False,
+                 gate: Any = None) -> None:
         self.plan = plan
+        self.wall = bool(wall)
+        self.gate = gate
         self.ap = plan.agents[name]
         self.agent = run.agents[self.ap.index]
         self.rtol, self.atol = run.rtol, run.atol
@@ -69,6 +76,7 @@ class PlantNode:
         if self.external is not None:
             self.external.reset(self.x)
         self.Sh = held_record(self.agent.packed)
+        self.max_steps = int(run.max_steps)
         self.stats = new_stats(run.max_steps)
         self.h = 0.0
         self.u = np.zeros(self.agent.n_inputs)
@@ -82,25 +90,29 @@ class PlantNode:
         n = len(self.x) // 2
         self.joint_names = list(self.agent.state_names[:n])
         self.ticks = 0
+        self.misses = 0
+        self.late_wakeups = 0
 
-    def _publish(self, t: float) -> None:
+    def _publish(self, stamp: float) -> None:
         if self.ap.model == "unicycle":
-            self.writer.write(rio.odometry(self.x, self.u[1], t))
+            self.writer.write(rio.odometry(self.x, self.u[1], stamp))
         else:
-            self.writer.write(rio.joint_state(self.x, self.u, self.joint_names, t))
+            self.writer.write(rio.joint_state(self.x, self.u, self.joint_names, stamp))
+
+    def _decode(self, msg: Any) -> np.ndarray:
+        if self.ap.model == "unicycle":
+            return rio.unicycle_input(msg, self.x, self.plan.dt)
+        return rio.arm_input(msg, self.agent.n_inputs)
 
     def _command(self, t: float) -> np.ndarray:
         def ready() -> bool:
-            if not self.inbox.queue and self.inbox.gone:
+            if not self.inbox.queue and self.inbox.left():
                 raise NodeStoppedError(f"the controller of {self.ap.name} went away at "
                                        f"t = {t:.6g} s")
             return bool(self.inbox.queue)
 
         self.inbox.wait_until(ready, self.peer_timeout, f"command of t = {t:.6g} s")
-        msg = self.inbox.queue.popleft()
-        if self.ap.model == "unicycle":
-            return rio.unicycle_input(msg, self.x, self.plan.dt)
-        return rio.arm_input(msg, self.agent.n_inputs)
+        return self._decode(self.inbox.queue.popleft())
 
     def _advance(self, t0: float, t1: float) -> None:
         if self.external is not None:
@@ -111,29 +123,80 @@ class PlantNode:
                 return
             self.x = x
             return
+        if self.wall:  # real time: one tick may not take more than a bounded effort
+            used = int(self.stats[ACCEPTED] + self.stats[REJECTED])
+            self.stats[BUDGET] = min(self.max_steps, used + WALL_TICK_STEPS)
         self.h, _, _ = integrate(self.Sh, t0, t1, self.x, self.u.copy(), self.rtol, self.atol,
                                  self.h, self.stats, _NONE_T, _NONE_OUT, _NONE_OUT, 0)
+
+    def _warm_up(self) -> None:
+        """Run the integrator once on copies, so that loading its machine code (a fraction
+        of a second on the first call) does not fall into tick 0 of a real-time run."""
+        if self.external is not None:
+            return
+        x, stats = self.x.copy(), new_stats(self.max_steps)
+        integrate(self.Sh, 0.0, self.plan.dt, x, self.u.copy(), self.rtol, self.atol, 0.0,
+                  stats, _NONE_T, _NONE_OUT, _NONE_OUT, 0)
+
+    def _wall_command(self, k: int, sched: WallSchedule) -> None:
+        """The newest command that came by the deadline of tick k; else hold (a miss)."""
+        inbox = self.inbox
+        deadline = sched.command_deadline(k)
+        inbox.wait_until(lambda: bool(inbox.queue), max(deadline - time.time(), 0.0),
+                         "command", quiet=True)
+        if inbox.queue:
+            msg = inbox.queue[-1]
+            inbox.queue.clear()
+            self.u = self._decode(msg)
+            return
+        if inbox.left():
+            raise NodeStoppedError(f"the controller of {self.ap.name} went away at t = "
+                                   f"{k * self.plan.dt:.6g} s")
+        self.misses += 1  # the driver holds the last command
 
     def run(self) -> NodeResult:
         """Publish, take the command, integrate, tick by tick to the horizon."""
         res = NodeResult(self.role, self.ap.name)
         plan = self.plan
         clocks = None
+        sched = None
         try:
             wait_matched([(self.writer, 1 + self.extra_readers), (self.inbox.reader, 1)],
                          max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
+            if self.wall:
+                self._warm_up()
+                if self.gate is not None:  # the launch's common start
+                    t0 = self.gate.wait(self.ap.name, max(self.peer_timeout, 60.0),
+                                        self.writer.assert_liveliness)
+                else:  # a plant alone starts when it is ready
+                    t0 = time.time() + START_MARGIN
+                sched = WallSchedule(t0, plan.dt)
             clocks = (time.monotonic(), time.thread_time())
             for k in range(plan.n_ticks + 1):
                 t = k * plan.dt
-                self._publish(t)
+                if sched is None:
+                    self._publish(t)
+                else:
+                    if sleep_until(sched.start(k)) > 0.5 * plan.dt:
+                        self.late_wakeups += 1
+                    self.inbox.drain()
+                    self.inbox.queue.clear()  # commands of earlier ticks, come too late
+                    self._publish(sched.start(k))
                 if k == plan.n_ticks:
                     break
-                self.u = self._command(t)
+                if sched is None:
+                    self.u = self._command(t)
+                else:
+                    self._wall_command(k, sched)
                 self._advance(t, t + plan.dt)
                 if self.stats[STATUS] != st.OK:
                     res.status = int(self.stats[STATUS])
-                    res.message = (f"the plant of {self.ap.name} stopped at t = "
-                                   f"{t:.6g} s: {st.MESSAGES[res.status]}")
+                    why = st.MESSAGES[res.status]
+                    if self.wall and res.status == st.MAX_STEPS and \
+                            self.stats[BUDGET] < self.max_steps:
+                        why = (f"one tick needed more than {WALL_TICK_STEPS} integrator steps "
+                               "(the closed loop is diverging or too stiff for real time)")
+                    res.message = f"the plant of {self.ap.name} stopped at t = {t:.6g} s: {why}"
                     break
                 self.ticks = k + 1
         except NodeStoppedError as exc:
@@ -142,7 +205,8 @@ class PlantNode:
             res.status, res.message = st.INTERRUPTED, "interrupted"
         res.ticks = self.ticks
         res.arrays = {"stats": np.array(self.stats), "x": self.x.copy()}
-        res.counts = {"peer_losses": self.inbox.losses,
+        res.counts = {"peer_losses": self.inbox.losses, "deadline_misses": self.misses,
+                      "late_wakeups": self.late_wakeups,
                       "samples_lost": int(self.inbox.reader.stats().get("samples_lost", 0))}
         if clocks is not None:
             res.counts["loop_wall_s"] = time.monotonic() - clocks[0]

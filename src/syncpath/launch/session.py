@@ -202,12 +202,21 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
     res = result_of_run(run, status, who, wall, float(run.tout[rows - 1]))
     for a in system.agents:
         entry = res.summary["agents"][a.name]
-        c = ctl[a.name].counts
-        for key in ("messages_sent", "messages_rejected", "deadline_misses", "peer_losses"):
-            entry[key] = int(c.get(key, 0)) + (int(plant[a.name].counts.get(key, 0))
-                                               if key == "peer_losses" else 0)
+        c, pc = ctl[a.name].counts, plant[a.name].counts
+        entry["messages_sent"] = int(c.get("messages_sent", 0))
+        entry["messages_rejected"] = int(c.get("messages_rejected", 0))
         if c.get("rejected_by_reason"):
             entry["rejected_by_reason"] = dict(c["rejected_by_reason"])
+        # ticks at which the plant had no new command by its deadline (held the last one)
+        entry["deadline_misses"] = int(pc.get("deadline_misses", 0))
+        entry["peer_losses"] = int(c.get("peer_losses", 0)) + int(pc.get("peer_losses", 0))
+        if clock == "wall":
+            for key in ("late_cycles", "states_skipped", "neighbour_misses"):
+                entry[key] = int(c.get(key, 0))
+            entry["late_wakeups"] = int(pc.get("late_wakeups", 0))
+            for key in ("msg_age_p50_ms", "msg_age_p99_ms", "msg_age_max_ms"):
+                if key in c:
+                    entry[key] = float(c[key])
     res.summary["launch"] = {"transport": transport, "clock": clock,
                              "control_rate": p.control_rate, "control_rate_key": p.rate_source,
                              "nodes": {f"{r.agent}.{r.role}": _node_figures(r)

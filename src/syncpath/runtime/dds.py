@@ -161,7 +161,11 @@ class _DdsWriter(Writer):
             _assert_liveliness(self._w._ref)
 
     def matched_readers(self) -> int:
-        return len(self._w.get_matched_subscriptions()) if self._w is not None else 0
+        # the matched-status count: the list calls of cyclonedds 11.0.1 raise IndexError
+        # when a reader matches between their two internal calls
+        if self._w is None:
+            return 0
+        return int(self._w.get_publication_matched_status().current_count)
 
     def close(self) -> None:
         if self._w is not None:
@@ -283,7 +287,9 @@ class _DdsReader(Reader):
 
     def matched_writers(self) -> int:
         """How many writers are matched to this reader now (alive or not)."""
-        return len(self._r.get_matched_publications()) if self._r is not None else 0
+        if self._r is None:
+            return 0
+        return int(self._r.get_subscription_matched_status().current_count)
 
     def close(self) -> None:
         if self._r is not None:

@@ -1,0 +1,126 @@
+"""Real time over DDS (``syncpath launch --clock wall``): deadlines, message ages, CPU.
+
+``python benchmarks/bench_launch.py [--rate HZ] [--t-final T] [--transport dds|inproc]``.
+The bundled ``default`` scenario (the vehicle and the 4-DOF arm, finite-time edge) with
+``simulation.control_rate`` and the laws' rate set to ``--rate``, launched twice: under the
+wall clock (four processes over Cyclone DDS on this host, real time at the rate) and under
+the lockstep clock (the reference, in-process). Reported per agent: the plant's deadline
+misses (ticks without a new command by 0.8 of the period), the controller's late cycles
+(commands sent after that deadline), states it skipped, waits for a neighbour that timed
+out, the age of the accepted tangential messages (p50, p99, max), CPU time per node over
+the loop; and the largest difference of any trajectory column and of every summary figure
+against the lockstep run.
+
+Results go to stdout and, as JSON, to ``out/bench_launch.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _scenario(rate: float, t_final: float, directory: Path) -> Path:
+    from syncpath.scenario import bundled
+
+    lines = []
+    for line in bundled.text("default").splitlines():
+        s = line.strip()
+        if s.startswith("t_final"):
+            line = f"t_final = {t_final!r}"
+        elif s.startswith("rate ="):
+            line = f"rate = {rate!r}"
+        lines.append(line)
+        if s == "[simulation]":
+            lines.append(f"control_rate = {rate!r}")
+    path = directory / f"default-{rate:g}hz.toml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def _flat(d: dict, prefix: str = "") -> dict[str, float]:
+    out: dict[str, float] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        elif isinstance(v, int | float) and not isinstance(v, bool):
+            out[f"{prefix}{k}"] = float(v)
+    return out
+
+
+def measure(rate: float, t_final: float, transport: str) -> dict:
+    from syncpath.launch import launch
+    from syncpath.sim.result import SimulationError
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _scenario(rate, t_final, Path(tmp))
+        start = time.perf_counter()
+        try:
+            wall = launch(str(path), transport=transport, clock="wall")
+            error = ""
+        except SimulationError as exc:
+            wall, error = exc.result, str(exc)
+        elapsed = time.perf_counter() - start
+        ref = launch(str(path), transport="inproc", clock="lockstep")
+    agents = {}
+    keys = ("deadline_misses", "late_cycles", "states_skipped", "neighbour_misses",
+            "late_wakeups", "msg_age_p50_ms", "msg_age_p99_ms", "msg_age_max_ms",
+            "messages_sent", "messages_rejected")
+    for name, a in wall.summary["agents"].items():
+        agents[name] = {k: a.get(k) for k in keys}
+    nodes = {k: {"cpu_s": v.get("loop_cpu_s"), "loop_s": v.get("loop_wall_s")}
+             for k, v in wall.summary["launch"]["nodes"].items()}
+    rows = min(len(wall.t), len(ref.t))
+    diff = max(float(np.nanmax(np.abs(wall.signals[k][:rows] - ref.signals[k][:rows])))
+               for k in ref.signals)
+    a, b = _flat(wall.summary), _flat(ref.summary)
+    skip = ("wall_time_s", "messages_", "deadline", "late", "skipped", "misses", "msg_age",
+            "peer_losses", "launch.")
+    figs = [k for k in b if k in a and not any(s in k for s in skip)]
+    fig_diff = max(abs(a[k] - b[k]) for k in figs) if figs else float("nan")
+    return {"rate_hz": rate, "t_final_s": t_final, "transport": transport,
+            "launch_wall_s": elapsed, "error": error, "agents": agents, "nodes": nodes,
+            "max_signal_diff_vs_lockstep": diff, "max_summary_diff_vs_lockstep": fig_diff}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rate", type=float, action="append", default=None,
+                    help="control rate in Hz (repeatable; default 200 and 1000)")
+    ap.add_argument("--t-final", type=float, default=60.0)
+    ap.add_argument("--transport", default="dds", choices=("dds", "inproc"))
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(Path(__file__).parent))
+    from run_all import machine
+
+    results = [measure(r, args.t_final, args.transport) for r in (args.rate or [200.0, 1000.0])]
+    for r in results:
+        print(f"\n{r['rate_hz']:g} Hz, {r['t_final_s']:g} s over {r['transport']}: launch "
+              f"{r['launch_wall_s']:.1f} s wall{'; ' + r['error'] if r['error'] else ''}")
+        for name, a in r["agents"].items():
+            print(f"  {name}: deadline misses {a['deadline_misses']}, late cycles "
+                  f"{a['late_cycles']}, skipped {a['states_skipped']}, neighbour waits "
+                  f"timed out {a['neighbour_misses']}, message age p50 "
+                  f"{a['msg_age_p50_ms'] or float('nan'):.2f} ms p99 "
+                  f"{a['msg_age_p99_ms'] or float('nan'):.2f} ms max "
+                  f"{a['msg_age_max_ms'] or float('nan'):.2f} ms")
+        for name, n in r["nodes"].items():
+            print(f"  {name}: CPU {n['cpu_s']:.2f} s over {n['loop_s']:.1f} s")
+        print(f"  largest difference from the lockstep run: trajectory "
+              f"{r['max_signal_diff_vs_lockstep']:.3g}, summary "
+              f"{r['max_summary_diff_vs_lockstep']:.3g}")
+    out = Path("out")
+    out.mkdir(exist_ok=True)
+    (out / "bench_launch.json").write_text(json.dumps({"machine": machine(),
+                                                       "results": results}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
