@@ -11,6 +11,8 @@ first call whose time is reported separately):
 * the default scenario: 60 s simulated, rtol 1e-10, synchronization law sampled at 1 kHz;
 * :mod:`bench_kernels`: the control law, the closed-loop right-hand side and an output row
   per evaluation inside compiled code;
+* :mod:`bench_launch`: ``syncpath launch --clock wall`` over DDS, 2 agents at 200 Hz (60 s)
+  and 1 kHz (20 s): deadline misses, message ages, CPU per node, difference from lockstep;
 * :mod:`bench_team`: the unit circle at output_dt 0.001 against a sympy + solve_ivp
   DOP853 script of the same experiment, and wall time against the number of agents.
 
@@ -195,6 +197,18 @@ def main() -> int:
         results[f"compiled kernel, {name}"] = fig
     bench_team.bench_circle(results, repeats=3)
     bench_team.bench_growth(results, repeats=3, t_final=20.0)
+    import bench_launch
+
+    for rate, t_final in ((200.0, 60.0), (1000.0, 20.0)):
+        r = bench_launch.measure(rate, t_final, "dds")
+        fig: dict = {"launch wall s": r["launch_wall_s"],
+                     "max diff vs lockstep": r["max_signal_diff_vs_lockstep"]}
+        for name, a in r["agents"].items():
+            for k in ("deadline_misses", "late_cycles", "msg_age_p50_ms", "msg_age_p99_ms"):
+                fig[f"{name} {k}"] = a[k]
+        for name, n in r["nodes"].items():
+            fig[f"{name} CPU s"] = n["cpu_s"]
+        results[f"launch --clock wall over dds, {rate:g} Hz, {t_final:g} s"] = fig
     out = {"machine": machine(), "results": results}
     Path("out").mkdir(exist_ok=True)
     Path("out/bench.json").write_text(json.dumps(out, indent=2))
