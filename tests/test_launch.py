@@ -258,7 +258,7 @@ def test_node_alone_reports_its_lost_plant(tmp_path):
     path = _sampled("circle-regular", tmp_path, 30.0)
     domain, tag = str(free_domain_id()), random_tag()
     common = ["--domain-id", domain, "--dds-tag", tag, "--agent", "vehicle",
-              "--peer-timeout", "20"]
+              "--peer-timeout", "10"]
     result = tmp_path / "node.npz"
     plant = subprocess.Popen([sys.executable, "-m", "syncpath", "plant", str(path), *common],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -32,7 +32,7 @@ from ..runtime.ros_types import (
     time_to_seconds,
 )
 from ..runtime.security import ReceiveFilter, sign
-from ..runtime.transport import Transport
+from ..runtime.transport import DEFAULT_LEASE, Transport
 from ..sim import status as st
 from ..sync.messages import TangentialMessage
 from ..sync.node import SyncNode
@@ -107,7 +107,15 @@ class ControllerNode:
         self.sync: SyncNode | None = None
         if self.member:
             self.ctl.drive_by_sync()
-            self.sync = SyncNode(graph, name)
+            if self.wall:
+                # real time: a neighbour silent for longer than the timeout is stale and the
+                # law falls back (the scenario's [network] timeout, else the lease, 0.2 s)
+                net = run.system.network
+                self.sync = SyncNode(graph, name,
+                                     timeout=net.timeout if net is not None else DEFAULT_LEASE,
+                                     estimator=net.estimator if net is not None else "hold")
+            else:
+                self.sync = SyncNode(graph, name)
             self.tan_out = transport.writer(ap.tangential_topic, TangentialState)
             self.writers.append(self.tan_out)
             for j in ap.neighbours:
@@ -132,6 +140,7 @@ class ControllerNode:
         self.n_rows = 0
         self.sent = 0
         self.fallback = 0.0
+        self.fallback_instants = 0  # sampling instants at which the law fell back
         self.ticks = 0
         self.ages: list[float] = []  # wall clock: age (s) of every accepted message
         self.late = 0  # wall clock: commands sent after the plant's deadline
@@ -287,6 +296,7 @@ class ControllerNode:
         else:  # the messages aged to now (held as they are: SyncNode's "hold")
             v = self.sync.step(m.eta, m.eta_dot, stamp)
         self.fallback = float(self.sync.fallback)
+        self.fallback_instants += int(self.sync.fallback)
         self.ctl.state.v_held = v
         if not self.ap.early:
             self._publish(inst, stamp, m.eta, m.eta_dot, v)
@@ -376,7 +386,8 @@ class ControllerNode:
         }
         if self.wall:
             out.update(late_cycles=self.late, states_skipped=self.skipped,
-                       neighbour_misses=self.neighbour_misses)
+                       neighbour_misses=self.neighbour_misses,
+                       fallback_time=self.fallback_instants * self.plan.per_sync * self.plan.dt)
             if self.ages:
                 a = np.array(self.ages) * 1e3
                 out.update(msg_age_p50_ms=float(np.percentile(a, 50)),

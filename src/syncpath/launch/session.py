@@ -214,6 +214,8 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
             for key in ("late_cycles", "states_skipped", "neighbour_misses"):
                 entry[key] = int(c.get(key, 0))
             entry["late_wakeups"] = int(pc.get("late_wakeups", 0))
+            if "fallback_time" in c:
+                entry["fallback_time"] = float(c["fallback_time"])
             for key in ("msg_age_p50_ms", "msg_age_p99_ms", "msg_age_max_ms"):
                 if key in c:
                     entry[key] = float(c[key])
