@@ -330,8 +330,10 @@ def test_record_file_that_exists_is_kept(tmp_path, capsys, monkeypatch):
 def test_wall_clock_plant_holds_the_last_command_through_a_missed_deadline(tmp_path):
     """Under the wall clock a plant applies the newest command that came by its deadline
     (0.8 of the period); a tick without one is a deadline miss and the last command is
-    held. The test plays the controller, at 20 Hz (50 ms ticks, so that a busy machine
-    does not make it late by accident), and answers every state but that of tick 3."""
+    held. The test plays the controller at 10 Hz and answers every state but that of tick
+    3, each answer with a turn rate of its own, so that the states show which command each
+    tick applied. (A busy machine may delay an answer past its deadline too: the test then
+    checks that miss as well.)"""
     import threading
     import time
 
@@ -340,7 +342,7 @@ def test_wall_clock_plant_holds_the_last_command_through_a_missed_deadline(tmp_p
     from syncpath.runtime.ros_types import Odometry, Twist, Vector3
     from syncpath.runtime.transport import InprocBus
 
-    p = prepare(_sampled("circle-regular", tmp_path, 0.5, rate=20.0, output_dt=0.05))
+    p = prepare(_sampled("circle-regular", tmp_path, 1.0, rate=10.0, output_dt=0.1))
     assert p.plan.n_ticks == 10
     ap = p.plan.agents["vehicle"]
     bus = InprocBus(lease=None)
@@ -364,9 +366,14 @@ def test_wall_clock_plant_holds_the_last_command_through_a_missed_deadline(tmp_p
     th.join(timeout=30.0)
     res = out["result"]
     assert res.status == 0 and res.ticks == 10, res.message
-    assert res.counts["deadline_misses"] == 1, turn_rates
-    # the state of tick k shows the turn rate applied over tick k - 1: tick 3 held tick 2's
-    assert turn_rates[3] == pytest.approx(0.03) and turn_rates[4] == pytest.approx(0.03)
-    assert turn_rates[5] == pytest.approx(0.05)
-    # ticks start every 50 ms of wall time (stamps are the ticks' start times)
-    assert np.allclose(np.diff(stamps), 0.05, atol=1e-6)
+    assert len(turn_rates) == 11
+    # the state of tick k + 1 shows the turn rate applied over tick k: the same as tick k's
+    # exactly when tick k missed its command and held the last one
+    held = [k for k in range(10) if turn_rates[k + 1] == turn_rates[k]]
+    assert 3 in held, turn_rates
+    assert res.counts["deadline_misses"] == len(held), turn_rates
+    applied = [k for k in range(10) if k not in held]
+    for k in applied:  # every other tick applied its own answer
+        assert turn_rates[k + 1] == pytest.approx(0.01 * (k + 1)), (k, turn_rates)
+    # ticks start every 100 ms of wall time (stamps are the ticks' start times)
+    assert np.allclose(np.diff(stamps), 0.1, atol=1e-6)
