@@ -256,6 +256,50 @@ def test_writer_close_is_gone_not_lost(dds):
         assert reader.take()[0].seq == 1
 
 
+def test_raw_samples_are_decoded_and_bad_ones_counted(dds):
+    """The reader decodes XCDR1 of either byte order with the codec and XCDR2 with cyclonedds,
+    and counts a sample that is no valid message as malformed without losing the ones around
+    it. (Cyclone's C layer itself refuses to send truncated samples or strings without their
+    NUL; invalid UTF-8 is what it lets through.)"""
+    from cyclonedds._clayer import ddspy_write
+    from cyclonedds.idl._support import Endianness
+
+    from syncpath.runtime.codec import encode
+
+    domain, tag = dds
+    msgs = [TangentialState(sender="vehicle", seq=k, eta=0.25 * k, length=1.0) for k in (1, 2, 3)]
+
+    def padded(data):
+        return data + bytes(-len(data) % 4)
+
+    raw = [
+        encode(msgs[0]),
+        encode(msgs[0]).replace(b"vehicle", b"veh\xffcle"),  # not UTF-8
+        padded(msgs[1].serialize(endianness=Endianness.Big, use_version_2=False)),
+        padded(msgs[2].serialize(use_version_2=True)),  # XCDR2 (header 00 07)
+    ]
+    assert raw[3][:2] == b"\x00\x07"
+    with DdsTransport(domain, tag=tag) as a, DdsTransport(domain, tag=tag) as b:
+        reader = b.reader(TANGENTIAL, TangentialState, depth=64, reliable=True)
+        writer = a.writer(TANGENTIAL, TangentialState)
+        end = time.monotonic() + DEADLINE
+        while writer.matched_readers() == 0 and time.monotonic() < end:
+            time.sleep(0.01)
+        assert writer.matched_readers() == 1
+        with pytest.raises(SpecError, match=r"cannot serialize .* field seq: -1 does not fit"):
+            writer.write(TangentialState(seq=-1))
+        for data in raw:
+            assert ddspy_write(writer._w._ref, data) == 0
+        got = []
+        for _ in range(1000):  # bounded in count and in time
+            if (len(got) == 3 and reader.stats()["malformed"] == 1) or time.monotonic() > end:
+                break
+            reader.wait(0.05)
+            got += reader.take()
+        assert got == msgs
+        assert reader.stats()["malformed"] == 1
+
+
 def test_configuration():
     xml = cyclone_config(tag="t1")
     assert '<NetworkInterface address="127.0.0.1"/>' in xml

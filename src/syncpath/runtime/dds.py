@@ -38,8 +38,10 @@ from typing import Any
 
 # The raw take of cyclonedds' C layer returns (bytes, SampleInfo) pairs, so that we decode
 # each sample ourselves and one bad sample cannot hide the others (DataReader.take decodes
-# the whole batch and raises on the first failure).
-from cyclonedds._clayer import ddspy_take
+# the whole batch and raises on the first failure). The raw write takes the sample's bytes:
+# we serialize with our codec, which is ten times faster than cyclonedds' serializer and
+# gives the same bytes (DataWriter.write serializes, pads to a multiple of 4, then calls it).
+from cyclonedds._clayer import ddspy_take, ddspy_write
 from cyclonedds.core import (
     DDSException,
     GuardCondition,
@@ -62,6 +64,7 @@ from cyclonedds.util import duration
 
 from syncpath.errors import SpecError
 from syncpath.runtime.clock import Clock, monotonic_clock
+from syncpath.runtime.codec import decode, encode
 from syncpath.runtime.dds_config import check_domain_id, cyclone_config
 from syncpath.runtime.topics import DEFAULT_NAMESPACE, check_namespace, check_topic, dds_topic_name
 from syncpath.runtime.transport import (
@@ -136,6 +139,14 @@ class _DomainRegistry:
 _REGISTRY = _DomainRegistry()
 
 
+def _decode_sample(data: bytes, msg_type: type) -> Any:
+    """A received sample: XCDR1 (what ROS 2 sends) by our codec, anything else (XCDR2, which
+    our readers accept too) by cyclonedds."""
+    if data[:1] == b"\x00" and data[1:2] in (b"\x00", b"\x01"):
+        return decode(data, msg_type)
+    return msg_type.deserialize(data)
+
+
 class _DdsWriter(Writer):
     def __init__(self, owner: DdsTransport, topic: str, msg_type: type, writer: DataWriter):
         self.topic = topic
@@ -148,13 +159,12 @@ class _DdsWriter(Writer):
         if self._w is None:
             raise SpecError(f"writer of {self.topic!r} is closed")
         try:
-            self._w.write(msg)
-        except DDSException as exc:
-            raise SpecError(f"DDS write on {self.topic!r} failed: {exc}") from None
-        except Exception as exc:  # the serializer rejects a value that does not fit its type
-            raise SpecError(
-                f"cannot serialize {self.msg_type.__name__} for {self.topic!r}: {exc}"
-            ) from None
+            data = encode(msg)  # XCDR1, little endian, padded to a multiple of 4
+        except SpecError as exc:  # a value that does not fit its type
+            raise SpecError(f"{exc} (writing {self.topic!r})") from None
+        ret = ddspy_write(self._w._ref, data)
+        if ret < 0:
+            raise SpecError(f"DDS write on {self.topic!r} failed: {DDSException(ret)}")
 
     def assert_liveliness(self) -> None:
         if self._w is not None:
@@ -249,7 +259,7 @@ class _DdsReader(Reader):
                 if not info.valid_data:  # unregister / dispose notices carry no message
                     continue
                 try:
-                    out.append(self.msg_type.deserialize(data))
+                    out.append(_decode_sample(data, self.msg_type))
                 except Exception:  # bytes that are no valid sample of the type
                     with self._lock:
                         self._stats["malformed"] += 1

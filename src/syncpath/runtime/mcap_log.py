@@ -8,10 +8,11 @@
   (:func:`~syncpath.runtime.ros_types.full_definition`);
 * one channel per topic: the ROS 2 topic name (``/syncpath/arm/odom``, not the DDS name),
   message encoding ``cdr``;
-* one message record per sample: the CDR bytes of :func:`~syncpath.runtime.wire.to_cdr`,
-  ``log_time`` = when it was recorded and ``publish_time`` = when it was sent (both in
-  nanoseconds since the Unix epoch under a wall clock, or of simulated time under a
-  lockstep clock), and a per-channel sequence number.
+* one message record per sample: its CDR bytes (:func:`~syncpath.runtime.codec.encode`,
+  the bytes of :func:`~syncpath.runtime.wire.to_cdr`), ``log_time`` = when it was
+  recorded and ``publish_time`` = when it was sent (both in nanoseconds since the Unix
+  epoch under a wall clock, or of simulated time under a lockstep clock), and a
+  per-channel sequence number.
 
 The file is written under a temporary name in the same directory (``.NAME.part``) and
 renamed to its name by :meth:`McapRecorder.close`, after the summary and footer are
@@ -33,10 +34,10 @@ from mcap.writer import Writer as _McapWriter
 
 from syncpath.errors import SpecError
 from syncpath.runtime.clock import Clock, wall_clock
+from syncpath.runtime.codec import encode
 from syncpath.runtime.ros_types import NS_PER_S, full_definition, ros_type_name
 from syncpath.runtime.topics import ros_topic_name
 from syncpath.runtime.transport import DEFAULT_DEPTH, Reader, Transport
-from syncpath.runtime.wire import to_cdr
 
 __all__ = ["McapRecorder"]
 
@@ -178,7 +179,7 @@ class McapRecorder:
         seq = self._sequence[channel]
         self._sequence[channel] = seq + 1
         self._writer.add_message(
-            channel_id=channel, log_time=log_ns, data=to_cdr(msg), publish_time=pub_ns, sequence=seq
+            channel_id=channel, log_time=log_ns, data=encode(msg), publish_time=pub_ns, sequence=seq
         )
         self.messages += 1
 

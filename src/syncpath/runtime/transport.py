@@ -37,8 +37,8 @@ from typing import Any, Literal
 
 from syncpath.errors import SpecError
 from syncpath.runtime.clock import Clock, monotonic_clock
+from syncpath.runtime.codec import decode, encode
 from syncpath.runtime.topics import DEFAULT_NAMESPACE, check_namespace, check_topic
-from syncpath.runtime.wire import from_cdr, to_cdr
 
 __all__ = [
     "DEFAULT_DEPTH",
@@ -390,7 +390,7 @@ class InprocBus(Transport):
         if self._copy == "deep":
             return copy.deepcopy(msg)
         if self._copy == "cdr":
-            return from_cdr(to_cdr(msg), type(msg))
+            return decode(encode(msg), type(msg))
         return msg
 
     def _publish(self, w: _InprocWriter, msg: Any) -> None:
