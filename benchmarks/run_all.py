@@ -12,7 +12,9 @@ first call whose time is reported separately):
 * :mod:`bench_kernels`: the control law, the closed-loop right-hand side and an output row
   per evaluation inside compiled code;
 * :mod:`bench_team`: the unit circle at output_dt 0.001 against a sympy + solve_ivp
-  DOP853 script of the same experiment, and wall time against the number of agents.
+  DOP853 script of the same experiment, and wall time against the number of agents;
+* :mod:`bench_runtime`: serializing each ROS 2 message type, cyclonedds' serializer
+  against the plan-driven codec (needs the ``dds`` extra; skipped without it).
 
 Each figure is the minimum over repeats of the mean over a batch (the minimum is the
 least disturbed by other load on the machine); the median is printed as well. Results go
@@ -195,6 +197,13 @@ def main() -> int:
         results[f"compiled kernel, {name}"] = fig
     bench_team.bench_circle(results, repeats=3)
     bench_team.bench_growth(results, repeats=3, t_final=20.0)
+    try:
+        import bench_runtime
+    except ImportError as exc:  # the dds extra (cyclonedds) is not installed
+        results["runtime codec"] = {"error": repr(exc)}
+    else:
+        for name, fig in bench_runtime.measure(calls=2000, repeats=7).items():
+            results[f"runtime codec, {name}"] = fig
     out = {"machine": machine(), "results": results}
     Path("out").mkdir(exist_ok=True)
     Path("out/bench.json").write_text(json.dumps(out, indent=2))

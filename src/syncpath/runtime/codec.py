@@ -372,6 +372,8 @@ def _decode_at(plan: Plan, data: bytes, pos: int) -> tuple[Any, int]:
         raise _FieldError(path, f"the sample ends at byte {size}: truncated") from None
     except UnicodeDecodeError as exc:
         raise _FieldError(path, f"string is not UTF-8 ({exc.reason})") from None
+    if plan.flat:
+        return plan.cls(*vals), pos
     for cls, get, n in plan.builds:
         vals.append(cls(*get(vals)) if n > 1 else cls(get(vals)))
     return vals[-1], pos

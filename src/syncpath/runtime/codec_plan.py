@@ -111,13 +111,15 @@ class Plan:
     ``enc`` holds ``(kind, getter, a, b, info)`` and ``dec`` ``(kind, a, b, c, path)`` per
     leaf op (what ``a``, ``b``, ``c`` are depends on the kind, see :func:`_make_plan`);
     ``builds`` ``(cls, itemgetter, n_fields)`` per struct of the tree, in post order (the
-    last one is the message).
+    last one is the message); ``flat`` when the type has no nested struct (it is then
+    ``cls(*leaf_values)``).
     """
 
     cls: type
     enc: tuple
     dec: tuple
     builds: tuple
+    flat: bool
     min_size: int  # a lower bound of the body's size in bytes (padding left out)
 
 
@@ -278,4 +280,4 @@ def _make_plan(cls: type, endian: str) -> Plan:
     for node_cls, args in nodes:
         idx = [k if what == "leaf" else n_leaves + k for what, k in args]
         builds.append((node_cls, itemgetter(*idx), len(idx)))
-    return Plan(cls, tuple(enc), tuple(dec), tuple(builds), min_size)
+    return Plan(cls, tuple(enc), tuple(dec), tuple(builds), len(nodes) == 1, min_size)
