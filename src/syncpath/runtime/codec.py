@@ -1,4 +1,4 @@
-"""A fast XCDR1 codec for the message types: the bytes of :mod:`syncpath.runtime.wire`, 10x sooner.
+"""A fast XCDR1 codec for the message types: the bytes of :mod:`syncpath.runtime.wire`, sooner.
 
 :func:`encode` gives exactly the bytes of :func:`~syncpath.runtime.wire.to_cdr` (header
 ``00 01 00 00``, little-endian XCDR1 body, zeros up to a multiple of 4) and :func:`decode`
@@ -7,7 +7,8 @@ go through cyclonedds' general serializer, which walks a tree of Python objects 
 ``struct`` once per field. Here each type gets, once, a *plan* derived from the annotations
 of its dataclass (:mod:`syncpath.runtime.codec_plan`), and a message costs one ``struct``
 call per run of fixed-size fields (across nested structs) plus one step per string,
-sequence or array, with the offset and its alignment tracked at run time. The in-process
+sequence or array, with the offset and its alignment tracked at run time: 6-12 times
+faster to encode, 4-10 times to decode (``docs/benchmarks.md``). The in-process
 bus's ``"cdr"`` copies, the DDS transport and the MCAP recorder use it; ``to_cdr`` and
 ``from_cdr`` stay as the reference it is tested against.
 
