@@ -4,7 +4,10 @@ Modules, one concept each:
 
 * :mod:`~syncpath.runtime.ros_types`: the ROS 2 message types as Cyclone DDS IDL structs,
   their ROS names and ``.msg`` definitions, stamps;
-* :mod:`~syncpath.runtime.wire`: CDR bytes of a message as they cross the wire;
+* :mod:`~syncpath.runtime.wire`: CDR bytes of a message as they cross the wire (the
+  cyclonedds reference);
+* :mod:`~syncpath.runtime.codec` (with :mod:`~syncpath.runtime.codec_plan`): the same
+  bytes and messages several times faster, what the transports and the recorder use;
 * :mod:`~syncpath.runtime.topics`: the per-agent topic names and types;
 * :mod:`~syncpath.runtime.security`: key files, the tag of ``TangentialState``, the
   receive checks;
