@@ -199,7 +199,6 @@ def main() -> int:
         results[f"compiled kernel, {name}"] = fig
     bench_team.bench_circle(results, repeats=3)
     bench_team.bench_growth(results, repeats=3, t_final=20.0)
-<<<<<<< HEAD
     import bench_launch
 
     for rate, t_final in ((200.0, 60.0), (1000.0, 20.0)):
@@ -212,7 +211,6 @@ def main() -> int:
         for name, n in r["nodes"].items():
             fig[f"{name} CPU s"] = n["cpu_s"]
         results[f"launch --clock wall over dds, {rate:g} Hz, {t_final:g} s"] = fig
-=======
     try:
         import bench_runtime
     except ImportError as exc:  # the dds extra (cyclonedds) is not installed
@@ -220,7 +218,6 @@ def main() -> int:
     else:
         for name, fig in bench_runtime.measure(calls=2000, repeats=7).items():
             results[f"runtime codec, {name}"] = fig
->>>>>>> codec
     out = {"machine": machine(), "results": results}
     Path("out").mkdir(exist_ok=True)
     Path("out/bench.json").write_text(json.dumps(out, indent=2))
