@@ -249,41 +249,70 @@ def test_dds_lockstep_launch_equals_run(name, tmp_path):
     assert len(rows) == 1 + 51
 
 
+def _node_and_plant(tmp_path: Path, clock: str, rate: float, wait: float):
+    """Start ``syncpath plant`` and ``syncpath node`` for the vehicle of circle-regular on a
+    fresh domain, let them run ``wait`` seconds, kill the plant; return what the node said,
+    its result, and the commands a third process saw on the plant's topic."""
+    from syncpath.launch.node_result import read_result
+    from syncpath.runtime.dds import DdsTransport
+    from syncpath.runtime.dds_config import free_domain_id, random_tag
+    from syncpath.runtime.ros_types import Twist
+
+    path = _sampled("circle-regular", tmp_path, 30.0, rate=rate, output_dt=0.01)
+    domain, tag = free_domain_id(), random_tag()
+    common = ["--domain-id", str(domain), "--dds-tag", tag, "--agent", "vehicle",
+              "--peer-timeout", "10", "--clock", clock]
+    result = tmp_path / "node.npz"
+    seen: list = []
+    with DdsTransport(domain, tag=tag) as tr:
+        cmds = tr.reader("/syncpath/vehicle/cmd_vel", Twist, depth=4096, reliable=True)
+        plant = subprocess.Popen([sys.executable, "-m", "syncpath", "plant", str(path),
+                                  *common], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True)
+        node = subprocess.Popen([sys.executable, "-m", "syncpath", "node", str(path), *common,
+                                 "--result", str(result)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            # 30 s of simulated time is more than they reach in ``wait``: the plant is
+            # killed mid-run, and the node sees its writer gone (or its state stop)
+            with pytest.raises(subprocess.TimeoutExpired):
+                node.wait(timeout=wait)
+            seen.extend(cmds.take())
+            n_before = len(seen)
+            plant.kill()
+            plant.wait(timeout=30)
+            _, err = node.communicate(timeout=60)
+            seen.extend(cmds.take())
+        finally:
+            for p in (plant, node):
+                if p.poll() is None:
+                    p.kill()
+                    p.wait(timeout=30)
+    return node.returncode, err, read_result(result), seen, n_before
+
+
 def test_node_alone_reports_its_lost_plant(tmp_path):
     """A controller whose plant process is killed stops, says when and why, exits 1 and
     writes its result; the plant started alone with ``syncpath plant`` is ended by pid."""
-    from syncpath.launch.node_result import read_result
-    from syncpath.runtime.dds_config import free_domain_id, random_tag
-
-    path = _sampled("circle-regular", tmp_path, 30.0)
-    domain, tag = str(free_domain_id()), random_tag()
-    common = ["--domain-id", domain, "--dds-tag", tag, "--agent", "vehicle",
-              "--peer-timeout", "10"]
-    result = tmp_path / "node.npz"
-    plant = subprocess.Popen([sys.executable, "-m", "syncpath", "plant", str(path), *common],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    node = subprocess.Popen([sys.executable, "-m", "syncpath", "node", str(path), *common,
-                             "--result", str(result)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        # let them run a while (30 s of simulated time is far more than they reach), then
-        # kill the plant: the node sees its writer gone and stops
-        with pytest.raises(subprocess.TimeoutExpired):
-            node.wait(timeout=20)
-        plant.kill()
-        plant.wait(timeout=30)
-        _, err = node.communicate(timeout=60)
-    finally:
-        for p in (plant, node):
-            if p.poll() is None:
-                p.kill()
-                p.wait(timeout=30)
-    assert node.returncode == 1, err
+    rc, err, res, _, _ = _node_and_plant(tmp_path, "lockstep", 1000.0, 20.0)
+    assert rc == 1, err
     errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
     assert len(errors) == 1 and "plant of vehicle" in errors[0], err
-    res = read_result(result)
     assert res.status != 0 and 0 < res.ticks < 30_000
     assert res.arrays["rows"].shape[0] == res.ticks // 10 + 1
+
+
+def test_wall_clock_node_stops_a_lost_plant(tmp_path):
+    """Under the wall clock a controller whose plant is silent for a lease (0.2 s) sends it
+    one stop command (zero speed and turn rate) before it gives up on it."""
+    rc, err, res, seen, n_before = _node_and_plant(tmp_path, "wall", 100.0, 15.0)
+    assert rc == 1, err
+    assert "plant of vehicle" in err
+    assert res.counts["stops"] == 1
+    assert n_before > 100  # it ran in real time, a command per 10 ms tick
+    last = seen[-1]
+    assert (last.linear.x, last.angular.z) == (0.0, 0.0)
+    assert len(seen) == res.counts["stops"] + res.ticks
 
 
 # --------------------------------------------------------------------------- bad input

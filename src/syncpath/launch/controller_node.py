@@ -146,6 +146,8 @@ class ControllerNode:
         self.late = 0  # wall clock: commands sent after the plant's deadline
         self.skipped = 0  # wall clock: states never used (a newer one had come)
         self.neighbour_misses = 0  # wall clock: messages of the instant not there in time
+        self.stops = 0  # wall clock: stop commands sent to a plant silent for a lease
+        self.last_u: np.ndarray | None = None
 
     # ------------------------------------------------------------------ transport
 
@@ -215,13 +217,28 @@ class ControllerNode:
             return bool(inbox.queue)
 
         try:
+            if self.wall and self.ticks > 0 and not inbox.wait_until(
+                    ready, DEFAULT_LEASE, "", quiet=True):
+                # real time: a plant silent for a lease is lost; command it to stop (zero
+                # speed, or the torques held) while waiting for it to come back
+                self._send_stop()
             inbox.wait_until(ready, self.peer_timeout, f"state of t = {t:.6g} s")
         except NodeTimeoutError:
             lost = f" (its liveliness was lost {inbox.losses} time(s))" if inbox.losses else ""
             raise NodeTimeoutError(f"the plant of {self.ap.name} sent no state of t = {t:.6g} s "
                                    f"within {self.peer_timeout:g} s{lost}") from None
 
+    def _send_stop(self) -> None:
+        """The command that stops the plant: zero speed and turn rate for a base, the
+        torques last sent for an arm (its driver holds them)."""
+        self.stops += 1
+        if self.ap.model == "unicycle":
+            self.cmd.write(Twist())
+        elif self.last_u is not None:
+            self.cmd.write(rio.arm_command(self.last_u))
+
     def _send_command(self, x: np.ndarray, u: np.ndarray) -> None:
+        self.last_u = u
         if self.ap.model == "unicycle":
             self.cmd.write(rio.twist_command(x, u, self.plan.dt))
         else:
@@ -385,7 +402,7 @@ class ControllerNode:
             "deadline_misses": 0,
         }
         if self.wall:
-            out.update(late_cycles=self.late, states_skipped=self.skipped,
+            out.update(late_cycles=self.late, states_skipped=self.skipped, stops=self.stops,
                        neighbour_misses=self.neighbour_misses,
                        fallback_time=self.fallback_instants * self.plan.per_sync * self.plan.dt)
             if self.ages:

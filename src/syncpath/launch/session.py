@@ -211,7 +211,7 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
         entry["deadline_misses"] = int(pc.get("deadline_misses", 0))
         entry["peer_losses"] = int(c.get("peer_losses", 0)) + int(pc.get("peer_losses", 0))
         if clock == "wall":
-            for key in ("late_cycles", "states_skipped", "neighbour_misses"):
+            for key in ("late_cycles", "states_skipped", "neighbour_misses", "stops"):
                 entry[key] = int(c.get(key, 0))
             entry["late_wakeups"] = int(pc.get("late_wakeups", 0))
             if "fallback_time" in c:
