@@ -235,7 +235,9 @@ def _cli(args: list[str], timeout: float = 240.0) -> subprocess.CompletedProcess
 def test_dds_lockstep_launch_equals_run(name, tmp_path):
     path = _sampled(name, tmp_path, 0.5)
     out = tmp_path / "out"
-    proc = _cli(["launch", str(path), "--transport", "dds", "--out", str(out)])
+    log = tmp_path / "launch.mcap"
+    proc = _cli(["launch", str(path), "--transport", "dds", "--out", str(out), "--record",
+                 str(log)])
     assert proc.returncode == 0, proc.stderr
     assert "error:" not in proc.stderr
     launched = json.loads((out / "summary.json").read_text())
@@ -247,6 +249,20 @@ def test_dds_lockstep_launch_equals_run(name, tmp_path):
         assert node["status"] == "ok" and node["ticks"] == 500
     rows = (out / "trajectory.csv").read_text().splitlines()
     assert len(rows) == 1 + 51
+    # the launcher's recorder, a DDS participant of its own, saw every message: the nodes
+    # wait for its readers before they start
+    from mcap.reader import make_reader
+
+    counts: dict[str, int] = {}
+    with open(log, "rb") as f:
+        for _schema, channel, _message in make_reader(f).iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    for agent, a in launched["agents"].items():
+        kinds = ("odom", "cmd_vel") if a["model"] == "unicycle" else ("joint_states",
+                                                                       "joint_effort")
+        assert counts[f"/syncpath/{agent}/{kinds[0]}"] == 501
+        assert counts[f"/syncpath/{agent}/{kinds[1]}"] == 500
+        assert counts[f"/syncpath/{agent}/tangential"] == a["messages_sent"] == 501
 
 
 def _node_and_plant(tmp_path: Path, clock: str, rate: float, wait: float):

@@ -82,10 +82,11 @@ def _recorder(path: str | os.PathLike[str] | None, transport: Any, p: Prepared) 
     if path is None:
         return None
     from ..runtime.mcap_log import McapRecorder
+    from .plant_node import reader_for
 
     rec = McapRecorder(path)
-    for topic, msg_type in _topics(p):
-        rec.subscribe(transport, topic, msg_type, depth=_RECORD_DEPTH)
+    for topic, msg_type in _topics(p):  # reliable on DDS: the log misses nothing
+        rec.record_from(reader_for(transport, topic, msg_type, depth=_RECORD_DEPTH))
     return rec
 
 

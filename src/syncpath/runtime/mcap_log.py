@@ -193,6 +193,12 @@ class McapRecorder:
         self._readers.append(reader)
         return reader
 
+    def record_from(self, reader: Reader) -> Reader:
+        """Record what a reader made by the caller receives (one with reliable delivery,
+        say); :meth:`poll` takes from it like from the readers of :meth:`subscribe`."""
+        self._readers.append(reader)
+        return reader
+
     def poll(self) -> int:
         """Record every message the subscribed readers received; returns how many."""
         n = 0
