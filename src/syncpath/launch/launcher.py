@@ -149,7 +149,8 @@ class _Child:
                 os.kill(self.pid, sig)
 
     def last_error(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         try:
             lines = self.log_path.read_text(errors="replace").splitlines()
         except OSError:
