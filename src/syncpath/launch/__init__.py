@@ -7,6 +7,7 @@ The layer above :mod:`syncpath.sim`, :mod:`syncpath.sync` and :mod:`syncpath.run
 * :mod:`.inbox`: a node's queue of one topic and its bounded waits;
 * :mod:`.plant_node` and :mod:`.controller_node`: the two nodes of an agent;
 * :mod:`.node_result`: what a node hands back to the launcher;
+* :mod:`.schedule`: the wall clock's tick times and deadlines, and the start gate;
 * :mod:`.session`: the set-up every process shares, and the joining of the results;
 * :mod:`.launcher`: the launch itself (threads or processes);
 * :mod:`.commands`: the command line.
