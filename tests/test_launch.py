@@ -265,10 +265,13 @@ def test_dds_lockstep_launch_equals_run(name, tmp_path):
         assert counts[f"/syncpath/{agent}/tangential"] == a["messages_sent"] == 501
 
 
-def _node_and_plant(tmp_path: Path, clock: str, rate: float, wait: float):
+def _node_and_plant(tmp_path: Path, clock: str, rate: float, wait: int):
     """Start ``syncpath plant`` and ``syncpath node`` for the vehicle of circle-regular on a
-    fresh domain, let them run ``wait`` seconds, kill the plant; return what the node said,
-    its result, and the commands a third process saw on the plant's topic."""
+    fresh domain, let them run until ``wait`` commands went out, kill the plant; return
+    what the node said, its result, and the commands a third process saw on the plant's
+    topic."""
+    import time
+
     from syncpath.launch.node_result import read_result
     from syncpath.runtime.dds import DdsTransport
     from syncpath.runtime.dds_config import free_domain_id, random_tag
@@ -289,11 +292,15 @@ def _node_and_plant(tmp_path: Path, clock: str, rate: float, wait: float):
                                  "--result", str(result)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
-            # 30 s of simulated time is more than they reach in ``wait``: the plant is
-            # killed mid-run, and the node sees its writer gone (or its state stop)
-            with pytest.raises(subprocess.TimeoutExpired):
-                node.wait(timeout=wait)
-            seen.extend(cmds.take())
+            # once the pair has run for ``wait`` commands (30 s of simulated time is far
+            # more), the plant is killed mid-run: the node sees its writer gone or its
+            # state stop
+            t_end = time.monotonic() + 120.0
+            while len(seen) < wait and time.monotonic() < t_end and node.poll() is None:
+                if cmds.wait(0.1):
+                    seen.extend(cmds.take())
+                    cmds.events()  # pending events would make wait() return at once
+            assert node.poll() is None and len(seen) >= wait, (len(seen), node.poll())
             n_before = len(seen)
             plant.kill()
             plant.wait(timeout=30)
@@ -310,22 +317,23 @@ def _node_and_plant(tmp_path: Path, clock: str, rate: float, wait: float):
 def test_node_alone_reports_its_lost_plant(tmp_path):
     """A controller whose plant process is killed stops, says when and why, exits 1 and
     writes its result; the plant started alone with ``syncpath plant`` is ended by pid."""
-    rc, err, res, _, _ = _node_and_plant(tmp_path, "lockstep", 1000.0, 20.0)
+    rc, err, res, _, _ = _node_and_plant(tmp_path, "lockstep", 1000.0, 300)
     assert rc == 1, err
     errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
     assert len(errors) == 1 and "plant of vehicle" in errors[0], err
     assert res.status != 0 and 0 < res.ticks < 30_000
-    assert res.arrays["rows"].shape[0] == res.ticks // 10 + 1
+    # ticks 0 .. ticks - 1 were done, each recorded before its command: every 10th a row
+    assert res.arrays["rows"].shape[0] == (res.ticks - 1) // 10 + 1
 
 
 def test_wall_clock_node_stops_a_lost_plant(tmp_path):
     """Under the wall clock a controller whose plant is silent for a lease (0.2 s) sends it
     one stop command (zero speed and turn rate) before it gives up on it."""
-    rc, err, res, seen, n_before = _node_and_plant(tmp_path, "wall", 100.0, 15.0)
+    rc, err, res, seen, n_before = _node_and_plant(tmp_path, "wall", 100.0, 150)
     assert rc == 1, err
     assert "plant of vehicle" in err
     assert res.counts["stops"] == 1
-    assert n_before > 100  # it ran in real time, a command per 10 ms tick
+    assert n_before >= 150  # it ran in real time, a command per 10 ms tick
     last = seen[-1]
     assert (last.linear.x, last.angular.z) == (0.0, 0.0)
     assert len(seen) == res.counts["stops"] + res.ticks
@@ -399,16 +407,19 @@ def test_wall_clock_plant_holds_the_last_command_through_a_missed_deadline(tmp_p
     th.start()
     turn_rates, stamps = [], []
     deadline = time.monotonic() + 60.0
-    while th.is_alive() and time.monotonic() < deadline:
-        if not states.wait(0.05):
-            continue
+    def answer() -> None:
         for msg in states.take():
             k = len(turn_rates)
             turn_rates.append(msg.twist.twist.angular.z)
             stamps.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
             if k != 3:
                 cmd.write(Twist(linear=Vector3(x=0.1), angular=Vector3(z=0.01 * (k + 1))))
+
+    while th.is_alive() and time.monotonic() < deadline:
+        if states.wait(0.05):
+            answer()
     th.join(timeout=30.0)
+    answer()  # the last state, published just before the plant's thread ended
     res = out["result"]
     assert res.status == 0 and res.ticks == 10, res.message
     assert len(turn_rates) == 11
