@@ -41,7 +41,7 @@ from .inbox import Inbox, NodeStoppedError, NodeTimeoutError, wait_matched
 from .node_result import NodeResult
 from .plan import LaunchPlan
 from .plant_node import reader_for
-from .schedule import WallSchedule
+from .schedule import WallSchedule, freeze_heap
 
 __all__ = ["ControllerNode"]
 
@@ -344,6 +344,7 @@ class ControllerNode:
             wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
             if self.wall:
                 self._warm_up()
+                freeze_heap()
             clocks = (time.monotonic(), time.thread_time())
             sched: WallSchedule | None = None
             k_last = -1

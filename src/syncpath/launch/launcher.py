@@ -125,6 +125,10 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
             rec.poll()
             rec.close()
         bus.close()
+        if clock == "wall":
+            import gc
+
+            gc.unfreeze()  # the wall-clock nodes froze this process's heap (freeze_heap)
     return [results.get((role, name), NodeResult(role, name, st.NODE_STOPPED, "no result"))
             for name in p.plan.agents for role in ("plant", "controller")]
 

@@ -25,7 +25,7 @@ from . import robot_io as rio
 from .inbox import Inbox, NodeStoppedError, wait_matched
 from .node_result import NodeResult
 from .plan import LaunchPlan
-from .schedule import START_MARGIN, WallSchedule, sleep_until
+from .schedule import START_MARGIN, WallSchedule, freeze_heap, sleep_until
 
 __all__ = ["PlantNode", "reader_for"]
 
@@ -165,6 +165,7 @@ class PlantNode:
                          max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
             if self.wall:
                 self._warm_up()
+                freeze_heap()
                 if self.gate is not None:  # the launch's common start
                     t0 = self.gate.wait(self.ap.name, max(self.peer_timeout, 60.0),
                                         self.writer.assert_liveliness)

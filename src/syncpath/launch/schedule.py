@@ -15,6 +15,7 @@ plant leaves a file and the launcher then writes the start time.
 
 from __future__ import annotations
 
+import gc
 import os
 import threading
 import time
@@ -24,7 +25,7 @@ from pathlib import Path
 from .inbox import NodeTimeoutError
 
 __all__ = ["COMMAND_DEADLINE", "NEIGHBOUR_DEADLINE", "DirectoryGate", "ThreadGate",
-           "WallSchedule", "sleep_until"]
+           "WallSchedule", "freeze_heap", "sleep_until"]
 
 #: Fraction of the period by which a plant must have its command.
 COMMAND_DEADLINE = 0.8
@@ -32,6 +33,16 @@ COMMAND_DEADLINE = 0.8
 NEIGHBOUR_DEADLINE = 0.5
 #: Seconds between the last plant being ready and tick 0 (time to reach every node).
 START_MARGIN = 0.3
+
+
+def freeze_heap() -> None:
+    """Collect, then exempt every object alive now from the garbage collector's scans.
+
+    A node's heap holds numba, numpy and the scenario's objects, hundreds of thousands of
+    them; a full collection in the middle of a real-time loop would scan them all. After
+    this, the collector scans only what the loop allocates (messages, small arrays)."""
+    gc.collect()
+    gc.freeze()
 
 
 def sleep_until(t: float) -> float:
