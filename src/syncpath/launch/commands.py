@@ -55,6 +55,10 @@ def add_parsers(sub: Any, default_out: str) -> None:
                     help="the launch's key (default: a fresh random key for this launch)")
     la.add_argument("--record", default=None, metavar="FILE.mcap",
                     help="write every topic to this MCAP file (ROS 2 message encoding)")
+    la.add_argument("--fault", action="append", default=[], metavar="ACTION:AGENT.ROLE@T",
+                    help="kill a node at launch time T (s), or restart a killed controller, "
+                         "e.g. kill:arm.controller@20 and restart:arm.controller@25 "
+                         "(repeatable; needs --transport dds --clock wall)")
     for role, what in (("node", "one controller node"), ("plant", "one plant node")):
         p = sub.add_parser(
             role, help=f"run {what} of a scenario's agent (see syncpath launch)",
@@ -65,6 +69,9 @@ def add_parsers(sub: Any, default_out: str) -> None:
         if role == "node":
             p.add_argument("--key-file", dest="key_file", default=None, metavar="F",
                            help="the launch's key (needed by an agent in a sync graph)")
+            p.add_argument("--start-time", dest="start_time", default=None,
+                           help=argparse.SUPPRESS)
+            p.add_argument("--journal", default=None, help=argparse.SUPPRESS)
         p.add_argument("--result", default=None, help=argparse.SUPPRESS)
         if role == "plant":
             p.add_argument("--gate", default=None, help=argparse.SUPPRESS)
@@ -112,6 +119,7 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
     from ..scenario.output import check_out_dir, write_outputs
     from ..scenario.schema import ScenarioError
     from ..sim.result import SimulationError
+    from .faults import parse_faults
     from .launcher import check_options, launch
     from .session import prepare
 
@@ -120,11 +128,16 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
                   record=args.record)
     out = check_out_dir(args.out)
     p = prepare(args.scenario, opts["t_final"], opts["namespace"])
+    faults = parse_faults(args.fault, list(p.plan.agents), p.plan.n_ticks * p.plan.dt,
+                          transport=args.transport, clock=args.clock)
     warn(p.build.warnings + p.notes)
     sc = p.build.scenario
     print(f"launching {sc.name}: {sc.simulation.t_final:g} s, {len(sc.agents)} agent(s), "
           f"{2 * len(sc.agents)} nodes over {args.transport}, {args.clock} clock, controllers "
           f"at {p.control_rate:g} Hz", flush=True)
+    if faults:
+        print("faults: " + ", ".join(f"{f.action} {f.node} at {f.t:g} s" for f in faults),
+              flush=True)
     if args.transport == "dds":
         from ..runtime.dds_config import free_domain_id, random_tag
 
@@ -143,7 +156,8 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
         res = launch(args.scenario, transport=args.transport, clock=args.clock,
                      t_final=opts["t_final"], key_file=args.key_file, record=args.record,
                      namespace=opts["namespace"], domain_id=opts["domain_id"],
-                     dds_tag=opts["dds_tag"], peer_timeout=opts["peer_timeout"], prepared=p)
+                     dds_tag=opts["dds_tag"], peer_timeout=opts["peer_timeout"], prepared=p,
+                     faults=args.fault)
     except SimulationError as exc:
         if exc.result is None:
             raise
@@ -159,6 +173,8 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
     rows = [f"  {n}: sent {a['messages_sent']}, rejected {a['messages_rejected']}, peer losses "
             f"{a['peer_losses']}" for n, a in res.summary["agents"].items()]
     print("messages:\n" + "\n".join(rows))
+    for f in res.summary["launch"].get("faults", ()):
+        print(f"fault: {_fault_line(f)}")
     n_png = sum(1 for f in files if f.suffix == ".png")
     extra = f" and {args.record}" if args.record else ""
     print(f"wrote {out}/summary.json, {out}/trajectory.csv, {n_png} figures{extra} "
@@ -184,6 +200,9 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
     if args.clock not in CLOCKS:
         raise SpecError(f"expected {' or '.join(CLOCKS)}, got {args.clock!r}", "--clock")
     extra = _number(args.extra_readers, "--extra-readers", 0, integer=True)
+    start_time = getattr(args, "start_time", None)
+    if start_time is not None:
+        start_time = _number(start_time, "--start-time", None)
     key = load_key(args.key_file) if getattr(args, "key_file", None) else None
     p = prepare(args.scenario, opts["t_final"], opts["namespace"])
     if args.agent not in p.plan.agents:
@@ -199,10 +218,22 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
 
             gate = DirectoryGate(args.gate)
         res = run_node(p, role, args.agent, tr, key, peer_timeout=opts["peer_timeout"],
-                       extra_readers=extra, clock=args.clock, gate=gate)
+                       extra_readers=extra, clock=args.clock, gate=gate,
+                       start_time=start_time, journal=getattr(args, "journal", None))
     if args.result:
         write_result(res, args.result)
     if res.status != st.OK:
         error(res.message)
         return 1
     return 0
+
+
+def _fault_line(f: dict[str, Any]) -> str:
+    """One line of what a fault did (``summary["launch"]["faults"]``)."""
+    what = f"{f['action']} {f['node']} at {f['t']:g} s"
+    if f.get("detected"):
+        what += "; seen lost by " + ", ".join(f"{n} at {t:.3f} s" for n, t in
+                                              f["detected"].items())
+    if f.get("rejoined_t") is not None:
+        what += f"; first row again at {f['rejoined_t']:g} s"
+    return what

@@ -9,7 +9,15 @@ counted by reason). It sends the plant's command and its own message. The order 
 sampling instant is in :mod:`.plan`.
 
 It also keeps the rows of ``trajectory.csv`` for its agent (the launcher joins them), so
-the outputs of a launch are those of ``syncpath run``.
+the outputs of a launch are those of ``syncpath run``; with a journal (:mod:`.journal`) it
+appends each row to a file as it goes, so that a node killed mid-run leaves its rows.
+
+Under the wall clock a controller may be started into a running launch (a restart): it is
+given the launch's tick 0, takes up the schedule at the tick of the first state it sees,
+starts its controller from that state (a global projection onto the curve, as at t = 0),
+and its neighbours' messages resume its law. A neighbour that goes away is then only a
+silent one: its messages go stale and the law falls back (:class:`~syncpath.sync.node.
+SyncNode`), until it comes back.
 """
 
 from __future__ import annotations
@@ -38,6 +46,7 @@ from ..sync.messages import TangentialMessage
 from ..sync.node import SyncNode
 from . import robot_io as rio
 from .inbox import Inbox, NodeStoppedError, NodeTimeoutError, wait_matched
+from .journal import RowJournal
 from .node_result import NodeResult
 from .plan import LaunchPlan
 from .plant_node import reader_for
@@ -77,15 +86,26 @@ class ControllerNode:
         Longest wait (s) for the plant's state or a neighbour's message.
     extra_readers : int
         Readers of this node's topics besides the launch's nodes (a recorder).
+    wall : bool
+        Run under the wall clock (else lockstep).
+    start_time : float, optional
+        Wall clock: the launch's tick 0 (Unix time, s), given to a controller that is
+        (re)started into a running launch; default: from the plant's first state.
+    journal : path, optional
+        Append every output row to this file as it is recorded (:mod:`.journal`).
     """
 
     role = "controller"
 
     def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport,
                  key: bytes, *, peer_timeout: float = 30.0, extra_readers: int = 0,
-                 wall: bool = False) -> None:
+                 wall: bool = False, start_time: float | None = None,
+                 journal: Any = None) -> None:
         self.plan = plan
         self.wall = bool(wall)
+        if start_time is not None and not self.wall:
+            raise ValueError("a start time is for a wall-clock launch")
+        self.start_time = None if start_time is None else float(start_time)
         self.ap = ap = plan.agents[name]
         self.agent = run.agents[ap.index]
         self.key = key
@@ -97,7 +117,9 @@ class ControllerNode:
         # the receivers' time: simulated under lockstep, Unix time under the wall clock
         self.clock = wall_clock if self.wall else ManualClock(0.0)
         base = ap.model == "unicycle"
-        self.decode = rio.OdometryDecoder(float(self.agent.x0[2])) if base else None
+        # a restarted base takes its first heading as it is (the plant's may have turned)
+        heading = None if self.start_time is not None else float(self.agent.x0[2])
+        self.decode = rio.OdometryDecoder(heading) if base else None
         self.cmd = transport.writer(ap.command_topic, Twist if base else Float64MultiArray)
         self.writers = [self.cmd]
         self.state_in = Inbox(reader_for(transport, ap.state_topic,
@@ -148,6 +170,9 @@ class ControllerNode:
         self.neighbour_misses = 0  # wall clock: messages of the instant not there in time
         self.stops = 0  # wall clock: stop commands sent to a plant silent for a lease
         self.last_u: np.ndarray | None = None
+        self.first_tick: int | None = None  # the tick this node started at
+        self.t0: float | None = None  # wall clock: Unix time of tick 0
+        self.journal = None if journal is None else RowJournal(journal, self.width)
 
     # ------------------------------------------------------------------ transport
 
@@ -173,7 +198,8 @@ class ControllerNode:
             for msg in msgs:
                 stamp = time_to_seconds(msg.header.stamp)
                 if sched is None:
-                    sched = WallSchedule(stamp, self.plan.dt)
+                    sched = WallSchedule(self.start_time if self.start_time is not None
+                                         else stamp, self.plan.dt)
                 k = sched.tick_of(stamp)
                 if k > k_last and k <= self.plan.n_ticks:
                     newer.append((k, msg))
@@ -182,6 +208,17 @@ class ControllerNode:
         else:
             raise NodeStoppedError(f"the plant of {self.ap.name} repeats the states of ticks "
                                    f"up to {k_last}")
+        if self.first_tick is None:
+            # (re)started: begin at the newest state, from a projection of that state
+            self.first_tick = newer[0][0] if self.start_time is None else newer[-1][0]
+            self.t0 = sched.t0
+            if self.start_time is not None:
+                newer = newer[-1:]
+                x = self._decode_state(newer[0][1])
+                self.ctl = self.agent.controller(x)
+                if self.member:
+                    self.ctl.drive_by_sync()
+                return newer[0][0], x, sched
         # behind by more than a tick: the older states are only recorded (in order, so that
         # the heading unwraps), the newest is the one the controller acts on
         for k, msg in newer[:-1]:
@@ -285,6 +322,8 @@ class ControllerNode:
             if last is not None and last >= target:
                 return True
             if inbox.left() and not inbox.queue:
+                if self.wall:  # real time: a neighbour gone is a silent one (its messages
+                    return True  # go stale, the law falls back) until it comes back
                 raise NodeStoppedError(f"neighbour {j} of {self.ap.name} went away at "
                                        f"t = {t:.6g} s")
             return False
@@ -330,6 +369,9 @@ class ControllerNode:
             self.v[r] = self.ctl.state.v_held
             self.fallback_col[r] = self.fallback
         self.n_rows = r + 1
+        if self.journal is not None:
+            self.journal.append(r, row, self.meas[r], self.v[r], self.fallback_col[r],
+                                self.msg_age[r])
 
     def run(self) -> NodeResult:
         """Measure, synchronize, record and command, tick by tick to the horizon."""
@@ -351,6 +393,8 @@ class ControllerNode:
             for step in range(plan.n_ticks + 1):
                 if self.wall:
                     k, x, sched = self._wall_state(k_last, sched)
+                    if k_last < 0:
+                        k_last = k - 1  # a restart begins where the launch is
                     self.skipped += k - k_last - 1
                     k_last = k
                 else:
@@ -383,12 +427,16 @@ class ControllerNode:
             self._deliver(final=True)  # count what came and was never due
         res.ticks = self.ticks
         n = self.n_rows
+        r0 = 0 if self.first_tick is None else min(-(-self.first_tick // plan.per_out), n)
         res.counts = self.counts()
         if clocks is not None:
             res.counts["loop_wall_s"] = time.monotonic() - clocks[0]
             res.counts["loop_cpu_s"] = time.thread_time() - clocks[1]
-        res.arrays = {"rows": self.rows[:n], "meas": self.meas[:n], "v": self.v[:n],
-                      "fallback": self.fallback_col[:n], "msg_age": self.msg_age[:n]}
+        res.arrays = {"rows": self.rows[r0:n], "meas": self.meas[r0:n], "v": self.v[r0:n],
+                      "fallback": self.fallback_col[r0:n], "msg_age": self.msg_age[r0:n],
+                      "first_row": np.array([r0])}
+        if self.journal is not None:
+            self.journal.close()
         return res
 
     def counts(self) -> dict[str, Any]:
@@ -402,6 +450,9 @@ class ControllerNode:
             "peer_losses": sum(ib.losses for ib in inboxes),
             "deadline_misses": 0,
         }
+        if self.wall and self.t0 is not None:  # when each peer was lost or went (sim. time)
+            out["peer_events"] = [[ib.topic, kind, round(when - self.t0, 6)]
+                                  for ib in inboxes for kind, when in ib.events]
         if self.wall:
             out.update(late_cycles=self.late, states_skipped=self.skipped, stops=self.stops,
                        neighbour_misses=self.neighbour_misses,

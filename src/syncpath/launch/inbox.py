@@ -47,6 +47,7 @@ class Inbox:
         self.losses = 0
         self.gone = 0
         self.alive = 0
+        self.events: list[tuple[str, float]] = []  # ("lost" or "gone", Unix time seen)
 
     def left(self) -> bool:
         """Whether the topic's writers have all gone (one leaving while another stays, a
@@ -59,8 +60,10 @@ class Inbox:
         for ev in self.reader.events():
             if ev.kind == "lost":
                 self.losses += 1
+                self.events.append(("lost", time.time()))
             elif ev.kind == "gone":
                 self.gone += 1
+                self.events.append(("gone", time.time()))
             else:
                 self.alive += 1
 

@@ -11,7 +11,9 @@ Two transports (:mod:`syncpath.runtime.transport`):
   when one fails, and ends what it started.
 
 Either way the nodes' results are joined into the outputs of ``syncpath run``
-(:func:`~.session.assemble`); ``--record`` writes every topic to an MCAP file.
+(:func:`~.session.assemble`); ``--record`` writes every topic to an MCAP file. A DDS launch
+under the wall clock can also kill a node and restart it (:mod:`.faults`): the launcher
+does both by process id at the given times, and joins the rows of every incarnation.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ from typing import Any
 from ..errors import SpecError
 from ..runtime.topics import DEFAULT_NAMESPACE, TOPIC_KINDS
 from ..sim import status as st
+from .faults import Fault, parse_faults
+from .journal import read_journal
 from .node_result import NodeResult, read_result
 from .session import Prepared, assemble, prepare
 
@@ -57,7 +61,8 @@ def _topics(p: Prepared) -> list[tuple[str, type]]:
 
 def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | None, *,
              peer_timeout: float = 30.0, extra_readers: int = 0, clock: str = "lockstep",
-             gate: Any = None) -> NodeResult:
+             gate: Any = None, start_time: float | None = None,
+             journal: Any = None) -> NodeResult:
     """Run one node of a prepared launch to its end and return its result."""
     from .controller_node import ControllerNode
     from .plant_node import PlantNode
@@ -74,7 +79,7 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
                             "give the launch's key file", "--key-file")
         node = ControllerNode(p.run, p.plan, name, transport, key or bytes(32),
                               peer_timeout=peer_timeout, extra_readers=extra_readers,
-                              wall=clock == "wall")
+                              wall=clock == "wall", start_time=start_time, journal=journal)
     return node.run()
 
 
@@ -134,18 +139,40 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
 
 
 class _Child:
-    """A node process started by the launcher (ended only by its pid)."""
+    """A node process started by the launcher (ended only by its pid).
 
-    def __init__(self, role: str, name: str, cmd: list[str], workdir: Path) -> None:
+    ``incarnation`` counts the starts of the node (2 and up: restarted by a fault);
+    a controller appends its rows to a journal, so that killed it still leaves them.
+    """
+
+    def __init__(self, role: str, name: str, cmd: list[str], workdir: Path,
+                 incarnation: int = 1, width: int = 0) -> None:
         self.role, self.name = role, name
-        self.result = workdir / f"{name}.{role}.npz"
-        self.log_path = workdir / f"{name}.{role}.log"
+        self.cmd = cmd
+        self.workdir = workdir
+        self.incarnation = incarnation
+        self.width = width
+        suffix = "" if incarnation == 1 else f".{incarnation}"
+        stem = f"{name}.{role}{suffix}"
+        self.result = workdir / f"{stem}.npz"
+        self.log_path = workdir / f"{stem}.log"
+        self.journal = workdir / f"{stem}.rows" if role == "controller" else None
+        extra = ["--result", str(self.result)]
+        if self.journal is not None:
+            extra += ["--journal", str(self.journal)]
+        self.killed_at: float | None = None  # launch time (s) of a fault's SIGKILL
         self._log = open(self.log_path, "wb")
-        self.proc = subprocess.Popen([*cmd, "--result", str(self.result)], stdin=subprocess.DEVNULL,
+        self.proc = subprocess.Popen([*cmd, *extra], stdin=subprocess.DEVNULL,
                                      stdout=self._log, stderr=subprocess.STDOUT,
                                      start_new_session=True,
                                      env={**os.environ, "PYTHONUNBUFFERED": "1"})
         self.pid = self.proc.pid
+
+    def restarted(self, start_time: float) -> _Child:
+        """A new process of this node, started into the running launch (tick 0 at
+        ``start_time``, Unix time)."""
+        return _Child(self.role, self.name, [*self.cmd, "--start-time", repr(start_time)],
+                      self.workdir, self.incarnation + 1, self.width)
 
     def signal(self, sig: int) -> None:
         if self.proc.poll() is None:
@@ -165,10 +192,18 @@ class _Child:
     def outcome(self) -> NodeResult:
         self._log.close()
         rc = self.proc.returncode
+        if self.killed_at is not None:  # killed by a fault: what its journal kept
+            arrays = read_journal(self.journal, self.width) if self.journal is not None else {}
+            res = NodeResult(self.role, self.name, st.OK,
+                             f"killed by a fault at t = {self.killed_at:g} s",
+                             arrays=arrays, counts={"killed_at": self.killed_at,
+                                                    "incarnation": self.incarnation})
+            return res
         if self.result.exists():
             res = read_result(self.result)
             if rc not in (0, 1) and res.status == st.OK:
                 res.status, res.message = st.NODE_STOPPED, f"exit status {rc}"
+            res.counts["incarnation"] = self.incarnation
             return res
         why = self.last_error() or "no output"
         if rc is not None and rc < 0:
@@ -186,7 +221,8 @@ def _scenario_argument(source: Any) -> str:
 
 def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                 peer_timeout: float, domain_id: int | None, dds_tag: str | None,
-                t_final: float | None, clock: str) -> list[NodeResult]:
+                t_final: float | None, clock: str,
+                faults: list[Fault] | tuple[Fault, ...] = ()) -> list[NodeResult]:
     from ..runtime.dds_config import free_domain_id, random_tag
     from ..runtime.security import fresh_key, write_key
 
@@ -222,9 +258,10 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                                                        *common, *wall], workdir))
                 children.append(_Child("controller", name,
                                        [*base, "node", scenario, "--agent", name, "--key-file",
-                                        key_file, *common], workdir))
+                                        key_file, *common], workdir,
+                                       width=_row_width(p, name)))
             _supervise(children, rec, budget,
-                       (gate, list(p.plan.agents)) if clock == "wall" else None)
+                       (gate, list(p.plan.agents)) if clock == "wall" else None, faults)
         except KeyboardInterrupt:
             for c in children:
                 c.signal(signal.SIGINT)
@@ -249,24 +286,55 @@ def _wait_all(children: list[_Child], seconds: float) -> None:
             c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
 
 
+def _row_width(p: Prepared, name: str) -> int:
+    """Columns of an agent's block of a trajectory row."""
+    lay = p.run.layout
+    i = p.plan.agents[name].index
+    end = lay.starts[i + 1] if i + 1 < len(lay.starts) else lay.edges
+    return int(end - lay.starts[i])
+
+
+def _inject(children: list[_Child], faults: list[Fault], t0: float) -> list[Fault]:
+    """Apply the faults that are due at this wall time (tick 0 at t0); return the rest."""
+    now = time.time() - t0
+    while faults and faults[0].t <= now:
+        f = faults.pop(0)
+        live = [c for c in children if c.name == f.agent and c.role == f.role]
+        child = live[-1]
+        if f.action == "kill":
+            child.killed_at = f.t
+            child.signal(signal.SIGKILL)
+        else:
+            children.append(child.restarted(t0))
+    return faults
+
+
 def _supervise(children: list[_Child], rec: Any, budget: float,
-               gate: tuple[Path, list[str]] | None) -> None:
+               gate: tuple[Path, list[str]] | None,
+               faults: list[Fault] | tuple[Fault, ...] = ()) -> None:
     """Wait for every child; when one fails, give the others a grace period, then stop.
-    Under the wall clock, open the plants' start gate once they are all ready."""
+    Under the wall clock, open the plants' start gate once they are all ready, and then
+    inject the faults when they are due (``children`` grows by the restarted nodes)."""
     deadline = time.monotonic() + budget
     failed_at = None
+    pending = list(faults)
+    t0: float | None = None
     while True:
         if gate is not None and all((gate[0] / f"ready.{n}").exists() for n in gate[1]):
             from .schedule import DirectoryGate
 
-            DirectoryGate.open(gate[0], gate[1], 0.0, lambda: True)
+            t0 = DirectoryGate.open(gate[0], gate[1], 0.0, lambda: True)
             gate = None
+        if t0 is not None and pending and failed_at is None:
+            pending = _inject(children, pending, t0)
         if rec is not None:
             rec.poll()
         codes = [c.proc.poll() for c in children]
         if all(rc is not None for rc in codes):
             return
         now = time.monotonic()
+        codes = [None if c.killed_at is not None else rc for c, rc in zip(children, codes,
+                                                                          strict=True)]
         if failed_at is None and any(rc not in (None, 0) for rc in codes):
             failed_at = now
             for c, rc in zip(children, codes, strict=True):
@@ -323,7 +391,8 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
            t_final: float | None = None, key_file: str | None = None,
            record: str | os.PathLike[str] | None = None, namespace: str = DEFAULT_NAMESPACE,
            domain_id: int | None = None, dds_tag: str | None = None,
-           peer_timeout: float = 30.0, prepared: Prepared | None = None) -> Any:
+           peer_timeout: float = 30.0, prepared: Prepared | None = None,
+           faults: list[str] | tuple[str, ...] = ()) -> Any:
     """Run a scenario as one controller node and one plant node per agent.
 
     Parameters
@@ -351,6 +420,9 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
         Longest wait of a node for a message it needs (s).
     prepared : Prepared, optional
         The result of :func:`~.session.prepare` for ``source``, when already made.
+    faults : sequence of str
+        ``ACTION:AGENT.ROLE@T`` (:mod:`.faults`): kill a node at launch time T (s), restart
+        a controller. Needs ``transport="dds"`` and ``clock="wall"``.
 
     Returns
     -------
@@ -368,14 +440,16 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
 
     key = check_options(transport=transport, clock=clock, key_file=key_file, record=record)
     p = prepared if prepared is not None else prepare(source, t_final, namespace)
+    plan = parse_faults(list(faults), list(p.plan.agents), p.plan.n_ticks * p.plan.dt,
+                        transport=transport, clock=clock)
     start = time.perf_counter()
     if transport == "inproc":
         results = _launch_inproc(p, key or fresh_key(), record, peer_timeout, clock)
     else:
         results = _launch_dds(p, source, key_file, record, peer_timeout, domain_id, dds_tag,
-                              t_final, clock)
+                              t_final, clock, plan)
     wall = time.perf_counter() - start
-    res = assemble(p, results, wall, transport=transport, clock=clock)
+    res = assemble(p, results, wall, transport=transport, clock=clock, faults=plan)
     if not res.ok:
         raise SimulationError(res.message, res)
     return res

@@ -7,21 +7,30 @@ from tick k to k + 1 only when the command of tick k has come, so simulated time
 step with its controller. A plant of the scenario that lives in an external engine
 (``engine = "mujoco"``) is advanced by that engine; the others by the same compiled
 integrator that ``syncpath run`` uses, carrying its step size from tick to tick.
+
+Under ``--clock wall`` the plant is a driver that outlives its controller: a controller
+that goes away, or falls silent for a lease, is a *controller loss*; the plant then brakes
+(:mod:`.brake`) and takes commands again when a controller (the same one, or one restarted)
+sends them. The plant also keeps its own state and the input it applied at every output
+instant, so that the rows of an instant no controller recorded (a controller that was
+killed) are still known.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
 import numpy as np
 
 from ..runtime.ros_types import Float64MultiArray, JointState, Odometry, Twist
-from ..runtime.transport import InprocBus, Transport
+from ..runtime.transport import DEFAULT_LEASE, InprocBus, Transport
 from ..sim import status as st
 from ..sim.integrate import ACCEPTED, BUDGET, REJECTED, STATUS, integrate, new_stats
 from ..sim.systems import held_record
 from . import robot_io as rio
+from .brake import Brake
 from .inbox import Inbox, NodeStoppedError, wait_matched
 from .node_result import NodeResult
 from .plan import LaunchPlan
@@ -92,6 +101,17 @@ class PlantNode:
         self.ticks = 0
         self.misses = 0
         self.late_wakeups = 0
+        # wall clock: the driver's side of a lost controller
+        self.brake = Brake(self.agent, base)
+        self.braking = False
+        self.brake_ticks = 0
+        # ticks of silence after which the controller is lost: a lease, rounded up
+        self.lease_ticks = max(1, math.ceil(DEFAULT_LEASE / plan.dt - 1e-9))
+        self.last_command = -1  # tick of the last command taken
+        self.losses: list[list[float]] = []  # [t_lost, t_back or nan] (s, simulated time)
+        n_out = plan.n_out
+        self.out_x = np.full((n_out, len(self.x)), np.nan)
+        self.out_u = np.full((n_out, self.agent.n_inputs), np.nan)
 
     def _publish(self, stamp: float) -> None:
         if self.ap.model == "unicycle":
@@ -139,20 +159,32 @@ class PlantNode:
                   stats, _NONE_T, _NONE_OUT, _NONE_OUT, 0)
 
     def _wall_command(self, k: int, sched: WallSchedule) -> None:
-        """The newest command that came by the deadline of tick k; else hold (a miss)."""
+        """The newest command that came by the deadline of tick k; else hold the last one
+        (a miss), or brake once no command has come for a lease."""
         inbox = self.inbox
         deadline = sched.command_deadline(k)
         inbox.wait_until(lambda: bool(inbox.queue), max(deadline - time.time(), 0.0),
                          "command", quiet=True)
+        t = k * self.plan.dt
         if inbox.queue:
             msg = inbox.queue[-1]
             inbox.queue.clear()
             self.u = self._decode(msg)
+            self.last_command = k
+            if self.braking:  # a controller is back
+                self.braking = False
+                self.losses[-1][1] = t
             return
-        if inbox.left():
-            raise NodeStoppedError(f"the controller of {self.ap.name} went away at t = "
-                                   f"{k * self.plan.dt:.6g} s")
-        self.misses += 1  # the driver holds the last command
+        silent = k - max(self.last_command, 0)  # ticks since the last command
+        if not self.braking and (inbox.left() or silent >= self.lease_ticks):
+            self.braking = True  # the controller is lost: a driver stops its robot
+            self.brake.start(self.x)
+            self.losses.append([t, float("nan")])
+        if self.braking:
+            self.brake_ticks += 1
+            self.u = self.brake.input(self.x)
+        else:
+            self.misses += 1  # the driver holds the last command
 
     def run(self) -> NodeResult:
         """Publish, take the command, integrate, tick by tick to the horizon."""
@@ -175,6 +207,9 @@ class PlantNode:
             clocks = (time.monotonic(), time.thread_time())
             for k in range(plan.n_ticks + 1):
                 t = k * plan.dt
+                if k == plan.n_ticks and k % plan.per_out == 0:
+                    self.out_x[k // plan.per_out] = self.x
+                    self.out_u[k // plan.per_out] = self.u
                 if sched is None:
                     self._publish(t)
                 else:
@@ -189,6 +224,9 @@ class PlantNode:
                     self.u = self._command(t)
                 else:
                     self._wall_command(k, sched)
+                if k % plan.per_out == 0:
+                    self.out_x[k // plan.per_out] = self.x
+                    self.out_u[k // plan.per_out] = self.u
                 self._advance(t, t + plan.dt)
                 if self.stats[STATUS] != st.OK:
                     res.status = int(self.stats[STATUS])
@@ -205,9 +243,14 @@ class PlantNode:
         except KeyboardInterrupt:
             res.status, res.message = st.INTERRUPTED, "interrupted"
         res.ticks = self.ticks
-        res.arrays = {"stats": np.array(self.stats), "x": self.x.copy()}
+        res.arrays = {"stats": np.array(self.stats), "x": self.x.copy(), "out_x": self.out_x,
+                      "out_u": self.out_u}
         res.counts = {"peer_losses": self.inbox.losses, "deadline_misses": self.misses,
-                      "late_wakeups": self.late_wakeups,
+                      "late_wakeups": self.late_wakeups, "brake_ticks": self.brake_ticks,
+                      "controller_losses": [[a, None if b != b else b] for a, b in self.losses],
+                      "peer_events": [] if sched is None else
+                      [[self.inbox.topic, kind, round(when - sched.t0, 6)]
+                       for kind, when in self.inbox.events],
                       "samples_lost": int(self.inbox.reader.stats().get("samples_lost", 0))}
         if clocks is not None:
             res.counts["loop_wall_s"] = time.monotonic() - clocks[0]

@@ -127,6 +127,11 @@ def _first_failure(results: list[NodeResult]) -> NodeResult | None:
     return min(pool, key=lambda r: r.ticks)
 
 
+def _node_name(r: NodeResult) -> str:
+    n = int(r.counts.get("incarnation", 1))
+    return f"{r.agent}.{r.role}" + (f".{n}" if n > 1 else "")
+
+
 def _node_figures(r: NodeResult) -> dict[str, Any]:
     out: dict[str, Any] = {"ticks": int(r.ticks), "status": "ok" if r.status == st.OK
                            else "stopped"}
@@ -138,28 +143,125 @@ def _node_figures(r: NodeResult) -> dict[str, Any]:
     return out
 
 
+_CONTROLLER_ARRAYS = (("rows", None), ("meas", 2), ("v", 0), ("fallback", 0), ("msg_age", 0))
+
+
+def _merge_incarnations(p: Prepared, agent: Any, width: int,
+                        parts: list[NodeResult], plant: NodeResult) -> NodeResult:
+    """One controller result of an agent from the results of its incarnations (a node
+    killed and restarted by a fault), with the rows no incarnation recorded (while no
+    controller ran) made from the plant's own record of its state and applied input."""
+    n_out = p.plan.n_out
+    full = {k: np.full((n_out, width) if m is None else (n_out, m) if m else n_out, np.nan)
+            for k, m in _CONTROLLER_ARRAYS}
+    have = np.zeros(n_out, dtype=bool)
+    for part in parts:
+        rows = part.arrays.get("rows", np.zeros((0, width)))
+        r0 = int(part.arrays.get("first_row", [0])[0])
+        for k, _ in _CONTROLLER_ARRAYS:
+            full[k][r0:r0 + len(rows)] = part.arrays[k]
+        have[r0:r0 + len(rows)] = True
+    out_x, out_u = plant.arrays.get("out_x"), plant.arrays.get("out_u")
+    n = plant.ticks // p.plan.per_out + 1 if out_x is not None else 0
+    gap = np.flatnonzero(~have[:n])
+    if gap.size:  # where the robot was with no controller: its geometry, the input applied
+        from ..agent.kernels import record_row
+
+        ctl = agent.controller(out_x[gap[0]])
+        nx, nu = len(agent.x0), agent.n_inputs
+        for r in gap:
+            x = np.ascontiguousarray(out_x[r])
+            if not np.all(np.isfinite(x)):
+                break
+            record_row(agent.packed, x, ctl.par, full["rows"][r])
+            full["rows"][r, nx:nx + nu] = out_u[r]
+            m = ctl.measure(x)
+            full["meas"][r] = (m.eta, m.eta_dot)
+            full["fallback"][r] = 1.0  # no law ran
+            full["msg_age"][r] = np.nan
+            have[r] = True
+    last = parts[-1]
+    done = int(np.argmin(have)) if not have.all() else n_out
+    counts: dict[str, Any] = {}
+    for part in parts:
+        for k, v in part.counts.items():
+            if isinstance(v, int | float) and not isinstance(v, bool) and k in counts and \
+                    isinstance(counts[k], int | float):
+                counts[k] = counts[k] + v if k not in ("incarnation",) else max(counts[k], v)
+            elif isinstance(v, list) and isinstance(counts.get(k), list):
+                counts[k] = counts[k] + v
+            else:
+                counts.setdefault(k, v)
+    arrays = {k: full[k][:done] for k, _ in _CONTROLLER_ARRAYS}
+    arrays["first_row"] = np.array([0])
+    return NodeResult("controller", agent.name, last.status, last.message, last.ticks, arrays,
+                      counts)
+
+
+def _fault_report(p: Prepared, faults: list[Any], results: list[NodeResult],
+                  output_dt: float) -> list[dict[str, Any]]:
+    """``summary["launch"]["faults"]``: per kill, which nodes saw the node lost and when
+    (the first liveliness loss, or departure, of its writers after the kill; a plant's
+    start of braking), and per restart when the controller recorded its first row again."""
+    out = []
+    for f in faults:
+        entry: dict[str, Any] = {"action": f.action, "node": f.node, "t": f.t}
+        ap = p.plan.agents[f.agent]
+        written = {ap.state_topic} if f.role == "plant" else {ap.command_topic,
+                                                               ap.tangential_topic}
+        if f.action == "kill":
+            seen: dict[str, float] = {}
+            for r in results:
+                if f"{r.agent}.{r.role}" == f.node:
+                    continue
+                times = [ev[2] for ev in r.counts.get("peer_events", ())
+                         if ev[2] >= f.t and ev[0] in written]
+                times += [lost for lost, _ in r.counts.get("controller_losses", ())
+                          if lost >= f.t and r.agent == f.agent and f.role == "controller"]
+                if times:
+                    seen[_node_name(r)] = min(times)
+            entry["detected"] = seen
+        else:
+            entry["rejoined_t"] = None
+            for r in results:
+                if f"{r.agent}.{r.role}" == f.node and r.counts.get("incarnation", 1) > 1 \
+                        and len(r.arrays.get("rows", ())):
+                    entry["rejoined_t"] = int(r.arrays["first_row"][0]) * output_dt
+        out.append(entry)
+    return out
+
+
 def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
-             transport: str, clock: str) -> Any:
+             transport: str, clock: str, faults: Any = ()) -> Any:
     """The SimulationResult of a launch from its nodes' results.
 
     Parameters
     ----------
     p : Prepared
     results : list of NodeResult
-        One per node; a node that left none is given as a failed result with its message.
+        One per node, or per incarnation of a node restarted by a fault; a node that left
+        none is given as a failed result with its message.
     wall : float
         Wall time of the launch (s).
     transport, clock : str
         Recorded in ``summary["launch"]``.
+    faults : sequence of Fault
+        The faults injected (:mod:`.faults`), reported in ``summary["launch"]["faults"]``.
     """
     run = p.run
     system = run.system
     lay = run.layout
-    ctl = {r.agent: r for r in results if r.role == "controller"}
     plant = {r.agent: r for r in results if r.role == "plant"}
-    for a in system.agents:
-        if a.name not in ctl or a.name not in plant:
+    ctl = {}
+    for i, a in enumerate(system.agents):
+        parts = [r for r in results if r.role == "controller" and r.agent == a.name]
+        if not parts or a.name not in plant:
             raise SpecError(f"the launch has no result of every node of agent {a.name}")
+        end = lay.starts[i + 1] if i + 1 < len(lay.starts) else lay.edges
+        if len(parts) == 1 and not faults:
+            ctl[a.name] = parts[0]
+        else:
+            ctl[a.name] = _merge_incarnations(p, a, end - lay.starts[i], parts, plant[a.name])
     rows = min(len(ctl[a.name].arrays.get("rows", ())) for a in system.agents)
     for i, a in enumerate(system.agents):
         block = ctl[a.name].arrays["rows"][:rows]
@@ -221,8 +323,10 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
                     entry[key] = float(c[key])
     res.summary["launch"] = {"transport": transport, "clock": clock,
                              "control_rate": p.control_rate, "control_rate_key": p.rate_source,
-                             "nodes": {f"{r.agent}.{r.role}": _node_figures(r)
-                                       for r in results}}
+                             "nodes": {_node_name(r): _node_figures(r) for r in results}}
+    if faults:
+        res.summary["launch"]["faults"] = _fault_report(p, list(faults), results,
+                                                        float(p.plan.per_out * p.plan.dt))
     from ..scenario.build import post_run_checks
 
     res.warnings = list(p.build.warnings) + list(p.notes) + post_run_checks(p.build, res)
