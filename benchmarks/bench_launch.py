@@ -11,7 +11,13 @@ out, the age of the accepted tangential messages (p50, p99, max), CPU time per n
 the loop; and the largest difference of any trajectory column and of every summary figure
 against the lockstep run.
 
-Results go to stdout and, as JSON, to ``out/bench_launch.json``.
+With ``--fault KILL RESTART`` it measures the fault of the issue instead: the arm's
+controller killed with SIGKILL at KILL s and restarted at RESTART s (``--fault`` of
+``syncpath launch``), beside a run without the fault: when each peer saw it lost, when the
+restarted controller recorded its first row, the vehicle's fallback time, and the edge
+error at 40 s and over the last third of the run in both runs.
+
+Results go to stdout and, as JSON, to ``out/bench_launch.json`` (``out/bench_launch_fault.json``).
 """
 
 from __future__ import annotations
@@ -89,15 +95,60 @@ def measure(rate: float, t_final: float, transport: str) -> dict:
             "max_signal_diff_vs_lockstep": diff, "max_summary_diff_vs_lockstep": fig_diff}
 
 
+def measure_fault(rate: float, t_final: float, kill: float, restart: float) -> dict:
+    """The kill-and-restart experiment (and the same launch without the fault)."""
+    from syncpath.launch import launch
+    from syncpath.sim.result import SimulationError
+
+    out: dict = {"rate_hz": rate, "t_final_s": t_final, "kill_s": kill, "restart_s": restart}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _scenario(rate, t_final, Path(tmp))
+        for label, faults in (("fault", [f"kill:arm.controller@{kill!r}",
+                                         f"restart:arm.controller@{restart!r}"]),
+                              ("no_fault", [])):
+            try:
+                res = launch(str(path), transport="dds", clock="wall", faults=faults)
+                error = ""
+            except SimulationError as exc:
+                res, error = exc.result, str(exc)
+            t = np.asarray(res.t)
+            e = np.abs(np.asarray(res.signals["sync.vehicle-arm.e1"]))
+            tail = t >= 2.0 * t_final / 3.0
+            at40 = float(e[np.argmin(np.abs(t - 40.0))]) if t[-1] >= 40.0 else None
+            v = res.summary["agents"]["vehicle"]
+            out[label] = {
+                "error": error, "rows": len(t), "edge_error_at_40s": at40,
+                "edge_error_max_last_third": float(e[tail].max()) if tail.any() else None,
+                "rows_above_1e-6_last_third": float((e[tail] > 1e-6).mean())
+                if tail.any() else None,
+                "edge_error_final": float(e[-1]),
+                "vehicle_fallback_time_s": v.get("fallback_time"),
+                "deadline_misses": {n: a.get("deadline_misses")
+                                    for n, a in res.summary["agents"].items()},
+                "faults": res.summary["launch"].get("faults")}
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rate", type=float, action="append", default=None,
                     help="control rate in Hz (repeatable; default 200 and 1000)")
     ap.add_argument("--t-final", type=float, default=60.0)
     ap.add_argument("--transport", default="dds", choices=("dds", "inproc"))
+    ap.add_argument("--fault", type=float, nargs=2, default=None, metavar=("KILL", "RESTART"),
+                    help="kill the arm's controller at KILL s and restart it at RESTART s")
     args = ap.parse_args(argv)
     sys.path.insert(0, str(Path(__file__).parent))
     from run_all import machine
+
+    if args.fault is not None:
+        r = measure_fault((args.rate or [200.0])[0], args.t_final, *args.fault)
+        print(json.dumps(r, indent=1))
+        out = Path("out")
+        out.mkdir(exist_ok=True)
+        (out / "bench_launch_fault.json").write_text(json.dumps({"machine": machine(),
+                                                                 "result": r}, indent=2))
+        return 0
 
     results = [measure(r, args.t_final, args.transport) for r in (args.rate or [200.0, 1000.0])]
     for r in results:
