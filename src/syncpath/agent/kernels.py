@@ -2,7 +2,7 @@
 
 An agent is described by its *agent record* ``A = (kind, C, P, extra_joints address,
 window, n_z, n_info, n_extra, Q)``: kind 0 unicycle, 1 Euler-Lagrange; C the curve record
-(:mod:`syncpath.geometry.kernels`); P the record of the plant model the controller uses;
+(:mod:`syncpath.geometry.curve_record`); P the record of the plant model the controller uses;
 Q the record of the plant that is integrated (usually P; another model for model-error
 studies); ``window`` the tracking window of the projection (0: global projection). Its
 parameter vector ``par`` is laid out as :mod:`.layout` says; these kernels read it only

@@ -14,7 +14,7 @@ Layout (:data:`SIZE` entries; integers are stored exactly: addresses are below 2
     KIND         0 unicycle, 1 Euler-Lagrange
     N_X, N_U, N_Z, N_INFO, N_EXTRA
     DYN_CB, DYN_PARAMS   dynamics callback and parameters of the integrated plant (Q)
-    CURVE..      the 20 fields of the curve record (geometry.kernels)
+    CURVE..      the 20 fields of the curve record (geometry.curve_record)
     PLANT..      the 8 fields of the plant record the controller uses (P)
     EXTRA        address of the extra joints (int64)
     WINDOW       tracking window of the projection (0: global)

@@ -22,7 +22,11 @@ import sympy as sp
 from ..codegen import code_printer, values_callback_source
 from ..errors import CurveError, SpecError
 from ..kernel_types import address
-from . import kernels as _k
+from . import arc_length as _arc
+from . import curve_record as _rec
+from . import derivatives as _der
+from . import path_jet as _jet
+from . import projection as _proj
 from .expression_limits import (
     MAX_CURVE_OPS,
     MAX_IMPLICIT_OPS,
@@ -155,7 +159,7 @@ class Curve:
     """A closed, regular, smooth curve ``sigma: R -> R^p`` with period ``P``.
 
     Subclasses set ``p``, ``period``, ``spec``, ``kmax`` and the data of the curve record
-    (:mod:`.kernels`): ``_kind`` (0 ellipse, 1 piecewise polynomial, 2 compiled
+    (:mod:`.curve_record`): ``_kind`` (0 ellipse, 1 piecewise polynomial, 2 compiled
     callback), ``_fn``, ``_prm``, ``_breaks``, ``_coefs``.
 
     Notes
@@ -191,7 +195,7 @@ class Curve:
             self._setup_implicit(imp)
 
     def _base_record(self, cum=None, spd=None, dspd=None, coarse=None) -> tuple:
-        """The curve record of :mod:`.kernels` (tables replaced by placeholders if None).
+        """The curve record of :mod:`.curve_record` (tables replaced by placeholders if None).
 
         The arrays it points to are kept in ``self._record_arrays``.
         """
@@ -213,7 +217,7 @@ class Curve:
             i64(co.shape[1]), address(cl), address(cp), i64(cl.shape[0]),
             address(cum), address(spd), address(dspd), i64(cum.shape[0]),
             i64(0 if imp is None else 1),
-            i64(_k.no_implicit.address if imp is None else imp.address),
+            i64(_rec.no_implicit.address if imp is None else imp.address),
         )
 
     @cached_property
@@ -242,7 +246,7 @@ class Curve:
         lam = np.ascontiguousarray(np.atleast_1d(np.asarray(lam, dtype=float)))
         out = np.empty((order + 1, lam.shape[0], self.p))
         rec = self.__dict__.get("record") or self._placeholder_record
-        _k.eval_many(rec, lam, order, out)
+        _der.eval_many(rec, lam, order, out)
         return out
 
     def __call__(self, lam: Any) -> np.ndarray:
@@ -277,18 +281,18 @@ class Curve:
             if np.min(spd) <= 0.0:
                 raise CurveError("the curve is not regular (sigma' = 0)", self.where)
             dspd = np.einsum("ij,ij->i", d[1], d[2]) / spd
-            gl = np.ascontiguousarray((nodes[:-1, None] + h * _k.GL_X[None, :]).ravel())
+            gl = np.ascontiguousarray((nodes[:-1, None] + h * _arc.GL_X[None, :]).ravel())
             sp_gl = np.empty(gl.shape[0])
-            _k.speeds(base, gl, sp_gl)
-            cum = np.concatenate([[0.0], np.cumsum(h * (sp_gl.reshape(M, -1) @ _k.GL_W))])
+            _der.speeds(base, gl, sp_gl)
+            cum = np.concatenate([[0.0], np.cumsum(h * (sp_gl.reshape(M, -1) @ _arc.GL_W))])
             mid = nodes[:-1] + 0.5 * h
-            glm = np.ascontiguousarray((nodes[:-1, None] + 0.5 * h * _k.GL_X[None, :]).ravel())
+            glm = np.ascontiguousarray((nodes[:-1, None] + 0.5 * h * _arc.GL_X[None, :]).ravel())
             sp_m = np.empty(glm.shape[0])
-            _k.speeds(base, glm, sp_m)
-            exact = cum[:-1] + 0.5 * h * (sp_m.reshape(M, -1) @ _k.GL_W)
+            _der.speeds(base, glm, sp_m)
+            exact = cum[:-1] + 0.5 * h * (sp_m.reshape(M, -1) @ _arc.GL_W)
             herm = np.array(
                 [
-                    _k.arc_length_table(self.period, cum[-1], cum, spd, dspd, x)
+                    _arc.arc_length_table(self.period, cum[-1], cum, spd, dspd, x)
                     for x in mid[:: max(1, M // 512)]
                 ]
             )
@@ -308,7 +312,7 @@ class Curve:
         lam = np.asarray(lam, dtype=float)
         flat = np.ascontiguousarray(np.atleast_1d(lam).ravel())
         out = np.empty(flat.shape[0])
-        _k.arc_length_many(self.record, flat, out)
+        _arc.arc_length_many(self.record, flat, out)
         return out.reshape(lam.shape) if lam.ndim else float(out[0])
 
     def parameter_at(self, s: Any) -> np.ndarray:
@@ -316,7 +320,7 @@ class Curve:
         s = np.asarray(s, dtype=float)
         flat = np.ascontiguousarray(np.atleast_1d(s).ravel())
         out = np.empty(flat.shape[0])
-        _k.arc_inverse_many(self.record, flat, out)
+        _arc.arc_inverse_many(self.record, flat, out)
         return out.reshape(s.shape) if s.ndim else float(out[0])
 
     # ---- differential geometry ------------------------------------------------------
@@ -335,7 +339,7 @@ class Curve:
         """
         lam = np.ascontiguousarray(np.atleast_1d(np.asarray(lam, dtype=float)))
         out = np.empty((lam.shape[0], 3, self.p, self.p))
-        _k.frames_many(self.record, lam, out)
+        _jet.frames_many(self.record, lam, out)
         return out
 
     def curvature(self, lam: Any) -> np.ndarray:
@@ -395,10 +399,10 @@ class Curve:
         """
         Y2, single = self._as_points(Y)
         if single:
-            return _k.closest(self.record, Y2[0])
+            return _proj.closest(self.record, Y2[0])
         lam = np.empty(Y2.shape[0])
         dist = np.empty(Y2.shape[0])
-        _k.closest_many(self.record, Y2, lam, dist)
+        _proj.closest_many(self.record, Y2, lam, dist)
         return lam, dist
 
     def closest(self, Y: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -415,13 +419,13 @@ class Curve:
             ``s = p(varpi(y))`` wrapped into [0, L), ``dist = |y - sigma(varpi(y))|``.
         """
         if type(Y) is np.ndarray and Y.ndim == 1 and Y.dtype == np.float64 and Y.shape[0] == self.p:
-            return _k.closest_arc(self.record, Y)  # single point: one compiled call
+            return _proj.closest_arc(self.record, Y)  # single point: one compiled call
         Y2, single = self._as_points(Y)
         if single:
-            return _k.closest_arc(self.record, Y2[0])
+            return _proj.closest_arc(self.record, Y2[0])
         s = np.empty(Y2.shape[0])
         dist = np.empty(Y2.shape[0])
-        _k.closest_arc_many(self.record, Y2, s, dist)
+        _proj.closest_arc_many(self.record, Y2, s, dist)
         return s, dist
 
     def track(self, y: Any, lam_prev: float, window: float | None = None) -> tuple[float, float]:
@@ -443,7 +447,7 @@ class Curve:
         """
         y = self._as_point(y, "y")
         w = self.default_window if window is None else float(window)
-        lam, d, ok = _k.track(self.record, y, float(lam_prev), w)
+        lam, d, ok = _proj.track(self.record, y, float(lam_prev), w)
         if not ok:
             raise CurveError(
                 f"tracked projection lost the curve near lam = {lam_prev:.6g} "
@@ -470,7 +474,7 @@ class Curve:
         c = np.empty(self.p)
         zero = np.zeros(self.p)
         for i in range(Y2.shape[0]):
-            _k.path_jet(self.record, Y2[i], zero, float(lam[i]), z, zd, A, c)
+            _jet.path_jet(self.record, Y2[i], zero, float(lam[i]), z, zd, A, c)
             out[i] = z[1:]
         return out[0] if single else out
 
@@ -538,13 +542,13 @@ class Curve:
         ydot = self._as_point(ydot, "ydot")
         rec = self.record
         if lam is None:
-            lam, _ = _k.closest(rec, y)
+            lam, _ = _proj.closest(rec, y)
         p = self.p
         z = np.empty(p)
         zd = np.empty(p)
         A = np.empty((p, p))
         c = np.empty(p)
-        _k.path_jet(rec, y, ydot, float(lam), z, zd, A, c)
+        _jet.path_jet(rec, y, ydot, float(lam), z, zd, A, c)
         eta = z[0] % self.length
         return PathJet(float(lam), float(eta), z[1:].copy(), float(zd[0]), zd[1:].copy(), A, c)
 
@@ -588,7 +592,7 @@ class Ellipse(Curve):
             "center": self.center.tolist(),
         }
         self._kind = 0
-        self._fn = _k.no_derivs
+        self._fn = _rec.no_derivs
         self._prm = np.array([self.a, self.b, float(self.center[0]), float(self.center[1])])
         self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
         self._finish()
@@ -829,7 +833,7 @@ class WaypointCurve(Curve):
         self._breaks = np.ascontiguousarray(np.concatenate([brk, [self.period]]))
         self._coefs = np.ascontiguousarray(np.stack(coefs, axis=-1))  # (deg+1, nseg, p)
         self._kind = 1
-        self._fn = _k.no_derivs
+        self._fn = _rec.no_derivs
         self._prm = np.zeros(4)
         self._finish()
 

@@ -22,8 +22,9 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from ..geometry import kernels as gk
 from ..geometry.curves import Curve
+from ..geometry.path_jet import path_jet
+from ..geometry.projection import project
 from ..kernel_types import as_fptr, call_p4, call_p6
 from ..plants.euler_lagrange import EulerLagrangeSystem
 from ..scratch import local1, local2
@@ -197,12 +198,12 @@ def linearize(C, P, ex, x, lam_hint, window, z, zd, D, drift, info):
     ay = local1(p)
     by = local2(p, N)
     call_p6(P[5], x.ctypes, as_fptr(P[3]), y.ctypes, yd.ctypes, ay.ctypes, by.ctypes)
-    lam, dist = gk.project(C, y, lam_hint, window)
+    lam, dist = project(C, y, lam_hint, window)
     A = local2(p, p)
     c = local1(p)
     zp = local1(p)
     zdp = local1(p)
-    gk.path_jet(C, y, yd, lam, zp, zdp, A, c)
+    path_jet(C, y, yd, lam, zp, zdp, A, c)
     for i in range(p):
         z[i] = zp[i]
         zd[i] = zdp[i]

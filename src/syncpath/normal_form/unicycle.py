@@ -21,8 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..geometry import kernels as gk
 from ..geometry.curves import Curve
+from ..geometry.derivatives import derivs
+from ..geometry.path_jet import path_jet
+from ..geometry.projection import project
 from ..kernel_types import as_fptr, call_p6
 from ..plants.unicycle import Unicycle
 from ..scratch import local1, local2
@@ -61,16 +63,16 @@ def linearize(C, P, x, lam_hint, window, z, zd, D, drift, info):
     a = local1(2)
     b = local2(2, 2)
     call_p6(P[5], x.ctypes, as_fptr(P[3]), y.ctypes, ydot.ctypes, a.ctypes, b.ctypes)
-    lam, dist = gk.project(C, y, lam_hint, window)
+    lam, dist = project(C, y, lam_hint, window)
     A = local2(2, 2)
     c = local1(2)
-    gk.path_jet(C, y, ydot, lam, z, zd, A, c)
+    path_jet(C, y, ydot, lam, z, zd, A, c)
     for i in range(2):
         drift[i] = c[i] + A[i, 0] * a[0] + A[i, 1] * a[1]
         for j in range(2):
             D[i, j] = A[i, 0] * b[0, j] + A[i, 1] * b[1, j]
     S = local2(3, 2)
-    gk.derivs(C, lam, S)
+    derivs(C, lam, S)
     n = math.sqrt(S[1, 0] * S[1, 0] + S[1, 1] * S[1, 1])
     tx = S[1, 0] / n
     ty = S[1, 1] / n
