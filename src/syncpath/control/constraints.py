@@ -20,7 +20,10 @@ from ..errors import SpecError
 from ..geometry.expression_limits import MAX_CONSTRAINT_OPS, N_CONSTRAINT_CHECK
 from ..geometry.expressions import parse_expression
 from ..geometry.symbolic import generated, small_derivatives
-from ..geometry.tape import build_tape, compile_callback, discontinuity, tape_values
+from ..geometry.tape import build_tape
+from ..geometry.tape_bounds import discontinuity
+from ..geometry.tape_callbacks import compile_callback
+from ..geometry.tape_interpreter import tape_values
 
 __all__ = ["Constraint"]
 

@@ -35,7 +35,10 @@ from .expression_limits import (
 )
 from .expressions import parse_expression
 from .symbolic import generated, small_derivatives
-from .tape import Tape, build_tape, compile_callback, discontinuity, polarize, tape_values
+from .tape import Tape, build_tape
+from .tape_bounds import discontinuity
+from .tape_callbacks import compile_callback
+from .tape_interpreter import polarize, tape_values
 
 __all__ = [
     "Circle",
