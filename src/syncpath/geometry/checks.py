@@ -40,15 +40,15 @@ Algorithms
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
-from scipy.optimize import minimize_scalar
 
 from ..errors import CurveError
+from .chords import _pair_candidates, _refine_pair
+from .periodic_samples import _local_minima, _pdist, _refine_min, _runs, _wrap
+from .sampled_curvature import _abs_curvature, _curvature_terms, _gram
 
 if TYPE_CHECKING:
     from .curves import Curve
@@ -146,17 +146,6 @@ class CurveReport:
 # --------------------------------------------------------------------------- helpers
 
 
-def _wrap(lam: float, period: float) -> float:
-    w = float(lam) % period
-    return 0.0 if w >= period else w
-
-
-def _pdist(x: float, y: float, period: float) -> float:
-    """Distance of two parameters modulo the period."""
-    d = (x - y) % period
-    return min(d, period - d)
-
-
 def _fmt(x: float) -> str:
     return f"{x:.7g}"
 
@@ -164,97 +153,6 @@ def _fmt(x: float) -> str:
 def _fmt_point(x: np.ndarray, size: float) -> str:
     vals = [0.0 if abs(v) < 1e-12 * max(size, 1e-300) else float(v) for v in x]
     return "(" + ", ".join(f"{v:.6g}" for v in vals) + ")"
-
-
-def _local_minima(f: np.ndarray) -> np.ndarray:
-    """Indices of the local minima (<= both neighbours) of a periodic sequence."""
-    return np.nonzero((f <= np.roll(f, 1)) & (f <= np.roll(f, -1)))[0]
-
-
-def _refine_min(f: Callable[[float], float], lam0: float, h: float,
-                f0: float | None = None) -> tuple[float, float]:
-    """Bounded Brent search for a minimum of ``f`` in ``[lam0 - h, lam0 + h]``.
-
-    The search runs in the local coordinate ``u = lam - lam0`` so that Brent's relative
-    tolerance (sqrt(eps) |u|) is relative to ``h``, not to ``lam``.
-    """
-    res = minimize_scalar(lambda u: f(lam0 + u), bounds=(-h, h), method="bounded",
-                          options={"xatol": 1e-12 * h, "maxiter": 200})
-    f0 = f(lam0) if f0 is None else f0
-    if f0 <= res.fun:
-        return lam0, f0
-    return lam0 + float(res.x), float(res.fun)
-
-
-def _curvature_terms(d1: np.ndarray, d2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Squared speed and the (signed in the plane) wedge ``|sigma' ^ sigma''|``, shape (n,)."""
-    sp2 = np.einsum("ij,ij->i", d1, d1)
-    p = d1.shape[1]
-    if p == 2:
-        wedge = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    elif p == 3:
-        wedge = np.linalg.norm(np.cross(d1, d2), axis=1)
-    else:
-        g = np.einsum("ij,ij->i", d1, d2)
-        wedge = np.sqrt(np.maximum(sp2 * np.einsum("ij,ij->i", d2, d2) - g * g, 0.0))
-    return sp2, wedge
-
-
-def _abs_curvature(d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
-    """Unsigned curvature (1/m), ``inf`` where sigma' = 0; shape (n,)."""
-    sp2, wedge = _curvature_terms(d1, d2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.abs(wedge) / sp2**1.5
-    k[~np.isfinite(k)] = np.inf
-    return k
-
-
-def _gram(D: np.ndarray, ell: float) -> np.ndarray:
-    """Normalized Gram determinant of sigma', ..., sigma^(p-1), shape (n,).
-
-    Parameters
-    ----------
-    D : ndarray, shape (m+1, n, p), m >= p-1
-        Derivatives of sigma.
-    ell : float
-        Length scale L / 2 pi (m).
-    """
-    p = D.shape[2]
-    spd = np.linalg.norm(D[1], axis=1)
-    bad = spd <= 0.0
-    spd = np.where(bad, 1.0, spd)
-    if p == 3:
-        _, wedge = _curvature_terms(D[1], D[2])
-        G = (ell * wedge / spd**3) ** 2
-    else:
-        U = np.stack([D[k] * (ell ** (k - 1) / spd**k)[:, None] for k in range(1, p)], axis=2)
-        R = np.linalg.qr(U, mode="r")  # U: (n, p, p-1), R: (n, p-1, p-1)
-        G = np.prod(np.diagonal(R, axis1=1, axis2=2) ** 2, axis=1)
-    G = np.where(bad | ~np.isfinite(G), 0.0, G)
-    return G
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """Maximal runs ``(start, length)`` of True in a periodic boolean array."""
-    n = mask.shape[0]
-    if mask.all():
-        return [(0, n)]
-    if not mask.any():
-        return []
-    start = int(np.argmin(mask))  # a False entry: runs do not wrap past it
-    m = np.roll(mask, -start)
-    out = []
-    i = 0
-    while i < n:
-        if m[i]:
-            j = i
-            while j < n and m[j]:
-                j += 1
-            out.append(((i + start) % n, j - i))
-            i = j
-        else:
-            i += 1
-    return out
 
 
 def _require_finite(c: Curve, lam: np.ndarray, D: np.ndarray) -> None:
@@ -266,106 +164,6 @@ def _require_finite(c: Curve, lam: np.ndarray, D: np.ndarray) -> None:
         what = "sigma" if k == 0 else f"its derivative of order {k}"
         raise CurveError(f"the curve is not finite or too large: {what} overflows at t = "
                          f"{_fmt(float(lam[i]))}", c.where)
-
-
-def _pair_candidates(X: np.ndarray, s: np.ndarray, L: float, sep_min: float,
-                     d2_max: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Local minima of the sampled squared distance away from the diagonal band.
-
-    Parameters
-    ----------
-    X : ndarray, shape (n, p)
-        Sample points.
-    s : ndarray, shape (n,)
-        Their arc lengths in [0, L) (m).
-    L : float
-        Length (m).
-    sep_min : float
-        Pairs closer than this along the curve are excluded (m).
-    d2_max : float
-        Only minima with squared distance below this are returned (m^2).
-
-    Returns
-    -------
-    i, j, d2 : ndarray, shape (m,)
-        Index pairs with ``i < j`` whose 8 neighbours on the (periodic) sample grid are all
-        outside the band and not smaller, in increasing order of (i, j).
-    """
-    X = np.ascontiguousarray(X, dtype=np.float64)
-    s = np.ascontiguousarray(s, dtype=np.float64)
-    ii, jj, dd = _pair_kernel(X, s, float(L), float(sep_min), float(d2_max))
-    return np.asarray(ii, dtype=int), np.asarray(jj, dtype=int), np.asarray(dd, dtype=float)
-
-
-@njit(cache=True, inline="always")
-def _banded_d2(X, s, L, sep_min, i, j):
-    """|X_i - X_j|^2, or inf when i and j are closer than sep_min along the curve."""
-    ds = abs(s[i] - s[j])
-    if min(ds, L - ds) < sep_min:
-        return np.inf
-    acc = 0.0
-    for k in range(X.shape[1]):
-        e = X[i, k] - X[j, k]
-        acc += e * e
-    return acc
-
-
-@njit(cache=True)
-def _pair_kernel(X, s, L, sep_min, d2_max):  # pragma: no cover - compiled
-    """The pairs of :func:`_pair_candidates`, one pass over the upper triangle (O(n^2)
-    distances, no n x n matrix)."""
-    n = X.shape[0]
-    out_i = [0]
-    out_j = [0]
-    out_d = [0.0]
-    for i in range(n):
-        for j in range(i + 1, n):
-            c = _banded_d2(X, s, L, sep_min, i, j)
-            if not c < d2_max:
-                continue
-            ok = True
-            for r in range(-1, 2):
-                a = (i + r) % n
-                for sh in range(-1, 2):
-                    if r == 0 and sh == 0:
-                        continue
-                    v = _banded_d2(X, s, L, sep_min, a, (j + sh) % n)
-                    if not (c <= v and v < np.inf):
-                        ok = False
-                        break
-                if not ok:
-                    break
-            if ok:
-                out_i.append(i)
-                out_j.append(j)
-                out_d.append(c)
-    return np.array(out_i[1:]), np.array(out_j[1:]), np.array(out_d[1:])
-
-
-def _refine_pair(c: Curve, a: float, b: float, hmax: float) -> tuple[float, float]:
-    """Newton's method on the gradient of |sigma(a) - sigma(b)|^2 / 2 (steps <= hmax)."""
-    period = float(c.period)
-    for _ in range(60):
-        D = c.derivatives(np.array([a, b]), 2)
-        r = D[0, 0] - D[0, 1]
-        A, B = D[1, 0], D[1, 1]
-        g = np.array([A @ r, -(B @ r)])
-        ab = -(A @ B)
-        H = np.array([[A @ A + D[2, 0] @ r, ab], [ab, B @ B - D[2, 1] @ r]])
-        try:
-            step = np.linalg.solve(H, g)
-        except np.linalg.LinAlgError:
-            step = np.linalg.lstsq(H, g, rcond=None)[0]
-        big = float(np.max(np.abs(step)))
-        if not math.isfinite(big):
-            break
-        if big > hmax:
-            step *= hmax / big
-        a -= float(step[0])
-        b -= float(step[1])
-        if big < 1e-13 * period:
-            break
-    return a, b
 
 
 # --------------------------------------------------------------------------- main entry
