@@ -17,7 +17,7 @@ import numpy as np
 
 from ..control import defaults
 from ..control.transversal import SingularChartLaw, TransversalPD
-from ..geometry.curves import Curve
+from ..geometry.curve_base import Curve
 from ..kernel_types import address
 from ..normal_form.euler_lagrange import EulerLagrangeNormalForm
 from ..normal_form.unicycle import UnicycleNormalForm

@@ -51,7 +51,7 @@ from .periodic_samples import _local_minima, _pdist, _refine_min, _runs, _wrap
 from .sampled_curvature import _abs_curvature, _curvature_terms, _gram
 
 if TYPE_CHECKING:
-    from .curves import Curve
+    from .curve_base import Curve
 
 __all__ = [
     "CLOSED_TOL",

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 if TYPE_CHECKING:
-    from .curves import Curve
+    from .curve_base import Curve
 
 
 def _pair_candidates(X: np.ndarray, s: np.ndarray, L: float, sep_min: float,

@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from ..geometry.curves import Curve
+from ..geometry.curve_base import Curve
 from ..geometry.path_jet import path_jet
 from ..geometry.projection import project
 from ..kernel_types import as_fptr, call_p4, call_p6

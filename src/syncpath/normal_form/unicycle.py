@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..geometry.curves import Curve
+from ..geometry.curve_base import Curve
 from ..geometry.derivatives import derivs
 from ..geometry.path_jet import path_jet
 from ..geometry.projection import project

@@ -1,0 +1,159 @@
+"""Curves given by one expression per coordinate in the parameter ``t``.
+
+The derivatives are generated code from SymPy when they stay small (:mod:`.symbolic`), a
+tape run by the compiled interpreter otherwise (:mod:`.tape`); either way the components
+are checked to be finite, continuous and periodic before anything is compiled.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from ..codegen import code_printer
+from ..errors import CurveError, SpecError
+from .curve_base import _NO_BREAKS, _NO_COEFS, TWO_PI, Curve
+from .expression_limits import MAX_CURVE_OPS, N_FINITE_CHECK
+from .expressions import parse_expression
+from .symbolic import generated, small_derivatives
+from .tape import Tape, build_tape
+from .tape_bounds import discontinuity
+from .tape_callbacks import compile_callback
+from .tape_interpreter import tape_values
+
+__all__ = ["ExpressionCurve"]
+
+_T = sp.Symbol("t", real=True)
+
+
+class ExpressionCurve(Curve):
+    """Curve given by one expression per coordinate in the parameter ``t``.
+
+    Derivatives of every order are taken symbolically (SymPy) and compiled (numba).
+    """
+
+    def __init__(
+        self,
+        components: Sequence[str],
+        period: float = TWO_PI,
+        *,
+        spec: dict[str, Any] | None = None,
+        where: str = "curve",
+    ) -> None:
+        self.where = where
+        if not isinstance(components, list | tuple) or len(components) < 2:
+            raise SpecError(
+                f"expected a list of at least 2 expression strings, got {components!r}",
+                f"{where}.components",
+            )
+        exprs = [
+            parse_expression(c, ["t"], where=f"{where}.components[{i}]", symbols={"t": _T})
+            for i, c in enumerate(components)
+        ]
+        self.p = len(exprs)
+        self.period = float(period)
+        self.kmax = max(3, self.p + 1) + 1
+        self.expressions = exprs
+        self.spec = spec or {
+            "type": "expression",
+            "components": list(components),
+            "period": self.period,
+        }
+        self._kind = 2
+        tape = self._tape(exprs)
+        self.eval_cost = tape.n_ops
+        module = None
+        if small_derivatives(exprs, [_T], self.kmax):  # as generated code (see .symbolic)
+            module = generated("curve", lambda: _derivs_source(exprs, self.kmax))
+        self._fn = compile_callback(tape, "derivs") if module is None else module.derivs
+        self._prm = np.zeros(4)
+        self._breaks, self._coefs = _NO_BREAKS, _NO_COEFS
+        self._check_periodic()
+        self._finish()
+
+    def _tape(self, exprs: list[sp.Expr]) -> Tape:
+        """The tape of the components (:mod:`.tape`), after bounding its size and checking
+        that every derivative is finite on a dense grid, before anything is compiled."""
+        where = f"{self.where}.components"
+        for i, e in enumerate(exprs):  # name the component that is too large
+            build_tape([e], [_T], where=f"{where}[{i}]", max_ops=MAX_CURVE_OPS)
+        tape = build_tape(exprs, [_T], where=where, max_ops=MAX_CURVE_OPS)
+        lam = np.linspace(0.0, self.period, N_FINITE_CHECK, endpoint=False)
+        values = tape_values(tape, lam, self.kmax)  # (p, kmax + 1, n)
+        bad = ~np.all(np.isfinite(values), axis=(0, 1))
+        if not bad.any():  # poles between the grid points (tan(t) is finite at fl(pi/2))
+            x = discontinuity(tape, 0.0, self.period)
+            if x is not None:
+                raise CurveError(
+                    f"the curve is not continuous: a component has a pole or leaves the domain "
+                    f"of a function near t = {x:.6g} (division by zero, tan at pi/2, log or "
+                    "sqrt of a negative number?)", self.where)
+        if bad.any():
+            i = int(np.argmax(bad))
+            comp, order = np.argwhere(~np.isfinite(values[:, :, i]))[0]
+            what = "its value" if order == 0 else f"its derivative of order {order}"
+            raise CurveError(
+                f"the curve is not finite: {what} of components[{comp}] is "
+                f"{values[comp, order, i]} at t = {lam[i]:.6g} (division by zero, log or "
+                "sqrt of a negative number, overflow?)", self.where)
+        return tape
+
+    def _check_periodic(self) -> None:
+        lam = np.linspace(0.0, self.period, 7)[:-1]
+        d0 = self.derivatives(lam, 2)
+        d1 = self.derivatives(lam + self.period, 2)
+        scale = 1.0 + np.max(np.abs(d0), axis=(1, 2))
+        gap = np.max(np.abs(d1 - d0), axis=(1, 2)) / scale
+        if gap[0] > 1e-9:
+            raise CurveError(
+                f"the curve is not closed: sigma(t + period) != sigma(t) (gap "
+                f"{np.max(np.abs(d1[0] - d0[0])):.3g} m with period = {self.period:.12g})",
+                self.where,
+            )
+        if np.max(gap) > 1e-9:
+            raise CurveError(
+                "the curve is closed but not smooth at the period: its derivatives are not "
+                f"{self.period:.12g}-periodic",
+                self.where,
+            )
+
+
+def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:
+    """Module text of a ``derivs`` callback for expression curves (DERIVS_SIG).
+
+    Two common-subexpression-eliminated blocks: orders 0..2 (projection) and 0..kmax.
+    """
+    printer = code_printer()
+
+    def block(order: int, indent: str) -> list[str]:
+        items = []
+        for k in range(order + 1):
+            for c, e in enumerate(exprs):
+                items.append(((k, c), sp.diff(e, _T, k) if k else e))
+        subs, reduced = sp.cse([e for _, e in items], symbols=sp.numbered_symbols("w"))
+        lines = [f"{indent}{printer.doprint(sym)} = {printer.doprint(val)}" for sym, val in subs]
+        for ((k, c), _), e in zip(items, reduced, strict=True):
+            guard = f"if nrows > {k}: " if k else ""
+            value = printer.doprint(sp.Float(e) if e.is_number else e)
+            lines.append(f"{indent}{guard}out[{k}, {c}] = {value}")
+        return lines
+
+    body = ["    out = carray(outp, (nrows, p))", "    if nrows <= 3:"]
+    body += block(2, "        ")
+    body += ["    else:", *block(kmax, "        ")]
+    return "\n".join(
+        [
+            "import math",
+            "from numba import carray, cfunc",
+            "from syncpath.kernel_types import DERIVS_SIG",
+            "",
+            "",
+            '@cfunc(DERIVS_SIG, error_model="numpy", cache=CACHE)',
+            "def derivs(t, outp, nrows, p):",
+            *body,
+            "",
+        ]
+    )
