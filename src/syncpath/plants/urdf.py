@@ -35,6 +35,7 @@ import numpy as np
 from . import rigid_body as rb
 from .el_kernels import _Kernels
 from .euler_lagrange import EulerLagrangeSystem
+from .rigid_body_layout import BLOCK, HEADER, LAYOUT_VERSION
 
 __all__ = ["ROBOTS", "UrdfArm", "UrdfError", "find_robot", "load_urdf"]
 
@@ -189,7 +190,7 @@ def _param_names(joints: Sequence[str]) -> list[str]:
     fields = (["parent", "q_index", "type"] + [f"R{r}{c}" for r in range(3) for c in range(3)]
               + ["px", "py", "pz", "axis_x", "axis_y", "axis_z", "mass", "com_x", "com_y",
                  "com_z", "ixx", "ixy", "ixz", "iyy", "iyz", "izz", "damping"])
-    assert len(fields) == rb.BLOCK
+    assert len(fields) == BLOCK
     for j in joints:
         names += [f"{j}.{f}" for f in fields]
     return names
@@ -501,7 +502,7 @@ def load_urdf(
         raise UrdfError("payload", f"expected a payload mass >= 0 (kg), got {payload!r}")
     # pack the tree (Pinocchio's joint order is topological: parents[j] < j)
     g = np.asarray(model.gravity.linear, dtype=float)
-    header = [rb.LAYOUT_VERSION, float(N), float(rb.HEADER + rb.BLOCK * N), g[0], g[1], g[2],
+    header = [LAYOUT_VERSION, float(N), float(HEADER + BLOCK * N), g[0], g[1], g[2],
               float(frame.parentJoint - 1), *frame.placement.translation.tolist()]
     blocks: list[float] = []
     kinds, lower, upper = [""] * N, np.empty(N), np.empty(N)

@@ -32,6 +32,7 @@ from numba import njit
 
 from . import rigid_body as rb
 from .arm4 import ArcInterval
+from .rigid_body_layout import BLOCK, HEADER
 
 __all__ = ["CurveIK", "check_curve", "ik_along", "ik_point", "solve_curve_ik",
            "suggest_setpoints"]
@@ -194,7 +195,7 @@ def arm_scale(arm: Any) -> float:
     b = int(p[6])
     total = float(np.linalg.norm(p[7:10]))
     while b >= 0:
-        base = rb.HEADER + b * rb.BLOCK
+        base = HEADER + b * BLOCK
         total += float(np.linalg.norm(p[base + 12: base + 15]))
         b = int(p[base])
     return max(total, 1e-9)
