@@ -385,7 +385,8 @@ def _user_errors() -> tuple[type[BaseException], ...]:
 
     errs: list[type[BaseException]] = [SpecError]
     if "syncpath.plants.arm4" in sys.modules:
-        from .plants.arm4 import ActuatorMapError, ReachabilityError
+        from .plants.arm4_actuator import ActuatorMapError
+        from .plants.arm4_reach import ReachabilityError
 
         errs += [ReachabilityError, ActuatorMapError]
     return tuple(errs)

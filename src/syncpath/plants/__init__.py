@@ -13,15 +13,9 @@ numba kernels with a common calling convention::
 See ``docs/plants.md``.
 """
 
-from .arm4 import (
-    ARM4_PARAM_NAMES,
-    ActuatorGeometry,
-    ActuatorMapError,
-    ArcInterval,
-    Arm4,
-    ReachabilityError,
-    check_reachable,
-)
+from .arm4 import ARM4_PARAM_NAMES, Arm4, check_reachable
+from .arm4_actuator import ActuatorGeometry, ActuatorMapError
+from .arm4_reach import ArcInterval, ReachabilityError
 from .euler_lagrange import (
     ConfigurationJet,
     EulerLagrangeSystem,

@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from . import rigid_body as rb
-from .arm4 import ArcInterval
+from .arm4_reach import ArcInterval
 from .rigid_body_layout import BLOCK, HEADER
 
 __all__ = ["CurveIK", "check_curve", "ik_along", "ik_point", "solve_curve_ik",

@@ -106,7 +106,7 @@ def simulate(settings: Mapping[str, Any]) -> tuple[Any, list[str]]:
 def arm_choices(settings: Mapping[str, Any], res: Any, reason_joints: str,
                 wrist_reason: str | None = None) -> list[dict]:
     """Design choices of an arm agent: joints, wrist set point, rigid-body model."""
-    from ..plants.arm4 import ARM4_PARAM_NAMES
+    from ..plants.arm4_model import ARM4_PARAM_NAMES
 
     arm = settings["agents"]["arm"]
     agent = res.system.agents[list(settings["agents"]).index("arm")]

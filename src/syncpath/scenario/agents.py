@@ -73,7 +73,7 @@ def _arm4() -> Any:
 def build_arm4(name: str, spec: Arm4Spec, warns: list[str]) -> tuple[Any, AgentInfo]:
     from ..agent.definitions import EulerLagrangeAgent
     from ..control import TransversalPD
-    from ..plants.arm4 import ReachabilityError
+    from ..plants.arm4_reach import ReachabilityError
 
     base = f"agents.{name}"
     arm = _arm4()

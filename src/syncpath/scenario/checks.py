@@ -79,7 +79,8 @@ def keyed(key: str, *, rekey: bool = False) -> Iterator[None]:
     geometry's curve cache may hand back a curve built for another key, whose checks then
     name that key.
     """
-    from ..plants.arm4 import ActuatorMapError, ReachabilityError
+    from ..plants.arm4_actuator import ActuatorMapError
+    from ..plants.arm4_reach import ReachabilityError
 
     try:
         yield
