@@ -73,8 +73,7 @@ def add_parsers(sub: Any, default_out: str) -> None:
                            help=argparse.SUPPRESS)
             p.add_argument("--journal", default=None, help=argparse.SUPPRESS)
         p.add_argument("--result", default=None, help=argparse.SUPPRESS)
-        if role == "plant":
-            p.add_argument("--gate", default=None, help=argparse.SUPPRESS)
+        p.add_argument("--gate", default=None, help=argparse.SUPPRESS)
         p.add_argument("--extra-readers", dest="extra_readers", default="0",
                        help=argparse.SUPPRESS)
 

@@ -93,6 +93,9 @@ class ControllerNode:
         (re)started into a running launch; default: from the plant's first state.
     journal : path, optional
         Append every output row to this file as it is recorded (:mod:`.journal`).
+    gate : ThreadGate or DirectoryGate, optional
+        Wall clock: the launch's start gate, passed once this node is ready (its kernels
+        warmed up), so that tick 0 does not find it still starting (a restart passes none).
     """
 
     role = "controller"
@@ -100,12 +103,13 @@ class ControllerNode:
     def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport,
                  key: bytes, *, peer_timeout: float = 30.0, extra_readers: int = 0,
                  wall: bool = False, start_time: float | None = None,
-                 journal: Any = None) -> None:
+                 journal: Any = None, gate: Any = None) -> None:
         self.plan = plan
         self.wall = bool(wall)
         if start_time is not None and not self.wall:
             raise ValueError("a start time is for a wall-clock launch")
         self.start_time = None if start_time is None else float(start_time)
+        self.gate = gate
         self.ap = ap = plan.agents[name]
         self.agent = run.agents[ap.index]
         self.key = key
@@ -123,7 +127,8 @@ class ControllerNode:
         self.cmd = transport.writer(ap.command_topic, Twist if base else Float64MultiArray)
         self.writers = [self.cmd]
         self.state_in = Inbox(reader_for(transport, ap.state_topic,
-                                         Odometry if base else JointState), self._alive)
+                                         Odometry if base else JointState,
+                                         reliable=not self.wall), self._alive)
         self.tan_out = None
         self.inboxes: dict[str, Inbox] = {}
         self.sync: SyncNode | None = None
@@ -142,7 +147,8 @@ class ControllerNode:
             self.writers.append(self.tan_out)
             for j in ap.neighbours:
                 self.inboxes[j] = Inbox(reader_for(transport, plan.agents[j].tangential_topic,
-                                                   TangentialState, depth=_TANGENTIAL_DEPTH),
+                                                   TangentialState, depth=_TANGENTIAL_DEPTH,
+                                                   reliable=not self.wall),
                                         self._alive)
             horizon = plan.n_ticks * plan.dt + 1.0
             self.filter = ReceiveFilter(
@@ -387,6 +393,9 @@ class ControllerNode:
             if self.wall:
                 self._warm_up()
                 freeze_heap()
+                if self.gate is not None and self.start_time is None:
+                    self.gate.wait(f"{self.ap.name}.controller", max(self.peer_timeout, 60.0),
+                                   self._alive)
             clocks = (time.monotonic(), time.thread_time())
             sched: WallSchedule | None = None
             k_last = -1

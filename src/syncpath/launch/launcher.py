@@ -79,7 +79,8 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
                             "give the launch's key file", "--key-file")
         node = ControllerNode(p.run, p.plan, name, transport, key or bytes(32),
                               peer_timeout=peer_timeout, extra_readers=extra_readers,
-                              wall=clock == "wall", start_time=start_time, journal=journal)
+                              wall=clock == "wall", start_time=start_time, journal=journal,
+                              gate=gate)
     return node.run()
 
 
@@ -104,7 +105,8 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
     rec = _recorder(record, bus, p)
     extra = 1 if rec is not None else 0
     results: dict[tuple[str, str], NodeResult] = {}
-    gate = ThreadGate(len(p.plan.agents)) if clock == "wall" else None
+    # the start gate waits for every node: controllers warm up and freeze their heaps too
+    gate = ThreadGate(2 * len(p.plan.agents)) if clock == "wall" else None
 
     def work(role: str, name: str) -> None:
         try:
@@ -258,10 +260,11 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                                                        *common, *wall], workdir))
                 children.append(_Child("controller", name,
                                        [*base, "node", scenario, "--agent", name, "--key-file",
-                                        key_file, *common], workdir,
+                                        key_file, *common, *wall], workdir,
                                        width=_row_width(p, name)))
             _supervise(children, rec, budget,
-                       (gate, list(p.plan.agents)) if clock == "wall" else None, faults)
+                       (gate, [*p.plan.agents, *(f"{n}.controller" for n in p.plan.agents)])
+                       if clock == "wall" else None, faults)
         except KeyboardInterrupt:
             for c in children:
                 c.signal(signal.SIGINT)

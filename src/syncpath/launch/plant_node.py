@@ -45,11 +45,14 @@ _NONE_T = np.zeros(0)
 _NONE_OUT = np.zeros((0, 1))
 
 
-def reader_for(transport: Transport, topic: str, msg_type: type, depth: int = 64) -> Any:
-    """A reader that loses nothing a lockstep run needs (reliable on DDS)."""
+def reader_for(transport: Transport, topic: str, msg_type: type, depth: int = 64, *,
+               reliable: bool = True) -> Any:
+    """A node's reader: reliable on DDS (a lockstep run may lose nothing), or best effort
+    (``reliable=False``, the wall clock's: only the newest message matters, and a lost one
+    is not worth a retransmission that comes after the next)."""
     if isinstance(transport, InprocBus):
         return transport.reader(topic, msg_type, depth=depth)
-    return transport.reader(topic, msg_type, depth=depth, reliable=True)
+    return transport.reader(topic, msg_type, depth=depth, reliable=reliable)
 
 
 class PlantNode:
@@ -94,7 +97,8 @@ class PlantNode:
         base = self.ap.model == "unicycle"
         self.writer = transport.writer(self.ap.state_topic, Odometry if base else JointState)
         self.inbox = Inbox(reader_for(transport, self.ap.command_topic,
-                                      Twist if base else Float64MultiArray),
+                                      Twist if base else Float64MultiArray,
+                                      reliable=not self.wall),
                            self.writer.assert_liveliness)
         n = len(self.x) // 2
         self.joint_names = list(self.agent.state_names[:n])

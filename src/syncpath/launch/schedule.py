@@ -8,9 +8,11 @@ from its plant's first state (tick 0), waits for its neighbours' messages of the
 until ``t0 + (k + NEIGHBOUR_DEADLINE) T`` at most, and is late when its command goes out
 after the plant's deadline.
 
-The start gate gives the plants their common ``t0`` once every plant is ready (its endpoints
-matched): threads share one object, processes a directory of the launcher's in which each
-plant leaves a file and the launcher then writes the start time.
+The start gate gives the plants their common ``t0`` once every node is ready (its endpoints
+matched, its kernels warmed up): threads share one object, processes a directory of the
+launcher's in which each node leaves a file and the launcher then writes the start time.
+The controllers pass the gate too, so that tick 0 never finds one still starting (before,
+the first 5-6 ticks of each agent missed their deadline at 200 Hz).
 """
 
 from __future__ import annotations
@@ -88,7 +90,7 @@ class WallSchedule:
 
 
 class ThreadGate:
-    """The start gate of plants that are threads of one process."""
+    """The start gate of nodes that are threads of one process."""
 
     def __init__(self, n: int) -> None:
         self._n = n
@@ -107,7 +109,7 @@ class ThreadGate:
             while self._t0 is None:
                 left = deadline - time.monotonic()
                 if left <= 0:
-                    raise NodeTimeoutError(f"{self._ready} of {self._n} plants were ready "
+                    raise NodeTimeoutError(f"{self._ready} of {self._n} nodes were ready "
                                            f"within {timeout:g} s; {name} did not start")
                 self._cond.wait(min(left, 0.05))
                 keep_alive()
@@ -115,7 +117,7 @@ class ThreadGate:
 
 
 class DirectoryGate:
-    """The start gate of plant processes: ``DIR/ready.NAME`` files, then ``DIR/start``."""
+    """The start gate of node processes: ``DIR/ready.NAME`` files, then ``DIR/start``."""
 
     def __init__(self, directory: str | os.PathLike[str]) -> None:
         self.dir = Path(directory)
@@ -141,7 +143,7 @@ class DirectoryGate:
         while not all((d / f"ready.{n}").exists() for n in names):
             if time.monotonic() > deadline or not alive():
                 missing = [n for n in names if not (d / f"ready.{n}").exists()]
-                raise NodeTimeoutError(f"the plants of {', '.join(missing)} were not ready "
+                raise NodeTimeoutError(f"the nodes {', '.join(missing)} were not ready "
                                        f"within {timeout:g} s")
             time.sleep(0.005)
         t0 = time.time() + START_MARGIN
