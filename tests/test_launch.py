@@ -278,6 +278,9 @@ def _node_and_plant(tmp_path: Path, clock: str, rate: float, wait: int):
     from syncpath.runtime.ros_types import Twist
 
     path = _sampled("circle-regular", tmp_path, 30.0, rate=rate, output_dt=0.01)
+    # the nodes' kernels compiled (or loaded) once here, into the cache the processes share:
+    # with an empty cache a process compiling for a minute would outlast the peer timeout
+    launch(str(path), t_final=0.05)
     domain, tag = free_domain_id(), random_tag()
     common = ["--domain-id", str(domain), "--dds-tag", tag, "--agent", "vehicle",
               "--peer-timeout", "10", "--clock", clock]

@@ -127,8 +127,7 @@ class ControllerNode:
         self.cmd = transport.writer(ap.command_topic, Twist if base else Float64MultiArray)
         self.writers = [self.cmd]
         self.state_in = Inbox(reader_for(transport, ap.state_topic,
-                                         Odometry if base else JointState,
-                                         reliable=not self.wall), self._alive)
+                                         Odometry if base else JointState), self._alive)
         self.tan_out = None
         self.inboxes: dict[str, Inbox] = {}
         self.sync: SyncNode | None = None
@@ -147,8 +146,7 @@ class ControllerNode:
             self.writers.append(self.tan_out)
             for j in ap.neighbours:
                 self.inboxes[j] = Inbox(reader_for(transport, plan.agents[j].tangential_topic,
-                                                   TangentialState, depth=_TANGENTIAL_DEPTH,
-                                                   reliable=not self.wall),
+                                                   TangentialState, depth=_TANGENTIAL_DEPTH),
                                         self._alive)
             horizon = plan.n_ticks * plan.dt + 1.0
             self.filter = ReceiveFilter(
@@ -389,10 +387,11 @@ class ControllerNode:
             if self.tan_out is not None:
                 ends.append((self.tan_out, self.ap.readers_of_tangential + self.extra_readers))
             ends += [(ib.reader, 1) for ib in self.inboxes.values()]
+            if self.wall:  # before the writers first assert their liveliness: a collection
+                self._warm_up()  # longer than a lease would count as a loss at the peers
+                freeze_heap()
             wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
             if self.wall:
-                self._warm_up()
-                freeze_heap()
                 if self.gate is not None and self.start_time is None:
                     self.gate.wait(f"{self.ap.name}.controller", max(self.peer_timeout, 60.0),
                                    self._alive)

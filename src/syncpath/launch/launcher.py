@@ -35,7 +35,7 @@ from ..sim import status as st
 from .faults import Fault, parse_faults
 from .journal import read_journal
 from .node_result import NodeResult, read_result
-from .session import Prepared, assemble, prepare
+from .session import Prepared, assemble, load_kernels, prepare, row_width
 
 __all__ = ["CLOCKS", "TRANSPORTS", "check_options", "launch", "run_node"]
 
@@ -229,6 +229,7 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
     from ..runtime.security import fresh_key, write_key
 
     scenario = _scenario_argument(source)
+    load_kernels(p)  # compiled once here, loaded by every node process
     domain = free_domain_id() if domain_id is None else domain_id
     tag = random_tag() if dds_tag is None else dds_tag
     budget = float(p.build.scenario.simulation.max_wall_time) + _START_BUDGET
@@ -261,7 +262,7 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                 children.append(_Child("controller", name,
                                        [*base, "node", scenario, "--agent", name, "--key-file",
                                         key_file, *common, *wall], workdir,
-                                       width=_row_width(p, name)))
+                                       width=row_width(p, name)))
             _supervise(children, rec, budget,
                        (gate, [*p.plan.agents, *(f"{n}.controller" for n in p.plan.agents)])
                        if clock == "wall" else None, faults)
@@ -287,14 +288,6 @@ def _wait_all(children: list[_Child], seconds: float) -> None:
     for c in children:
         with contextlib.suppress(subprocess.TimeoutExpired):
             c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
-
-
-def _row_width(p: Prepared, name: str) -> int:
-    """Columns of an agent's block of a trajectory row."""
-    lay = p.run.layout
-    i = p.plan.agents[name].index
-    end = lay.starts[i + 1] if i + 1 < len(lay.starts) else lay.edges
-    return int(end - lay.starts[i])
 
 
 def _inject(children: list[_Child], faults: list[Fault], t0: float) -> list[Fault]:

@@ -45,14 +45,14 @@ _NONE_T = np.zeros(0)
 _NONE_OUT = np.zeros((0, 1))
 
 
-def reader_for(transport: Transport, topic: str, msg_type: type, depth: int = 64, *,
-               reliable: bool = True) -> Any:
-    """A node's reader: reliable on DDS (a lockstep run may lose nothing), or best effort
-    (``reliable=False``, the wall clock's: only the newest message matters, and a lost one
-    is not worth a retransmission that comes after the next)."""
+def reader_for(transport: Transport, topic: str, msg_type: type, depth: int = 64) -> Any:
+    """A node's reader: reliable on DDS. A lockstep run may lose nothing; and under either
+    clock the writers' liveliness (manual by topic) reaches a reader only through the
+    heartbeats a reliable writer sends to reliable readers: a best-effort reader would see
+    a writer alive only once it writes, and a lost one only by its silence."""
     if isinstance(transport, InprocBus):
         return transport.reader(topic, msg_type, depth=depth)
-    return transport.reader(topic, msg_type, depth=depth, reliable=reliable)
+    return transport.reader(topic, msg_type, depth=depth, reliable=True)
 
 
 class PlantNode:
@@ -80,6 +80,7 @@ class PlantNode:
         self.plan = plan
         self.wall = bool(wall)
         self.gate = gate
+        self.inproc = isinstance(transport, InprocBus)
         self.ap = plan.agents[name]
         self.agent = run.agents[self.ap.index]
         self.rtol, self.atol = run.rtol, run.atol
@@ -97,8 +98,7 @@ class PlantNode:
         base = self.ap.model == "unicycle"
         self.writer = transport.writer(self.ap.state_topic, Odometry if base else JointState)
         self.inbox = Inbox(reader_for(transport, self.ap.command_topic,
-                                      Twist if base else Float64MultiArray,
-                                      reliable=not self.wall),
+                                      Twist if base else Float64MultiArray),
                            self.writer.assert_liveliness)
         n = len(self.x) // 2
         self.joint_names = list(self.agent.state_names[:n])
@@ -197,15 +197,22 @@ class PlantNode:
         clocks = None
         sched = None
         try:
+            if self.wall:  # before the writer first asserts its liveliness: a collection
+                self._warm_up()  # longer than a lease would count as a loss at the peers
+                freeze_heap()
             wait_matched([(self.writer, 1 + self.extra_readers), (self.inbox.reader, 1)],
                          max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
             if self.wall:
-                self._warm_up()
-                freeze_heap()
                 if self.gate is not None:  # the launch's common start
                     t0 = self.gate.wait(self.ap.name, max(self.peer_timeout, 60.0),
                                         self.writer.assert_liveliness)
-                else:  # a plant alone starts when it is ready
+                else:  # a plant alone starts once a controller is ready: its command
+                    # writer asserts its liveliness only after its warm-up (a transport
+                    # without liveliness, the in-process bus, has no such event)
+                    if not self.inproc:
+                        self.inbox.wait_until(lambda: self.inbox.alive > 0,
+                                              max(self.peer_timeout, 60.0),
+                                              "live command writer (a ready controller)")
                     t0 = time.time() + START_MARGIN
                 sched = WallSchedule(t0, plan.dt)
             clocks = (time.monotonic(), time.thread_time())

@@ -25,7 +25,7 @@ from ..sync.laws import edge_errors
 from .node_result import NodeResult
 from .plan import LaunchPlan, make_plan
 
-__all__ = ["Prepared", "assemble", "control_rate_of", "prepare"]
+__all__ = ["Prepared", "assemble", "control_rate_of", "load_kernels", "prepare", "row_width"]
 
 
 @dataclass
@@ -114,6 +114,43 @@ def prepare(source: Any, t_final: float | None = None,
         notes.append(f"sync.pacer_coupling: {reader} reads the message of {sender} one "
                      "sampling instant old (both send after their laws' step)")
     return Prepared(b, run, plan, rate, key, notes)
+
+
+def row_width(p: Prepared, name: str) -> int:
+    """Columns of an agent's block of a trajectory row."""
+    lay = p.run.layout
+    i = p.plan.agents[name].index
+    end = lay.starts[i + 1] if i + 1 < len(lay.starts) else lay.edges
+    return int(end - lay.starts[i])
+
+
+def load_kernels(p: Prepared) -> None:
+    """Run once, in this process, every compiled kernel the nodes of the launch run (each
+    agent's law, its row, its synchronization node under either clock, its plant's
+    integrator over one tick), so that they are compiled on first use, into the cache on
+    disk, before the node processes start: the processes then only load them, instead of
+    each compiling the same code at once for a minute while its peers wait."""
+    from ..agent.kernels import record_row
+    from ..sim.integrate import integrate, new_stats
+    from ..sim.systems import held_record
+    from ..sync.node import SyncNode
+
+    graph = p.run.system.graph
+    for name, ap in p.plan.agents.items():
+        agent = p.run.agents[ap.index]
+        x = np.array(agent.x0, dtype=float)
+        ctl = agent.controller(x)
+        m = ctl.measure(x)
+        u = ctl.step(0.0, x)
+        record_row(agent.packed, x, ctl.par, np.empty(row_width(p, name)))
+        if graph is not None and name in graph.names:
+            SyncNode(graph, name).step(m.eta, m.eta_dot)
+            SyncNode(graph, name, timeout=0.2, estimator="hold").step(m.eta, m.eta_dot, 0.0)
+        if getattr(agent, "external_plant", None) is None:
+            integrate(held_record(agent.packed), 0.0, p.plan.dt, x.copy(),
+                      np.array(u, dtype=float), p.run.rtol, p.run.atol, 0.0,
+                      new_stats(p.run.max_steps), np.zeros(0), np.zeros((0, 1)),
+                      np.zeros((0, 1)), 0)
 
 
 def _first_failure(results: list[NodeResult]) -> NodeResult | None:
