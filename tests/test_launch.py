@@ -303,7 +303,10 @@ def _node_and_plant(tmp_path: Path, clock: str, rate: float, wait: int):
                 if cmds.wait(0.1):
                     seen.extend(cmds.take())
                     cmds.events()  # pending events would make wait() return at once
-            assert node.poll() is None and len(seen) >= wait, (len(seen), node.poll())
+            if node.poll() is not None or len(seen) < wait:  # say why, with the node's words
+                plant.kill()
+                pytest.fail(f"{len(seen)} commands, node exit {node.poll()}: "
+                            f"{node.communicate(timeout=60)[1][-2000:]}")
             n_before = len(seen)
             plant.kill()
             plant.wait(timeout=30)

@@ -391,6 +391,7 @@ class ControllerNode:
                 self._warm_up()  # longer than a lease would count as a loss at the peers
                 freeze_heap()
             wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
+            self._alive()  # ready: the first assertion (a lone plant starts on it)
             if self.wall:
                 if self.gate is not None and self.start_time is None:
                     self.gate.wait(f"{self.ap.name}.controller", max(self.peer_timeout, 60.0),

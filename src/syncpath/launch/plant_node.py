@@ -41,6 +41,8 @@ __all__ = ["PlantNode", "reader_for"]
 #: Integrator steps one tick may take under the wall clock (a diverging or very stiff loop
 #: would otherwise hold the plant far beyond its period).
 WALL_TICK_STEPS = 5000
+#: Longest wait (s) of a plant started alone for a live controller before its tick 0.
+_LONE_START_WAIT = 5.0
 _NONE_T = np.zeros(0)
 _NONE_OUT = np.zeros((0, 1))
 
@@ -202,17 +204,17 @@ class PlantNode:
                 freeze_heap()
             wait_matched([(self.writer, 1 + self.extra_readers), (self.inbox.reader, 1)],
                          max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
+            self.writer.assert_liveliness()
             if self.wall:
                 if self.gate is not None:  # the launch's common start
                     t0 = self.gate.wait(self.ap.name, max(self.peer_timeout, 60.0),
                                         self.writer.assert_liveliness)
-                else:  # a plant alone starts once a controller is ready: its command
-                    # writer asserts its liveliness only after its warm-up (a transport
-                    # without liveliness, the in-process bus, has no such event)
+                else:  # a plant alone starts once a controller is ready (its command
+                    # writer asserts its liveliness only after its warm-up), or after
+                    # _LONE_START_WAIT at most (a robot does not wait for its controller)
                     if not self.inproc:
-                        self.inbox.wait_until(lambda: self.inbox.alive > 0,
-                                              max(self.peer_timeout, 60.0),
-                                              "live command writer (a ready controller)")
+                        self.inbox.wait_until(lambda: self.inbox.alive > 0, _LONE_START_WAIT,
+                                              "", quiet=True)
                     t0 = time.time() + START_MARGIN
                 sched = WallSchedule(t0, plan.dt)
             clocks = (time.monotonic(), time.thread_time())
