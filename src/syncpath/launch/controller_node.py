@@ -51,6 +51,7 @@ from .node_result import NodeResult
 from .plan import LaunchPlan
 from .plant_node import reader_for
 from .schedule import WallSchedule, freeze_heap
+from .session import warm_sync_node
 
 __all__ = ["ControllerNode"]
 
@@ -241,7 +242,9 @@ class ControllerNode:
         ctl.step(0.0, x)
         record_row(self.agent.packed, x, ctl.par, np.empty(self.width))
         if self.sync is not None:
-            SyncNode(self.sync.graph, self.ap.name).step(m.eta, m.eta_dot, 0.0)
+            net = self.sync
+            warm_sync_node(SyncNode(net.graph, self.ap.name, timeout=net.timeout,
+                                    estimator=net.estimator), m.eta, m.eta_dot)
             sign(self.key, TangentialState(sender=self.ap.name, length=1.0))
 
     def _decode_state(self, msg: Any) -> np.ndarray:

@@ -226,6 +226,10 @@ class PlantNode:
                 if sched is None:
                     self._publish(t)
                 else:
+                    if k == 0:  # the start margin is longer than a lease: stay alive
+                        while sched.start(0) - time.time() > 0.05:
+                            time.sleep(0.04)
+                            self.writer.assert_liveliness()
                     if sleep_until(sched.start(k)) > 0.5 * plan.dt:
                         self.late_wakeups += 1
                     self.inbox.drain()

@@ -10,6 +10,7 @@ The launcher then joins the nodes' results into the
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -144,13 +145,27 @@ def load_kernels(p: Prepared) -> None:
         u = ctl.step(0.0, x)
         record_row(agent.packed, x, ctl.par, np.empty(row_width(p, name)))
         if graph is not None and name in graph.names:
-            SyncNode(graph, name).step(m.eta, m.eta_dot)
-            SyncNode(graph, name, timeout=0.2, estimator="hold").step(m.eta, m.eta_dot, 0.0)
+            for node in (SyncNode(graph, name),
+                         SyncNode(graph, name, timeout=0.2, estimator="hold")):
+                warm_sync_node(node, m.eta, m.eta_dot)
         if getattr(agent, "external_plant", None) is None:
             integrate(held_record(agent.packed), 0.0, p.plan.dt, x.copy(),
                       np.array(u, dtype=float), p.run.rtol, p.run.atol, 0.0,
                       new_stats(p.run.max_steps), np.zeros(0), np.zeros((0, 1)),
                       np.zeros((0, 1)), 0)
+
+
+def warm_sync_node(node: Any, eta: float, eta_dot: float) -> None:
+    """Take a message from each neighbour and step, once, on a throw-away node (the code
+    paths of a real instant: receiving and the law)."""
+    from ..sync.messages import TangentialMessage
+
+    for j in node.neighbours:
+        node.receive(TangentialMessage(j, 0, 0.0, eta, eta_dot, 0.0, 1.0))
+    if math.isfinite(node.timeout):
+        node.step(eta, eta_dot, 0.0)
+    else:
+        node.step(eta, eta_dot)
 
 
 def _first_failure(results: list[NodeResult]) -> NodeResult | None:
@@ -197,7 +212,8 @@ def _merge_incarnations(p: Prepared, agent: Any, width: int,
         r0 = int(part.arrays.get("first_row", [0])[0])
         for k, _ in _CONTROLLER_ARRAYS:
             full[k][r0:r0 + len(rows)] = part.arrays[k]
-        have[r0:r0 + len(rows)] = True
+        # a row the controller never recorded (its state skipped, lost from a full reader)
+        have[r0:r0 + len(rows)] = np.isfinite(rows[:, 0])
     out_x, out_u = plant.arrays.get("out_x"), plant.arrays.get("out_u")
     n = plant.ticks // p.plan.per_out + 1 if out_x is not None else 0
     gap = np.flatnonzero(~have[:n])
@@ -295,10 +311,9 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
         if not parts or a.name not in plant:
             raise SpecError(f"the launch has no result of every node of agent {a.name}")
         end = lay.starts[i + 1] if i + 1 < len(lay.starts) else lay.edges
-        if len(parts) == 1 and not faults:
-            ctl[a.name] = parts[0]
-        else:
-            ctl[a.name] = _merge_incarnations(p, a, end - lay.starts[i], parts, plant[a.name])
+        # always through the merge: it puts each part's rows at their own instants (a
+        # controller that began after tick 0, or was restarted) and fills the rest
+        ctl[a.name] = _merge_incarnations(p, a, end - lay.starts[i], parts, plant[a.name])
     rows = min(len(ctl[a.name].arrays.get("rows", ())) for a in system.agents)
     for i, a in enumerate(system.agents):
         block = ctl[a.name].arrays["rows"][:rows]
