@@ -50,6 +50,11 @@ def _scenario(rate: float, t_final: float, directory: Path) -> Path:
     return path
 
 
+def _pq(a: dict, key: str) -> str:
+    nan = float("nan")
+    return f"{a.get(key + '_p50_ms') or nan:.2f} / {a.get(key + '_p99_ms') or nan:.2f}"
+
+
 def _flat(d: dict, prefix: str = "") -> dict[str, float]:
     out: dict[str, float] = {}
     for k, v in d.items():
@@ -77,14 +82,30 @@ def measure(rate: float, t_final: float, transport: str) -> dict:
     agents = {}
     keys = ("deadline_misses", "late_cycles", "states_skipped", "neighbour_misses",
             "late_wakeups", "msg_age_p50_ms", "msg_age_p99_ms", "msg_age_max_ms",
-            "messages_sent", "messages_rejected")
+            "messages_sent", "messages_rejected", "state_published_p50_ms",
+            "state_published_p99_ms", "state_latency_p50_ms", "state_latency_p99_ms",
+            "command_sent_p50_ms", "command_sent_p99_ms", "command_latency_p50_ms",
+            "command_latency_p99_ms", "command_latency_max_ms")
     for name, a in wall.summary["agents"].items():
         agents[name] = {k: a.get(k) for k in keys}
     nodes = {k: {"cpu_s": v.get("loop_cpu_s"), "loop_s": v.get("loop_wall_s")}
              for k, v in wall.summary["launch"]["nodes"].items()}
     rows = min(len(wall.t), len(ref.t))
-    diff = max(float(np.nanmax(np.abs(wall.signals[k][:rows] - ref.signals[k][:rows])))
-               for k in ref.signals)
+    t = np.asarray(ref.t[:rows])
+
+    def largest(keys, t_from=0.0):
+        m = t >= t_from
+        return max((float(np.nanmax(np.abs(wall.signals[k][:rows][m] - ref.signals[k][:rows][m]))),
+                    k) for k in keys)
+
+    diff, diff_key = largest(list(ref.signals))
+    # the comparison: the path errors (each agent's distance to its curve) and the
+    # synchronization errors, over the run and after the first 10 s
+    paths = [k for k in ref.signals if k.endswith(".dist")]
+    syncs = [k for k in ref.signals if k.startswith("sync.")]
+    errors = {f"{what}_{span}": largest(keys, t_from)[0]
+              for what, keys in (("path_error_diff", paths), ("sync_error_diff", syncs))
+              for span, t_from in (("all", 0.0), ("after_10s", 10.0)) if keys}
     a, b = _flat(wall.summary), _flat(ref.summary)
     skip = ("wall_time_s", "messages_", "deadline", "late", "skipped", "misses", "msg_age",
             "peer_losses", "launch.")
@@ -92,7 +113,8 @@ def measure(rate: float, t_final: float, transport: str) -> dict:
     fig_diff = max(abs(a[k] - b[k]) for k in figs) if figs else float("nan")
     return {"rate_hz": rate, "t_final_s": t_final, "transport": transport,
             "launch_wall_s": elapsed, "error": error, "agents": agents, "nodes": nodes,
-            "max_signal_diff_vs_lockstep": diff, "max_summary_diff_vs_lockstep": fig_diff}
+            "max_signal_diff_vs_lockstep": diff, "max_signal_diff_column": diff_key,
+            "max_summary_diff_vs_lockstep": fig_diff, **errors}
 
 
 def measure_fault(rate: float, t_final: float, kill: float, restart: float) -> dict:
@@ -161,11 +183,20 @@ def main(argv: list[str] | None = None) -> int:
                   f"{a['msg_age_p50_ms'] or float('nan'):.2f} ms p99 "
                   f"{a['msg_age_p99_ms'] or float('nan'):.2f} ms max "
                   f"{a['msg_age_max_ms'] or float('nan'):.2f} ms")
+            print("    after the tick's start (p50 / p99 ms): state published "
+                  f"{_pq(a, 'state_published')}, at the controller {_pq(a, 'state_latency')}, "
+                  f"command sent {_pq(a, 'command_sent')}, at the plant "
+                  f"{_pq(a, 'command_latency')} (max "
+                  f"{a.get('command_latency_max_ms') or float('nan'):.2f})")
         for name, n in r["nodes"].items():
             print(f"  {name}: CPU {n['cpu_s']:.2f} s over {n['loop_s']:.1f} s")
         print(f"  largest difference from the lockstep run: trajectory "
-              f"{r['max_signal_diff_vs_lockstep']:.3g}, summary "
-              f"{r['max_summary_diff_vs_lockstep']:.3g}")
+              f"{r['max_signal_diff_vs_lockstep']:.3g} ({r['max_signal_diff_column']}), "
+              f"summary {r['max_summary_diff_vs_lockstep']:.3g}")
+        for what in ("path_error_diff", "sync_error_diff"):
+            if f"{what}_all" in r:
+                print(f"  {what.replace('_', ' ')}: {r[f'{what}_all']:.3g} over the run, "
+                      f"{r[f'{what}_after_10s']:.3g} after 10 s")
     out = Path("out")
     out.mkdir(exist_ok=True)
     (out / "bench_launch.json").write_text(json.dumps({"machine": machine(),

@@ -342,7 +342,9 @@ def test_wall_clock_node_stops_a_lost_plant(tmp_path):
     assert n_before >= 150  # it ran in real time, a command per 10 ms tick
     last = seen[-1]
     assert (last.linear.x, last.angular.z) == (0.0, 0.0)
-    assert len(seen) == res.counts["stops"] + res.ticks
+    # a command per state acted on (a state that came late behind a newer one is skipped,
+    # as on a loaded machine), and the stop
+    assert len(seen) == res.counts["stops"] + res.ticks - res.counts["states_skipped"]
 
 
 # --------------------------------------------------------------------------- bad input
@@ -388,11 +390,11 @@ def test_record_file_that_exists_is_kept(tmp_path, capsys, monkeypatch):
 
 def test_wall_clock_plant_holds_the_last_command_through_a_missed_deadline(tmp_path):
     """Under the wall clock a plant applies the newest command that came by its deadline
-    (0.8 of the period); a tick without one is a deadline miss and the last command is
-    held. The test plays the controller at 10 Hz and answers every state but that of tick
-    3, each answer with a turn rate of its own, so that the states show which command each
-    tick applied. (A busy machine may delay an answer past its deadline too: the test then
-    checks that miss as well.)"""
+    (the end of the tick less its integration reserve); a tick without one is a deadline
+    miss and the last command is held. The test plays the controller at 10 Hz and answers
+    every state but that of tick 3, each answer with a turn rate of its own, so that the
+    states show which command each tick applied. (A busy machine may delay an answer past
+    its deadline too: the test then checks that miss as well.)"""
     import threading
     import time
 

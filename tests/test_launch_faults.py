@@ -154,20 +154,14 @@ def test_arm_brake_commands_a_critically_damped_hold():
     assert np.allclose(jet.qddot(u), want, rtol=0, atol=1e-9)
 
 
-def test_plant_brakes_after_a_silent_lease_and_takes_commands_again(tmp_path):
-    """Under the wall clock the base's driver holds the last command through up to a lease
-    of silence (misses), then brakes: each braking tick multiplies the speed by
-    1 - T / BRAKE_TIME exactly (the held deceleration), with no turning; it takes
-    commands again when they come and records the loss as [t_lost, t_back]."""
-    from syncpath.launch.brake import BRAKE_TIME
+def _brake_experiment(p, silent):
+    """The base's plant under the wall clock at 20 Hz, the test answering every state with
+    a command but those of the ticks in ``silent``; returns (result, speeds, turns)."""
     from syncpath.launch.plant_node import PlantNode
     from syncpath.launch.schedule import ThreadGate
     from syncpath.runtime.ros_types import Odometry, Twist, Vector3
     from syncpath.runtime.transport import InprocBus
 
-    rate = 20.0
-    p = prepare(_sampled("circle-regular", tmp_path, 1.0, rate, output_dt=0.05))
-    assert p.plan.n_ticks == 20
     ap = p.plan.agents["vehicle"]
     bus = InprocBus(lease=None)
     plant = PlantNode(p.run, p.plan, "vehicle", bus, wall=True, gate=ThreadGate(1))
@@ -177,7 +171,6 @@ def test_plant_brakes_after_a_silent_lease_and_takes_commands_again(tmp_path):
     th = threading.Thread(target=lambda: out.update(result=plant.run()), daemon=True)
     th.start()
     speeds, turns = [], []
-    silent = range(5, 15)  # no command for ticks 5..14: > a lease (0.2 s = 4 ticks)
 
     def answer() -> None:
         for msg in states.take():
@@ -193,8 +186,32 @@ def test_plant_brakes_after_a_silent_lease_and_takes_commands_again(tmp_path):
             answer()
     th.join(timeout=30.0)
     answer()
-    res = out["result"]
-    assert res.status == 0 and res.ticks == 20, res.message
+    return out["result"], speeds, turns
+
+
+def test_plant_brakes_after_a_silent_lease_and_takes_commands_again(tmp_path):
+    """Under the wall clock the base's driver holds the last command through up to a lease
+    of silence (misses), then brakes: each braking tick multiplies the speed by
+    1 - T / BRAKE_TIME exactly (the held deceleration), with no turning; it takes
+    commands again when they come and records the loss as [t_lost, t_back].
+
+    The test's answers must reach the plant by their deadlines (49.7 ms after each state);
+    a machine loaded by other tests can delay one past it. The plant's record of when each
+    command came (``command_at``) shows that: the experiment is then run once more."""
+    from syncpath.launch.brake import BRAKE_TIME
+
+    rate = 20.0
+    p = prepare(_sampled("circle-regular", tmp_path, 1.0, rate, output_dt=0.05))
+    assert p.plan.n_ticks == 20
+    silent = range(5, 15)  # no command for ticks 5..14: > a lease (0.2 s = 4 ticks)
+    for _attempt in range(3):
+        res, speeds, turns = _brake_experiment(p, silent)
+        assert res.status == 0 and res.ticks == 20, res.message
+        late = [k for k in range(20) if k not in silent and
+                not np.isfinite(res.arrays["command_at"][k])]
+        if not late:
+            break
+    assert not late, f"the test's commands for ticks {late} came after their deadlines"
     T = 1.0 / rate
     # ticks 5, 6, 7 hold the last command (misses); at tick 8 the last command (tick 4) is
     # a lease (4 ticks) old: ticks 8 .. 14 brake; tick 15 applies the new command
@@ -223,7 +240,10 @@ def test_killed_controller_is_seen_lost_and_a_restart_resynchronizes(tmp_path, m
     there (the killed node's from its journal, the gap's from the plant's own record)."""
     pytest.importorskip("cyclonedds")
     monkeypatch.chdir(tmp_path)
-    scenario = _sampled("default", tmp_path, 16.0, 100.0)
+    # 22 s: a restarted controller process needs 2.3 s to rejoin on a quiet machine (imports,
+    # the scenario's build, loading the compiled kernels, discovery) and up to 9 s when the
+    # other test worker runs launches of its own; the edge then settles within 2.5 s
+    scenario = _sampled("default", tmp_path, 22.0, 100.0)
     out = tmp_path / "out"
     rc = main(["launch", str(scenario), "--transport", "dds", "--clock", "wall",
                "--out", str(out), "--fault", "kill:arm.controller@3",
@@ -234,7 +254,7 @@ def test_killed_controller_is_seen_lost_and_a_restart_resynchronizes(tmp_path, m
     assert kill["node"] == "arm.controller" and kill["t"] == 3.0
     for node in ("vehicle.controller", "arm.plant"):
         assert 3.0 <= kill["detected"][node] <= 3.0 + 0.2 + 0.15, kill
-    assert 4.0 < restart["rejoined_t"] < 12.0, restart
+    assert 4.0 < restart["rejoined_t"] < 16.0, restart
     nodes = summary["launch"]["nodes"]
     assert nodes["arm.controller"]["ticks"] == 0  # killed: no result file, only a journal
     assert nodes["arm.controller.2"]["status"] == "ok"
@@ -244,12 +264,12 @@ def test_killed_controller_is_seen_lost_and_a_restart_resynchronizes(tmp_path, m
     import pandas as pd
 
     traj = pd.read_csv(out / "trajectory.csv")
-    assert len(traj) == 1601 and np.isfinite(traj["arm.q1"]).all()
+    assert len(traj) == 2201 and np.isfinite(traj["arm.q1"]).all()
     t = traj["t"].to_numpy()
     e = np.abs(traj["sync.vehicle-arm.e1"].to_numpy())
     before = e[(t > 2.0) & (t < 3.0)].max()
     during = e[(t > 3.5) & (t < restart["rejoined_t"])].max()
-    after = e[t > 14.0].max()
+    after = e[t > max(14.0, restart["rejoined_t"] + 4.0)].max()
     assert during > 1e-2  # the vehicle went on while the arm braked
     assert after < max(10 * before, 1e-5), (before, during, after)
     # the arm's driver braked: at rest, its configuration held, until the restart

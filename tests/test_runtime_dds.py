@@ -98,10 +98,18 @@ def collect(readers, until, deadline=DEADLINE, extra=None):
         if until(received) or time.monotonic() > end:
             break
         readers[0].wait(0.02)
+        got = 0
         for r in readers:
-            received[r.topic] += r.take()
+            new = r.take()
+            received[r.topic] += new
+            got += len(new)
         if extra is not None:
             received["reliable"] += extra.take()
+        if not got:
+            # wait() returns at once while a peer event is pending (the tests read the
+            # events afterwards): without this pause the loop spent its 100,000 turns in
+            # about a second on a loaded machine, before the 20th message had come
+            time.sleep(0.001)
     return received
 
 
@@ -153,7 +161,10 @@ def test_killed_writer_is_reported_lost_within_the_lease(dds, record_property):
         try:
             peer.wait_ready()
             got = collect([reader], lambda rec: len(rec[TANGENTIAL]) >= 20)[TANGENTIAL]
-            assert len(got) >= 20 and all(m.sender == "vehicle" for m in got)
+            assert len(got) >= 20 and all(m.sender == "vehicle" for m in got), (
+                f"{len(got)} messages in {DEADLINE:g} s, the last seq "
+                f"{got[-1].seq if got else None}; the peer's exit status "
+                f"{peer.proc.poll()}, {reader.events()}")
             assert [e.kind for e in reader.events()] == ["alive"]
             os.kill(peer.proc.pid, signal.SIGKILL)
             killed_at = transport.clock()

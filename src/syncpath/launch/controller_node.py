@@ -23,6 +23,7 @@ SyncNode`), until it comes back.
 from __future__ import annotations
 
 import time
+from contextlib import ExitStack
 from typing import Any
 
 import numpy as np
@@ -50,7 +51,13 @@ from .journal import RowJournal
 from .node_result import NodeResult
 from .plan import LaunchPlan
 from .plant_node import reader_for
-from .schedule import WallSchedule, freeze_heap
+from .schedule import (
+    SlackCollector,
+    WallSchedule,
+    freeze_heap,
+    latency_figures,
+    tighten_timer_slack,
+)
 from .session import warm_sync_node
 
 __all__ = ["ControllerNode"]
@@ -136,11 +143,15 @@ class ControllerNode:
             self.ctl.drive_by_sync()
             if self.wall:
                 # real time: a neighbour silent for longer than the timeout is stale and the
-                # law falls back (the scenario's [network] timeout, else the lease, 0.2 s)
+                # law falls back (the scenario's [network] timeout, else the lease, 0.2 s); a
+                # message older than the instant (one that missed its wait) is advanced to
+                # the instant by its age (the scenario's [network] estimator, else
+                # "extrapolate": held as it is, a message one tick old puts an error of
+                # eta_dot T, 1e-3 m at 200 Hz, into the edge for a tick)
                 net = run.system.network
                 self.sync = SyncNode(graph, name,
                                      timeout=net.timeout if net is not None else DEFAULT_LEASE,
-                                     estimator=net.estimator if net is not None else "hold")
+                                     estimator=net.estimator if net is not None else "extrapolate")
             else:
                 self.sync = SyncNode(graph, name)
             self.tan_out = transport.writer(ap.tangential_topic, TangentialState)
@@ -172,6 +183,11 @@ class ControllerNode:
         self.ages: list[float] = []  # wall clock: age (s) of every accepted message
         self.late = 0  # wall clock: commands sent after the plant's deadline
         self.skipped = 0  # wall clock: states never used (a newer one had come)
+        # wall clock, per tick (s after its start; nan: not reached): the state taken, the
+        # command sent
+        self.state_at = np.full(plan.n_ticks + 1, np.nan)
+        self.sent_at = np.full(plan.n_ticks + 1, np.nan)
+        self._unjournaled: list[int] = []  # rows recorded, their journal write deferred
         self.neighbour_misses = 0  # wall clock: messages of the instant not there in time
         self.stops = 0  # wall clock: stop commands sent to a plant silent for a lease
         self.last_u: np.ndarray | None = None
@@ -377,14 +393,25 @@ class ControllerNode:
             self.fallback_col[r] = self.fallback
         self.n_rows = r + 1
         if self.journal is not None:
-            self.journal.append(r, row, self.meas[r], self.v[r], self.fallback_col[r],
+            self._unjournaled.append(r)
+            if not self.wall:
+                self._write_journal()
+
+    def _write_journal(self) -> None:
+        """Append the rows recorded since the last call to the journal (under the wall
+        clock after the tick's command has gone: a file write is no part of the cycle)."""
+        for r in self._unjournaled:
+            self.journal.append(r, self.rows[r], self.meas[r], self.v[r], self.fallback_col[r],
                                 self.msg_age[r])
+        self._unjournaled.clear()
 
     def run(self) -> NodeResult:
         """Measure, synchronize, record and command, tick by tick to the horizon."""
         res = NodeResult(self.role, self.ap.name)
         plan = self.plan
         clocks = None
+        stack = ExitStack()
+        gcs = None
         try:
             ends = [(self.cmd, 1), (self.state_in.reader, 1)]
             if self.tan_out is not None:
@@ -393,6 +420,8 @@ class ControllerNode:
             if self.wall:  # before the writers first assert their liveliness: a collection
                 self._warm_up()  # longer than a lease would count as a loss at the peers
                 freeze_heap()
+                tighten_timer_slack()
+                gcs = stack.enter_context(SlackCollector())
             wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
             self._alive()  # ready: the first assertion (a lone plant starts on it)
             if self.wall:
@@ -409,6 +438,7 @@ class ControllerNode:
                         k_last = k - 1  # a restart begins where the launch is
                     self.skipped += k - k_last - 1
                     k_last = k
+                    self.state_at[k] = time.time() - sched.start(k)
                 else:
                     k = step
                     self.clock.set(k * plan.dt)
@@ -428,13 +458,22 @@ class ControllerNode:
                                    f"input at t = {t:.6g} s")
                     break
                 self._send_command(x, u)
-                if sched is not None and time.time() > sched.command_deadline(k):
-                    self.late += 1
+                if sched is not None:
+                    now = time.time()
+                    self.sent_at[k] = now - sched.start(k)
+                    if now > sched.command_deadline(k):
+                        self.late += 1
+                    if self._unjournaled:
+                        self._write_journal()
+                    if gcs is not None:  # the command has gone: the slack of the tick
+                        gcs.collect()
                 self.ticks = k + 1
         except NodeStoppedError as exc:
             res.status, res.message = st.NODE_STOPPED, str(exc)
         except KeyboardInterrupt:
             res.status, res.message = st.INTERRUPTED, "interrupted"
+        finally:
+            stack.close()
         if self.member:
             self._deliver(final=True)  # count what came and was never due
         res.ticks = self.ticks
@@ -448,7 +487,12 @@ class ControllerNode:
                       "fallback": self.fallback_col[r0:n], "msg_age": self.msg_age[r0:n],
                       "first_row": np.array([r0])}
         if self.journal is not None:
+            self._write_journal()
             self.journal.close()
+        if self.wall:
+            res.counts.update(latency_figures("state_latency", self.state_at))
+            res.counts.update(latency_figures("command_sent", self.sent_at))
+            res.arrays.update(state_at=self.state_at, sent_at=self.sent_at)
         return res
 
     def counts(self) -> dict[str, Any]:

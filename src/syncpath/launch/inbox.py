@@ -7,6 +7,7 @@ dead node).
 
 from __future__ import annotations
 
+import math
 import time
 from collections import deque
 from collections.abc import Callable
@@ -19,6 +20,9 @@ __all__ = ["Inbox", "NodeStoppedError", "NodeTimeoutError", "wait_matched"]
 
 #: Longest single wait on a reader (s); between two, the node asserts its liveliness.
 _SLICE = 0.05
+#: Shortest time between two of those assertions (s): well inside a lease (200 ms), and a
+#: wait woken by every message does not pay for one at each wake-up.
+_KEEP_ALIVE_EVERY = 0.02
 
 
 class NodeStoppedError(SyncpathError):
@@ -44,6 +48,7 @@ class Inbox:
         self.topic = reader.topic
         self.queue: deque[Any] = deque()
         self.keep_alive = keep_alive
+        self._alive_at = -math.inf  # monotonic time of the last keep_alive() call
         self.losses = 0
         self.gone = 0
         self.alive = 0
@@ -82,7 +87,10 @@ class Inbox:
                     return False
                 raise NodeTimeoutError(f"no {what} on {self.topic} within {timeout:g} s")
             self.reader.wait(min(_SLICE, left))
-            self.keep_alive()
+            now = time.monotonic()
+            if now - self._alive_at >= _KEEP_ALIVE_EVERY:
+                self._alive_at = now
+                self.keep_alive()
             self.drain()
             if ready():
                 return True

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import ExitStack
 from typing import Any
 
 import numpy as np
@@ -34,7 +35,15 @@ from .brake import Brake
 from .inbox import Inbox, NodeStoppedError, wait_matched
 from .node_result import NodeResult
 from .plan import LaunchPlan
-from .schedule import START_MARGIN, WallSchedule, freeze_heap, sleep_until
+from .schedule import (
+    START_MARGIN,
+    SlackCollector,
+    WallSchedule,
+    freeze_heap,
+    latency_figures,
+    sleep_until,
+    tighten_timer_slack,
+)
 
 __all__ = ["PlantNode", "reader_for"]
 
@@ -118,6 +127,9 @@ class PlantNode:
         n_out = plan.n_out
         self.out_x = np.full((n_out, len(self.x)), np.nan)
         self.out_u = np.full((n_out, self.agent.n_inputs), np.nan)
+        # wall clock: when each tick's command came (s after the tick's start; nan: none)
+        self.command_at = np.full(plan.n_ticks, np.nan)
+        self.published_at = np.full(plan.n_ticks, np.nan)  # when its state had gone out
 
     def _publish(self, stamp: float) -> None:
         if self.ap.model == "unicycle":
@@ -173,6 +185,7 @@ class PlantNode:
                          "command", quiet=True)
         t = k * self.plan.dt
         if inbox.queue:
+            self.command_at[k] = time.time() - sched.start(k)
             msg = inbox.queue[-1]
             inbox.queue.clear()
             self.u = self._decode(msg)
@@ -198,10 +211,14 @@ class PlantNode:
         plan = self.plan
         clocks = None
         sched = None
+        stack = ExitStack()
+        gcs = None
         try:
             if self.wall:  # before the writer first asserts its liveliness: a collection
                 self._warm_up()  # longer than a lease would count as a loss at the peers
                 freeze_heap()
+                tighten_timer_slack()
+                gcs = stack.enter_context(SlackCollector())
             wait_matched([(self.writer, 1 + self.extra_readers), (self.inbox.reader, 1)],
                          max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
             self.writer.assert_liveliness()
@@ -235,6 +252,8 @@ class PlantNode:
                     self.inbox.drain()
                     self.inbox.queue.clear()  # commands of earlier ticks, come too late
                     self._publish(sched.start(k))
+                    if k < plan.n_ticks:
+                        self.published_at[k] = time.time() - sched.start(k)
                 if k == plan.n_ticks:
                     break
                 if sched is None:
@@ -255,10 +274,14 @@ class PlantNode:
                     res.message = f"the plant of {self.ap.name} stopped at t = {t:.6g} s: {why}"
                     break
                 self.ticks = k + 1
+                if gcs is not None:  # the tick's state is out, its integration done
+                    gcs.collect()
         except NodeStoppedError as exc:
             res.status, res.message = st.NODE_STOPPED, str(exc)
         except KeyboardInterrupt:
             res.status, res.message = st.INTERRUPTED, "interrupted"
+        finally:
+            stack.close()
         res.ticks = self.ticks
         res.arrays = {"stats": np.array(self.stats), "x": self.x.copy(), "out_x": self.out_x,
                       "out_u": self.out_u}
@@ -272,4 +295,10 @@ class PlantNode:
         if clocks is not None:
             res.counts["loop_wall_s"] = time.monotonic() - clocks[0]
             res.counts["loop_cpu_s"] = time.thread_time() - clocks[1]
+        if sched is not None:
+            res.counts.update(latency_figures("command_latency", self.command_at[:self.ticks]))
+            res.counts.update(latency_figures("state_published",
+                                              self.published_at[:self.ticks]))
+            res.arrays.update(command_at=self.command_at[:self.ticks],
+                              published_at=self.published_at[:self.ticks])
         return res

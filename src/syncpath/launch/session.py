@@ -25,6 +25,7 @@ from ..sim.simulator import prepare_stepped_run, result_of_run
 from ..sync.laws import edge_errors
 from .node_result import NodeResult
 from .plan import LaunchPlan, make_plan
+from .schedule import latency_figures
 
 __all__ = ["Prepared", "assemble", "control_rate_of", "load_kernels", "prepare", "row_width"]
 
@@ -247,6 +248,14 @@ def _merge_incarnations(p: Prepared, agent: Any, width: int,
                 counts.setdefault(k, v)
     arrays = {k: full[k][:done] for k, _ in _CONTROLLER_ARRAYS}
     arrays["first_row"] = np.array([0])
+    for name, key in (("state_at", "state_latency"), ("sent_at", "command_sent")):
+        times = [part.arrays[name] for part in parts if name in part.arrays]
+        if times:  # the incarnations' ticks do not overlap: their percentiles together
+            merged = np.fmin.reduce(times)
+            for q in ("p50", "p99", "max"):
+                counts.pop(f"{key}_{q}_ms", None)
+            counts.update(latency_figures(key, merged))
+            arrays[name] = merged
     return NodeResult("controller", agent.name, last.status, last.message, last.ticks, arrays,
                       counts)
 
@@ -370,9 +379,11 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
             entry["late_wakeups"] = int(pc.get("late_wakeups", 0))
             if "fallback_time" in c:
                 entry["fallback_time"] = float(c["fallback_time"])
-            for key in ("msg_age_p50_ms", "msg_age_p99_ms", "msg_age_max_ms"):
-                if key in c:
-                    entry[key] = float(c[key])
+            for src, keys in ((c, ("msg_age", "state_latency", "command_sent")),
+                              (pc, ("state_published", "command_latency"))):
+                for key in (f"{k}_{q}_ms" for k in keys for q in ("p50", "p99", "max")):
+                    if key in src:
+                        entry[key] = float(src[key])
     res.summary["launch"] = {"transport": transport, "clock": clock,
                              "control_rate": p.control_rate, "control_rate_key": p.rate_source,
                              "nodes": {_node_name(r): _node_figures(r) for r in results}}
