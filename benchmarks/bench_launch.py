@@ -5,11 +5,12 @@ The bundled ``default`` scenario (the vehicle and the 4-DOF arm, finite-time edg
 ``simulation.control_rate`` and the laws' rate set to ``--rate``, launched twice: under the
 wall clock (four processes over Cyclone DDS on this host, real time at the rate) and under
 the lockstep clock (the reference, in-process). Reported per agent: the plant's deadline
-misses (ticks without a new command by 0.8 of the period), the controller's late cycles
-(commands sent after that deadline), states it skipped, waits for a neighbour that timed
-out, the age of the accepted tangential messages (p50, p99, max), CPU time per node over
-the loop; and the largest difference of any trajectory column and of every summary figure
-against the lockstep run.
+misses (ticks without a new command by the end of the tick less the plant's integration
+reserve), the controller's late cycles (commands sent after that deadline), states it
+skipped, waits for a neighbour that timed out, the age of the accepted tangential messages
+(p50, p99, max), when each step of a tick happened after its start (p50, p99), CPU time
+per node over the loop; and the largest difference of any trajectory column and of every
+summary figure against the lockstep run, and of the path and synchronization errors.
 
 With ``--fault KILL RESTART`` it measures the fault of the issue instead: the arm's
 controller killed with SIGKILL at KILL s and restarted at RESTART s (``--fault`` of
