@@ -259,6 +259,12 @@ def test_killed_controller_is_seen_lost_and_a_restart_resynchronizes(tmp_path, m
     assert nodes["arm.controller"]["ticks"] == 0  # killed: no result file, only a journal
     assert nodes["arm.controller.2"]["status"] == "ok"
     vehicle = summary["agents"]["vehicle"]
+    for a in summary["agents"].values():  # the per-tick timing, in ms after a tick's start
+        for key in ("state_published", "state_latency", "command_sent", "command_latency"):
+            p50, p99, top = (a[f"{key}_{q}_ms"] for q in ("p50", "p99", "max"))
+            assert 0.0 <= p50 <= p99 <= top, (key, a)
+        # a command is taken only by its deadline, inside the 10 ms tick
+        assert a["command_latency_max_ms"] < 10.0, a
     gap = restart["rejoined_t"] - 3.0
     assert vehicle["fallback_time"] >= gap - 0.5
     import pandas as pd
