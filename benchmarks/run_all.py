@@ -205,8 +205,12 @@ def main() -> int:
         r = bench_launch.measure(rate, t_final, "dds")
         fig: dict = {"launch wall s": r["launch_wall_s"],
                      "max diff vs lockstep": r["max_signal_diff_vs_lockstep"]}
+        for k in ("path_error_diff_after_10s", "sync_error_diff_after_10s"):
+            if k in r:
+                fig[k.replace("_", " ")] = r[k]
         for name, a in r["agents"].items():
-            for k in ("deadline_misses", "late_cycles", "msg_age_p50_ms", "msg_age_p99_ms"):
+            for k in ("deadline_misses", "late_cycles", "msg_age_p50_ms", "msg_age_p99_ms",
+                      "command_latency_p50_ms", "command_latency_p99_ms"):
                 fig[f"{name} {k}"] = a[k]
         for name, n in r["nodes"].items():
             fig[f"{name} CPU s"] = n["cpu_s"]
