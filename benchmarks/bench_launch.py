@@ -96,6 +96,8 @@ def measure(rate: float, t_final: float, transport: str) -> dict:
 
     def largest(keys, t_from=0.0):
         m = t >= t_from
+        if not m.any():  # the wall-clock run stopped before t_from
+            return float("nan"), ""
         return max((float(np.nanmax(np.abs(wall.signals[k][:rows][m] - ref.signals[k][:rows][m]))),
                     k) for k in keys)
 
