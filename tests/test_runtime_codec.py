@@ -23,8 +23,9 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from runtime_samples import samples
 from syncpath.errors import SpecError
+from syncpath.runtime import codec
 from syncpath.runtime import ros_types as rt
-from syncpath.runtime.codec import decode, encode
+from syncpath.runtime.codec import decode, encode, prepare
 from syncpath.runtime.wire import from_cdr, to_cdr
 from test_runtime_wire import to_rosbags
 
@@ -306,3 +307,28 @@ def test_unknown_types_and_unsupported_fields():
         codec_plan.plan_for(Appendable)
     with pytest.raises(TypeError, match=r"Bounded\.x: type .* is not supported"):
         codec_plan.plan_for(Bounded)
+
+
+def test_prepare_builds_both_plans_once_and_refuses_unknown_types(monkeypatch):
+    """``prepare`` builds a type's plans for both byte orders up front (the transports
+    call it when they make an endpoint, so that no first message pays for them); a
+    prepared type is not planned again, and the bytes are the same."""
+    for endian in ("<", ">"):
+        monkeypatch.setitem(codec._PLANS, endian, {})
+    monkeypatch.setattr(codec, "_LE_PLANS", codec._PLANS["<"])
+    built = []
+    real = codec.plan_for
+    monkeypatch.setattr(codec, "plan_for", lambda cls, e: built.append((cls, e)) or real(cls, e))
+    prepare(rt.Odometry)
+    assert sorted(e for _, e in built) == ["<", ">"]
+    msg = next(m for m in samples() if type(m) is rt.Odometry)
+    data = encode(msg)
+    assert decode(data, rt.Odometry) == msg and data == to_cdr(msg)
+    prepare(rt.Odometry)
+    assert len(built) == 2  # nothing planned again
+
+    class NotAMessage:
+        pass
+
+    with pytest.raises(SpecError):
+        prepare(NotAMessage)

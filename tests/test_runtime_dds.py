@@ -352,3 +352,19 @@ def test_qos_offered_and_requested(dds):
         assert "BestEffort" in repr(r) and "Automatic" in repr(r) and "Volatile" in repr(r)
         with pytest.raises(SpecError, match="carries geometry_msgs/msg/Twist"):
             t.reader("/syncpath/vehicle/cmd_vel", TangentialState)
+
+
+def test_endpoints_prepare_their_codec_plans(dds, monkeypatch):
+    """Making a writer or a reader builds its type's codec plans, so that the first sample
+    of a real-time node's first tick does not pay for them."""
+    from syncpath.runtime import codec
+
+    for endian in ("<", ">"):
+        monkeypatch.setitem(codec._PLANS, endian, {})
+    monkeypatch.setattr(codec, "_LE_PLANS", codec._PLANS["<"])
+    domain, tag = dds
+    with DdsTransport(domain, tag=tag) as a:
+        a.writer(TANGENTIAL, TangentialState)
+        a.reader(ROS2_CMD_VEL, Twist)
+        for endian in ("<", ">"):
+            assert {TangentialState, Twist} <= set(codec._PLANS[endian])

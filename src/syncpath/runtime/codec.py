@@ -51,7 +51,7 @@ from syncpath.runtime.codec_plan import (
 )
 from syncpath.runtime.ros_types import ros_type_name
 
-__all__ = ["decode", "encode"]
+__all__ = ["decode", "encode", "prepare"]
 
 _HEADER_LE = b"\x00\x01\x00\x00"
 _PAD = tuple(bytes(n) for n in range(8))
@@ -75,6 +75,23 @@ def _known_plan(cls: Any, endian: str) -> Plan:
     plan = plan_for(cls, endian)
     _PLANS[endian][cls] = plan
     return plan
+
+
+def prepare(msg_type: type[IdlStruct]) -> None:
+    """Build and keep the plans of ``msg_type`` for both byte orders now.
+
+    A plan is otherwise built on the type's first :func:`encode` or :func:`decode` (0.3-0.9
+    ms for the ROS 2 types on the standard machine), which in a real-time node would fall
+    into its first tick; the transports call this when they make a writer or a reader.
+
+    Raises
+    ------
+    SpecError
+        If ``msg_type`` is not one of the message types.
+    """
+    for endian in ("<", ">"):
+        if msg_type not in _PLANS[endian]:
+            _known_plan(msg_type, endian)
 
 
 # --- encoding ---------------------------------------------------------------------------------

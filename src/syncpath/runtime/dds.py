@@ -64,7 +64,7 @@ from cyclonedds.util import duration
 
 from syncpath.errors import SpecError
 from syncpath.runtime.clock import Clock, monotonic_clock
-from syncpath.runtime.codec import decode, encode
+from syncpath.runtime.codec import decode, encode, prepare
 from syncpath.runtime.dds_config import check_domain_id, cyclone_config
 from syncpath.runtime.topics import DEFAULT_NAMESPACE, check_namespace, check_topic, dds_topic_name
 from syncpath.runtime.transport import (
@@ -452,6 +452,7 @@ class DdsTransport(Transport):
     def writer(self, topic: str, msg_type: type) -> Writer:
         with self._lock:
             t = self._topic(topic, msg_type)
+            prepare(msg_type)  # not in the first write's time
             try:
                 dw = DataWriter(self._participant, t, self.writer_qos())
             except DDSException as exc:
@@ -467,6 +468,7 @@ class DdsTransport(Transport):
         publishers match: ours, and ROS 2's default ones, not sensor-data ones)."""
         with self._lock:
             t = self._topic(topic, msg_type)
+            prepare(msg_type)  # not in the first sample's time
             r = _DdsReader(self, topic, msg_type, t, self.reader_qos(depth, reliable))
             self._endpoints.append(r)
             return r
