@@ -1,6 +1,7 @@
 """Real time over DDS (``syncpath launch --clock wall``): deadlines, message ages, CPU.
 
-``python benchmarks/bench_launch.py [--rate HZ] [--t-final T] [--transport dds|inproc]``.
+``python benchmarks/bench_launch.py [--rate HZ] [--t-final T] [--transport dds|inproc]
+[--rt-priority N]``.
 The bundled ``default`` scenario (the vehicle and the 4-DOF arm, finite-time edge) with
 ``simulation.control_rate`` and the laws' rate set to ``--rate``, launched twice: under the
 wall clock (four processes over Cyclone DDS on this host, real time at the rate) and under
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -66,19 +68,30 @@ def _flat(d: dict, prefix: str = "") -> dict[str, float]:
     return out
 
 
-def measure(rate: float, t_final: float, transport: str) -> dict:
+def _steal_s() -> float:
+    """CPU time the hypervisor took from this machine so far (s, all CPUs; nan off Linux)."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
+def measure(rate: float, t_final: float, transport: str, rt_priority: int = 0) -> dict:
     from syncpath.launch import launch
     from syncpath.sim.result import SimulationError
 
     with tempfile.TemporaryDirectory() as tmp:
         path = _scenario(rate, t_final, Path(tmp))
-        start = time.perf_counter()
+        start, steal = time.perf_counter(), _steal_s()
         try:
-            wall = launch(str(path), transport=transport, clock="wall")
+            wall = launch(str(path), transport=transport, clock="wall",
+                          rt_priority=rt_priority)
             error = ""
         except SimulationError as exc:
             wall, error = exc.result, str(exc)
-        elapsed = time.perf_counter() - start
+        elapsed, steal = time.perf_counter() - start, _steal_s() - steal
         ref = launch(str(path), transport="inproc", clock="lockstep")
     agents = {}
     keys = ("deadline_misses", "late_cycles", "states_skipped", "neighbour_misses",
@@ -89,7 +102,8 @@ def measure(rate: float, t_final: float, transport: str) -> dict:
             "command_latency_p99_ms", "command_latency_max_ms")
     for name, a in wall.summary["agents"].items():
         agents[name] = {k: a.get(k) for k in keys}
-    nodes = {k: {"cpu_s": v.get("loop_cpu_s"), "loop_s": v.get("loop_wall_s")}
+    nodes = {k: {"cpu_s": v.get("loop_cpu_s"), "loop_s": v.get("loop_wall_s"),
+                 "rt_priority": v.get("rt_priority", 0)}
              for k, v in wall.summary["launch"]["nodes"].items()}
     rows = min(len(wall.t), len(ref.t))
     t = np.asarray(ref.t[:rows])
@@ -103,11 +117,14 @@ def measure(rate: float, t_final: float, transport: str) -> dict:
 
     diff, diff_key = largest(list(ref.signals))
     # the issue's comparison: the path errors (each agent's distance to its curve) and the
-    # synchronization errors, over the run and after the first 10 s
+    # synchronization errors, over the run and after the first 10 s; the position error e1
+    # apart, as the velocity error e2 of a sampled finite-time law chatters (docs/sync.md)
     paths = [k for k in ref.signals if k.endswith(".dist")]
     syncs = [k for k in ref.signals if k.startswith("sync.")]
+    e1s = [k for k in syncs if k.endswith(".e1")]
     errors = {f"{what}_{span}": largest(keys, t_from)[0]
-              for what, keys in (("path_error_diff", paths), ("sync_error_diff", syncs))
+              for what, keys in (("path_error_diff", paths), ("sync_error_diff", syncs),
+                                 ("sync_e1_diff", e1s))
               for span, t_from in (("all", 0.0), ("after_10s", 10.0)) if keys}
     a, b = _flat(wall.summary), _flat(ref.summary)
     skip = ("wall_time_s", "messages_", "deadline", "late", "skipped", "misses", "msg_age",
@@ -115,7 +132,8 @@ def measure(rate: float, t_final: float, transport: str) -> dict:
     figs = [k for k in b if k in a and not any(s in k for s in skip)]
     fig_diff = max(abs(a[k] - b[k]) for k in figs) if figs else float("nan")
     return {"rate_hz": rate, "t_final_s": t_final, "transport": transport,
-            "launch_wall_s": elapsed, "error": error, "agents": agents, "nodes": nodes,
+            "rt_priority": rt_priority, "launch_wall_s": elapsed, "steal_s": steal,
+            "error": error, "agents": agents, "nodes": nodes,
             "max_signal_diff_vs_lockstep": diff, "max_signal_diff_column": diff_key,
             "max_summary_diff_vs_lockstep": fig_diff, **errors}
 
@@ -160,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="control rate in Hz (repeatable; default 200 and 1000)")
     ap.add_argument("--t-final", type=float, default=60.0)
     ap.add_argument("--transport", default="dds", choices=("dds", "inproc"))
+    ap.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                    help="run the nodes under SCHED_FIFO at priority N (launch --rt-priority)")
     ap.add_argument("--fault", type=float, nargs=2, default=None, metavar=("KILL", "RESTART"),
                     help="kill the arm's controller at KILL s and restart it at RESTART s")
     args = ap.parse_args(argv)
@@ -175,10 +195,13 @@ def main(argv: list[str] | None = None) -> int:
                                                                  "result": r}, indent=2))
         return 0
 
-    results = [measure(r, args.t_final, args.transport) for r in (args.rate or [200.0, 1000.0])]
+    results = [measure(r, args.t_final, args.transport, args.rt_priority)
+               for r in (args.rate or [200.0, 1000.0])]
     for r in results:
-        print(f"\n{r['rate_hz']:g} Hz, {r['t_final_s']:g} s over {r['transport']}: launch "
-              f"{r['launch_wall_s']:.1f} s wall{'; ' + r['error'] if r['error'] else ''}")
+        rt = f", SCHED_FIFO {r['rt_priority']}" if r["rt_priority"] else ""
+        print(f"\n{r['rate_hz']:g} Hz, {r['t_final_s']:g} s over {r['transport']}{rt}: launch "
+              f"{r['launch_wall_s']:.1f} s wall, {r['steal_s']:.2f} s of CPU stolen by the "
+              f"hypervisor{'; ' + r['error'] if r['error'] else ''}")
         for name, a in r["agents"].items():
             print(f"  {name}: deadline misses {a['deadline_misses']}, late cycles "
                   f"{a['late_cycles']}, skipped {a['states_skipped']}, neighbour waits "
@@ -192,11 +215,12 @@ def main(argv: list[str] | None = None) -> int:
                   f"{_pq(a, 'command_latency')} (max "
                   f"{a.get('command_latency_max_ms') or float('nan'):.2f})")
         for name, n in r["nodes"].items():
-            print(f"  {name}: CPU {n['cpu_s']:.2f} s over {n['loop_s']:.1f} s")
+            prio = f" (SCHED_FIFO {n['rt_priority']})" if n["rt_priority"] else ""
+            print(f"  {name}: CPU {n['cpu_s']:.2f} s over {n['loop_s']:.1f} s{prio}")
         print(f"  largest difference from the lockstep run: trajectory "
               f"{r['max_signal_diff_vs_lockstep']:.3g} ({r['max_signal_diff_column']}), "
               f"summary {r['max_summary_diff_vs_lockstep']:.3g}")
-        for what in ("path_error_diff", "sync_error_diff"):
+        for what in ("path_error_diff", "sync_error_diff", "sync_e1_diff"):
             if f"{what}_all" in r:
                 print(f"  {what.replace('_', ' ')}: {r[f'{what}_all']:.3g} over the run, "
                       f"{r[f'{what}_after_10s']:.3g} after 10 s")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 import tomllib
@@ -357,6 +358,11 @@ def test_wall_clock_node_stops_a_lost_plant(tmp_path):
     (["launch", "team-tree", "--peer-timeout", "-1"], "--peer-timeout"),
     (["launch", "team-tree", "--t-final", "0"], "--t-final"),
     (["launch", "team-tree", "--domain-id", "999"], "--domain-id"),
+    (["launch", "team-tree", "--clock", "wall", "--rt-priority", "100"], "--rt-priority"),
+    (["launch", "team-tree", "--clock", "wall", "--rt-priority", "high"], "--rt-priority"),
+    (["launch", "team-tree", "--clock", "wall", "--rt-priority", "-3"], "--rt-priority"),
+    (["launch", "team-tree", "--rt-priority", "10"], "--rt-priority"),  # lockstep
+    (["plant", "team-tree", "--agent", "arm", "--rt-priority", "10"], "--rt-priority"),
     (["launch", "team-tree", "--namespace", "bad name"], "namespace"),
     (["launch", "team-tree", "--key-file", "no-such.key"], "no-such.key"),
     (["launch", "no-such-scenario"], "no-such-scenario"),
@@ -441,3 +447,41 @@ def test_wall_clock_plant_holds_the_last_command_through_a_missed_deadline(tmp_p
         assert turn_rates[k + 1] == pytest.approx(0.01 * (k + 1)), (k, turn_rates)
     # ticks start every 100 ms of wall time (stamps are the ticks' start times)
     assert np.allclose(np.diff(stamps), 0.1, atol=1e-6)
+
+
+@pytest.mark.timeout(300)
+def test_rt_priority_runs_every_node_process_under_sched_fifo(tmp_path):
+    """``rt_priority`` reaches every node process of a DDS launch, which reports the
+    priority its loop ran at (or, where the user may not use SCHED_FIFO, 0 and a warning
+    naming the node)."""
+    pytest.importorskip("cyclonedds")
+    import resource
+
+
+    res = launch(str(_sampled("default", tmp_path, 1.0, 100.0)), transport="dds",
+                 clock="wall", rt_priority=10)
+    nodes = res.summary["launch"]["nodes"]
+    assert set(nodes) == {f"{a}.{r}" for a in ("vehicle", "arm")
+                          for r in ("plant", "controller")}
+    permitted = os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= 10
+    for name, n in nodes.items():
+        assert n["status"] == "ok" and n["rt_priority"] == (10 if permitted else 0), n
+        warned = [w for w in res.warnings if w.startswith(f"--rt-priority: {name} ")]
+        assert len(warned) == (0 if permitted else 1), res.warnings
+
+
+def test_rt_priority_refused_runs_normally_and_warns(tmp_path, monkeypatch):
+    """A node that may not have its real-time priority runs on with normal scheduling;
+    the launch warns once per node, naming it and the reason."""
+    from syncpath.launch import schedule
+
+    monkeypatch.setattr(schedule, "enter_realtime",
+                        lambda priority, whole_process: f"refused {priority} {whole_process}")
+    res = launch(_sampled("default", tmp_path, 0.2, 100.0), transport="inproc", clock="wall",
+                 rt_priority=5)
+    nodes = res.summary["launch"]["nodes"]
+    assert all(n["status"] == "ok" and n["rt_priority"] == 0 for n in nodes.values()), nodes
+    warned = sorted(w for w in res.warnings if w.startswith("--rt-priority:"))
+    # nodes that are threads of one process switch only their own thread
+    assert warned == sorted(f"--rt-priority: {n} ran with normal scheduling: refused 5 False"
+                            for n in nodes), warned

@@ -1,19 +1,27 @@
 """The wall-clock schedule of a launch: deadlines, the collector kept out of the real-time
-path, per-tick latency figures (``syncpath.launch.schedule``)."""
+path, per-tick latency figures, real-time scheduling (``syncpath.launch.schedule``)."""
 
 from __future__ import annotations
 
 import gc
+import json
+import os
+import subprocess
+import sys
 import threading
 import weakref
 
 import numpy as np
 import pytest
 
+from syncpath.launch import schedule
 from syncpath.launch.schedule import (
+    NEIGHBOUR_DEADLINE_RT,
     SlackCollector,
     WallSchedule,
+    enter_realtime,
     latency_figures,
+    realtime_counts,
     tighten_timer_slack,
 )
 
@@ -98,3 +106,93 @@ def test_timer_slack_is_tightened_on_linux():
         import ctypes
 
         assert ctypes.CDLL(None).prctl(30, 0, 0, 0, 0) == 1  # PR_GET_TIMERSLACK, in ns
+
+
+def test_real_time_share_waits_longer_for_neighbours_and_before_the_command():
+    s = WallSchedule(0.0, 5e-3, NEIGHBOUR_DEADLINE_RT)
+    assert s.neighbour_deadline(4) - s.start(4) == pytest.approx(3.5e-3, abs=1e-12)
+    assert s.neighbour_deadline(4) < s.command_deadline(4)
+
+
+def _may_be_real_time() -> bool:
+    import resource
+
+    return os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= 7
+
+
+# A child process (the test process itself stays normally scheduled): a thread started
+# before the switch and one started after, then every thread's policy and priority.
+_CHILD = """
+import json, os, threading, time
+from syncpath.launch.schedule import enter_realtime
+stop = threading.Event()
+before = threading.Thread(target=stop.wait, daemon=True); before.start()
+why = enter_realtime(7, whole_process={whole})
+after = threading.Thread(target=stop.wait, daemon=True); after.start()
+time.sleep(0.05)
+tids = [int(t) for t in os.listdir("/proc/self/task")]
+print(json.dumps({{"why": why, "main": threading.get_native_id(),
+                  "threads": {{t: [os.sched_getscheduler(t), os.sched_getparam(t).sched_priority]
+                              for t in tids}}}}))
+stop.set()
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="SCHED_FIFO is Linux's")
+@pytest.mark.parametrize("whole", [True, False])
+def test_enter_realtime_switches_the_threads_of_the_process(whole):
+    if not _may_be_real_time():
+        pytest.skip("this user may not use SCHED_FIFO (not root, RLIMIT_RTPRIO < 7)")
+    out = subprocess.run([sys.executable, "-c", _CHILD.format(whole=whole)], check=True,
+                         capture_output=True, text=True, timeout=60).stdout
+    r = json.loads(out)
+    assert r["why"] is None
+    threads = {int(t): v for t, v in r["threads"].items()}
+    assert len(threads) >= 3
+    fifo = {t for t, (policy, prio) in threads.items()
+            if policy == os.SCHED_FIFO and prio == 7}
+    if whole:  # every thread, the one started before included and the one after inherits
+        assert fifo == set(threads)
+    else:  # the caller, and the thread it started afterwards (inherited); not the other
+        assert r["main"] in fifo and len(fifo) == 2
+        others = set(threads) - fifo
+        assert all(threads[t][0] == os.SCHED_OTHER for t in others)
+
+
+def test_enter_realtime_refused_says_why_and_undoes_what_it_did(monkeypatch):
+    """A refusal part-way (the second thread) switches the first one back, and the reason
+    names the priority and what the process lacks."""
+    policies: dict[int, tuple[int, int]] = {}
+    calls = []
+
+    def setscheduler(tid, policy, param):
+        calls.append((tid, policy, param.sched_priority))
+        if len(calls) == 2:
+            raise PermissionError(1, "Operation not permitted")
+        policies[tid] = (policy, param.sched_priority)
+
+    monkeypatch.setattr(os, "listdir", lambda path: ["101", "102"] if "task" in str(path)
+                        else [])
+    monkeypatch.setattr(os, "sched_getscheduler", lambda tid: os.SCHED_OTHER)
+    monkeypatch.setattr(os, "sched_getparam", lambda tid: os.sched_param(0))
+    monkeypatch.setattr(os, "sched_setscheduler", setscheduler)
+    why = enter_realtime(42, whole_process=True)
+    assert why is not None and "priority 42" in why and "not permitted" in why
+    assert "CAP_SYS_NICE" in why
+    assert calls[0] == (101, os.SCHED_FIFO, 42) and calls[-1] == (101, os.SCHED_OTHER, 0)
+    assert policies[101] == (os.SCHED_OTHER, 0)
+    assert realtime_counts(True, 42, why) == {"rt_priority": 0, "realtime_error": why}
+    assert realtime_counts(True, 42, None) == {"rt_priority": 42}
+    assert realtime_counts(False, 42, None) == {}
+
+
+def test_rt_priority_zero_leaves_scheduling_alone(monkeypatch):
+    from contextlib import ExitStack
+
+    monkeypatch.setattr(schedule, "enter_realtime", lambda *a, **k: pytest.fail("called"))
+    monkeypatch.setattr(gc, "freeze", lambda: None)  # the test process's heap stays as is
+    with ExitStack() as stack:
+        gcs, why = schedule.enter_wall_loop(stack, 0)
+        assert why is None and not gc.isenabled()
+        assert isinstance(gcs, SlackCollector)
+    assert gc.isenabled()

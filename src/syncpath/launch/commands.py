@@ -37,6 +37,10 @@ def _common(p: Any, *, node: bool) -> None:
                         + "); nodes see only participants with the same tag")
     p.add_argument("--peer-timeout", dest="peer_timeout", default=None, metavar="S",
                    help="longest wait for a message a node needs, in seconds (default 30)")
+    p.add_argument("--rt-priority", dest="rt_priority", default=None, metavar="N",
+                   help="with --clock wall: run " + ("the node" if node else "every node")
+                        + " under SCHED_FIFO at priority N (1-99; needs CAP_SYS_NICE, e.g. "
+                          "root); default 0, normal scheduling")
 
 
 def add_parsers(sub: Any, default_out: str) -> None:
@@ -103,6 +107,7 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
         "t_final": _number(args.t_final, "--t-final", None),
         "domain_id": None,
         "dds_tag": args.dds_tag,
+        "rt_priority": _number(args.rt_priority, "--rt-priority", 0, integer=True),
     }
     if args.domain_id is not None:
         d = _number(args.domain_id, "--domain-id", 0, integer=True)
@@ -124,7 +129,7 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
 
     opts = _options(args)
     check_options(transport=args.transport, clock=args.clock, key_file=args.key_file,
-                  record=args.record)
+                  record=args.record, rt_priority=opts["rt_priority"])
     out = check_out_dir(args.out)
     p = prepare(args.scenario, opts["t_final"], opts["namespace"])
     faults = parse_faults(args.fault, list(p.plan.agents), p.plan.n_ticks * p.plan.dt,
@@ -156,7 +161,7 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
                      t_final=opts["t_final"], key_file=args.key_file, record=args.record,
                      namespace=opts["namespace"], domain_id=opts["domain_id"],
                      dds_tag=opts["dds_tag"], peer_timeout=opts["peer_timeout"], prepared=p,
-                     faults=args.fault)
+                     faults=args.fault, rt_priority=opts["rt_priority"])
     except SimulationError as exc:
         if exc.result is None:
             raise
@@ -188,7 +193,7 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
     """``syncpath node`` (role ``controller``) and ``syncpath plant``."""
     from ..runtime.security import load_key
     from ..sim import status as st
-    from .launcher import CLOCKS, run_node
+    from .launcher import CLOCKS, check_rt_priority, run_node
     from .node_result import write_result
     from .session import prepare
 
@@ -198,6 +203,7 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
                         f"nodes), got {args.transport!r}", "--transport")
     if args.clock not in CLOCKS:
         raise SpecError(f"expected {' or '.join(CLOCKS)}, got {args.clock!r}", "--clock")
+    check_rt_priority(opts["rt_priority"], args.clock)
     extra = _number(args.extra_readers, "--extra-readers", 0, integer=True)
     start_time = getattr(args, "start_time", None)
     if start_time is not None:
@@ -218,7 +224,8 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
             gate = DirectoryGate(args.gate)
         res = run_node(p, role, args.agent, tr, key, peer_timeout=opts["peer_timeout"],
                        extra_readers=extra, clock=args.clock, gate=gate,
-                       start_time=start_time, journal=getattr(args, "journal", None))
+                       start_time=start_time, journal=getattr(args, "journal", None),
+                       rt_priority=opts["rt_priority"])
     if args.result:
         write_result(res, args.result)
     if res.status != st.OK:

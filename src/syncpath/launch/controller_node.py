@@ -41,7 +41,7 @@ from ..runtime.ros_types import (
     time_to_seconds,
 )
 from ..runtime.security import ReceiveFilter, sign
-from ..runtime.transport import DEFAULT_LEASE, Transport
+from ..runtime.transport import DEFAULT_LEASE, InprocBus, Transport
 from ..sim import status as st
 from ..sync.messages import TangentialMessage
 from ..sync.node import SyncNode
@@ -52,11 +52,12 @@ from .node_result import NodeResult
 from .plan import LaunchPlan
 from .plant_node import reader_for
 from .schedule import (
-    SlackCollector,
+    NEIGHBOUR_DEADLINE,
+    NEIGHBOUR_DEADLINE_RT,
     WallSchedule,
-    freeze_heap,
+    enter_wall_loop,
     latency_figures,
-    tighten_timer_slack,
+    realtime_counts,
 )
 from .session import warm_sync_node
 
@@ -111,13 +112,16 @@ class ControllerNode:
     def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport,
                  key: bytes, *, peer_timeout: float = 30.0, extra_readers: int = 0,
                  wall: bool = False, start_time: float | None = None,
-                 journal: Any = None, gate: Any = None) -> None:
+                 journal: Any = None, gate: Any = None, rt_priority: int = 0) -> None:
         self.plan = plan
         self.wall = bool(wall)
         if start_time is not None and not self.wall:
             raise ValueError("a start time is for a wall-clock launch")
         self.start_time = None if start_time is None else float(start_time)
         self.gate = gate
+        self.inproc = isinstance(transport, InprocBus)
+        self.rt_priority = int(rt_priority)  # SCHED_FIFO priority of the loop; 0: normal
+        self.realtime_error: str | None = None
         self.ap = ap = plan.agents[name]
         self.agent = run.agents[ap.index]
         self.key = key
@@ -219,8 +223,11 @@ class ControllerNode:
             for msg in msgs:
                 stamp = time_to_seconds(msg.header.stamp)
                 if sched is None:
+                    real_time = self.rt_priority > 0 and self.realtime_error is None
                     sched = WallSchedule(self.start_time if self.start_time is not None
-                                         else stamp, self.plan.dt)
+                                         else stamp, self.plan.dt,
+                                         NEIGHBOUR_DEADLINE_RT if real_time
+                                         else NEIGHBOUR_DEADLINE)
                 k = sched.tick_of(stamp)
                 if k > k_last and k <= self.plan.n_ticks:
                     newer.append((k, msg))
@@ -419,9 +426,8 @@ class ControllerNode:
             ends += [(ib.reader, 1) for ib in self.inboxes.values()]
             if self.wall:  # before the writers first assert their liveliness: a collection
                 self._warm_up()  # longer than a lease would count as a loss at the peers
-                freeze_heap()
-                tighten_timer_slack()
-                gcs = stack.enter_context(SlackCollector())
+                gcs, self.realtime_error = enter_wall_loop(
+                    stack, self.rt_priority, whole_process=not self.inproc)
             wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
             self._alive()  # ready: the first assertion (a lone plant starts on it)
             if self.wall:
@@ -483,6 +489,7 @@ class ControllerNode:
         if clocks is not None:
             res.counts["loop_wall_s"] = time.monotonic() - clocks[0]
             res.counts["loop_cpu_s"] = time.thread_time() - clocks[1]
+        res.counts.update(realtime_counts(self.wall, self.rt_priority, self.realtime_error))
         res.arrays = {"rows": self.rows[r0:n], "meas": self.meas[r0:n], "v": self.v[r0:n],
                       "fallback": self.fallback_col[r0:n], "msg_age": self.msg_age[r0:n],
                       "first_row": np.array([r0])}

@@ -35,9 +35,10 @@ from ..sim import status as st
 from .faults import Fault, parse_faults
 from .journal import read_journal
 from .node_result import NodeResult, read_result
+from .schedule import RT_PRIORITY_MAX
 from .session import Prepared, assemble, load_kernels, prepare, row_width
 
-__all__ = ["CLOCKS", "TRANSPORTS", "check_options", "launch", "run_node"]
+__all__ = ["CLOCKS", "TRANSPORTS", "check_options", "check_rt_priority", "launch", "run_node"]
 
 TRANSPORTS = ("inproc", "dds")
 CLOCKS = ("lockstep", "wall")
@@ -62,7 +63,7 @@ def _topics(p: Prepared) -> list[tuple[str, type]]:
 def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | None, *,
              peer_timeout: float = 30.0, extra_readers: int = 0, clock: str = "lockstep",
              gate: Any = None, start_time: float | None = None,
-             journal: Any = None) -> NodeResult:
+             journal: Any = None, rt_priority: int = 0) -> NodeResult:
     """Run one node of a prepared launch to its end and return its result."""
     from .controller_node import ControllerNode
     from .plant_node import PlantNode
@@ -72,7 +73,8 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
                         f"{', '.join(p.plan.agents)})", "--agent")
     if role == "plant":
         node: Any = PlantNode(p.run, p.plan, name, transport, peer_timeout=peer_timeout,
-                              extra_readers=extra_readers, wall=clock == "wall", gate=gate)
+                              extra_readers=extra_readers, wall=clock == "wall", gate=gate,
+                              rt_priority=rt_priority)
     else:
         if key is None and p.plan.agents[name].readers_of_tangential:
             raise SpecError("a controller in a synchronization graph signs its messages: "
@@ -80,7 +82,7 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
         node = ControllerNode(p.run, p.plan, name, transport, key or bytes(32),
                               peer_timeout=peer_timeout, extra_readers=extra_readers,
                               wall=clock == "wall", start_time=start_time, journal=journal,
-                              gate=gate)
+                              gate=gate, rt_priority=rt_priority)
     return node.run()
 
 
@@ -97,7 +99,7 @@ def _recorder(path: str | os.PathLike[str] | None, transport: Any, p: Prepared) 
 
 
 def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
-                   clock: str) -> list[NodeResult]:
+                   clock: str, rt_priority: int = 0) -> list[NodeResult]:
     from ..runtime.transport import InprocBus
     from .schedule import ThreadGate
 
@@ -111,7 +113,8 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
     def work(role: str, name: str) -> None:
         try:
             results[(role, name)] = run_node(p, role, name, bus, key, peer_timeout=peer_timeout,
-                                             extra_readers=extra, clock=clock, gate=gate)
+                                             extra_readers=extra, clock=clock, gate=gate,
+                                             rt_priority=rt_priority)
         except Exception as exc:  # a node's own failure: reported as its result
             results[(role, name)] = NodeResult(role, name, st.NODE_STOPPED,
                                                f"{type(exc).__name__}: {exc}")
@@ -224,7 +227,8 @@ def _scenario_argument(source: Any) -> str:
 def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                 peer_timeout: float, domain_id: int | None, dds_tag: str | None,
                 t_final: float | None, clock: str,
-                faults: list[Fault] | tuple[Fault, ...] = ()) -> list[NodeResult]:
+                faults: list[Fault] | tuple[Fault, ...] = (),
+                rt_priority: int = 0) -> list[NodeResult]:
     from ..runtime.dds_config import free_domain_id, random_tag
     from ..runtime.security import fresh_key, write_key
 
@@ -253,6 +257,8 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                   "--extra-readers", "1" if rec is not None else "0"]
         if t_final is not None:
             common += ["--t-final", repr(t_final)]
+        if rt_priority:
+            common += ["--rt-priority", str(rt_priority)]
         children: list[_Child] = []
         try:
             for name in p.plan.agents:
@@ -347,7 +353,8 @@ def _supervise(children: list[_Child], rec: Any, budget: float,
 
 
 def check_options(*, transport: str, clock: str, key_file: str | None = None,
-                  record: str | os.PathLike[str] | None = None) -> bytes | None:
+                  record: str | os.PathLike[str] | None = None,
+                  rt_priority: int = 0) -> bytes | None:
     """Check a launch's options before anything is built or started.
 
     Returns
@@ -359,7 +366,8 @@ def check_options(*, transport: str, clock: str, key_file: str | None = None,
     ------
     SpecError
         Naming the option: an unknown transport or clock, a key file that cannot be read,
-        a record file that exists (it is never overwritten) or has no directory.
+        a record file that exists (it is never overwritten) or has no directory, a
+        real-time priority out of 0-99 or without the wall clock.
     """
     from ..runtime.security import load_key
 
@@ -368,6 +376,7 @@ def check_options(*, transport: str, clock: str, key_file: str | None = None,
                         "--transport")
     if clock not in CLOCKS:
         raise SpecError(f"expected {' or '.join(CLOCKS)}, got {clock!r}", "--clock")
+    check_rt_priority(rt_priority, clock)
     key = None
     if key_file is not None:
         try:
@@ -383,12 +392,25 @@ def check_options(*, transport: str, clock: str, key_file: str | None = None,
     return key
 
 
+def check_rt_priority(rt_priority: Any, clock: str) -> int:
+    """The ``SCHED_FIFO`` priority of a launch's nodes: 0 (normal scheduling) or 1-99, for
+    the wall clock only (SpecError naming ``--rt-priority`` otherwise)."""
+    if isinstance(rt_priority, bool) or not isinstance(rt_priority, int) or \
+            not 0 <= rt_priority <= RT_PRIORITY_MAX:
+        raise SpecError(f"expected an integer from 0 (normal scheduling) to {RT_PRIORITY_MAX}, "
+                        f"got {rt_priority!r}", "--rt-priority")
+    if rt_priority and clock != "wall":
+        raise SpecError("a real-time priority is for --clock wall (a lockstep launch does not "
+                        "keep time)", "--rt-priority")
+    return rt_priority
+
+
 def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
            t_final: float | None = None, key_file: str | None = None,
            record: str | os.PathLike[str] | None = None, namespace: str = DEFAULT_NAMESPACE,
            domain_id: int | None = None, dds_tag: str | None = None,
            peer_timeout: float = 30.0, prepared: Prepared | None = None,
-           faults: list[str] | tuple[str, ...] = ()) -> Any:
+           faults: list[str] | tuple[str, ...] = (), rt_priority: int = 0) -> Any:
     """Run a scenario as one controller node and one plant node per agent.
 
     Parameters
@@ -419,6 +441,11 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
     faults : sequence of str
         ``ACTION:AGENT.ROLE@T`` (:mod:`.faults`): kill a node at launch time T (s), restart
         a controller. Needs ``transport="dds"`` and ``clock="wall"``.
+    rt_priority : int
+        ``SCHED_FIFO`` priority (1-99) of every node's loop under the wall clock
+        (:func:`~.schedule.enter_realtime`); 0, the default, keeps normal scheduling. A node
+        that may not have it runs normally and the launch warns; ``summary["launch"]
+        ["nodes"][NODE]["rt_priority"]`` is what each had.
 
     Returns
     -------
@@ -434,16 +461,18 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
     from ..runtime.security import fresh_key
     from ..sim.result import SimulationError
 
-    key = check_options(transport=transport, clock=clock, key_file=key_file, record=record)
+    key = check_options(transport=transport, clock=clock, key_file=key_file, record=record,
+                        rt_priority=rt_priority)
     p = prepared if prepared is not None else prepare(source, t_final, namespace)
     plan = parse_faults(list(faults), list(p.plan.agents), p.plan.n_ticks * p.plan.dt,
                         transport=transport, clock=clock)
     start = time.perf_counter()
     if transport == "inproc":
-        results = _launch_inproc(p, key or fresh_key(), record, peer_timeout, clock)
+        results = _launch_inproc(p, key or fresh_key(), record, peer_timeout, clock,
+                                 rt_priority)
     else:
         results = _launch_dds(p, source, key_file, record, peer_timeout, domain_id, dds_tag,
-                              t_final, clock, plan)
+                              t_final, clock, plan, rt_priority)
     wall = time.perf_counter() - start
     res = assemble(p, results, wall, transport=transport, clock=clock, faults=plan)
     if not res.ok:

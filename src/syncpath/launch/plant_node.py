@@ -37,12 +37,11 @@ from .node_result import NodeResult
 from .plan import LaunchPlan
 from .schedule import (
     START_MARGIN,
-    SlackCollector,
     WallSchedule,
-    freeze_heap,
+    enter_wall_loop,
     latency_figures,
+    realtime_counts,
     sleep_until,
-    tighten_timer_slack,
 )
 
 __all__ = ["PlantNode", "reader_for"]
@@ -87,11 +86,13 @@ class PlantNode:
 
     def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport, *,
                  peer_timeout: float = 30.0, extra_readers: int = 0, wall: bool = False,
-                 gate: Any = None) -> None:
+                 gate: Any = None, rt_priority: int = 0) -> None:
         self.plan = plan
         self.wall = bool(wall)
         self.gate = gate
         self.inproc = isinstance(transport, InprocBus)
+        self.rt_priority = int(rt_priority)  # SCHED_FIFO priority of the loop; 0: normal
+        self.realtime_error: str | None = None
         self.ap = plan.agents[name]
         self.agent = run.agents[self.ap.index]
         self.rtol, self.atol = run.rtol, run.atol
@@ -216,9 +217,8 @@ class PlantNode:
         try:
             if self.wall:  # before the writer first asserts its liveliness: a collection
                 self._warm_up()  # longer than a lease would count as a loss at the peers
-                freeze_heap()
-                tighten_timer_slack()
-                gcs = stack.enter_context(SlackCollector())
+                gcs, self.realtime_error = enter_wall_loop(
+                    stack, self.rt_priority, whole_process=not self.inproc)
             wait_matched([(self.writer, 1 + self.extra_readers), (self.inbox.reader, 1)],
                          max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
             self.writer.assert_liveliness()
@@ -295,6 +295,7 @@ class PlantNode:
         if clocks is not None:
             res.counts["loop_wall_s"] = time.monotonic() - clocks[0]
             res.counts["loop_cpu_s"] = time.thread_time() - clocks[1]
+        res.counts.update(realtime_counts(self.wall, self.rt_priority, self.realtime_error))
         if sched is not None:
             res.counts.update(latency_figures("command_latency", self.command_at[:self.ticks]))
             res.counts.update(latency_figures("state_published",

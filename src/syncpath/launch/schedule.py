@@ -6,8 +6,13 @@ The plant publishes its state at the start of the tick and applies the newest co
 has come by its deadline, ``t0 + (k + 1) T`` less the time it keeps to integrate the tick
 (``COMMAND_RESERVE``: 0.3 ms, at most 0.2 T); a controller derives ``t0``
 from its plant's first state (tick 0), waits for its neighbours' messages of the instant
-until ``t0 + (k + NEIGHBOUR_DEADLINE) T`` at most, and is late when its command goes out
-after the plant's deadline.
+until ``t0 + (k + NEIGHBOUR_DEADLINE) T`` at most (``NEIGHBOUR_DEADLINE_RT`` under
+``SCHED_FIFO``), and is late when its command goes out after the plant's deadline.
+
+Before its loop, a wall-clock node freezes its heap, tightens its timer slack, takes the
+garbage collection out of the tick's critical path and, when asked (``--rt-priority N``),
+runs every thread of its process under ``SCHED_FIFO`` at priority N
+(:func:`enter_wall_loop`).
 
 The start gate gives the plants their common ``t0`` once every node is ready (its endpoints
 matched, its kernels warmed up): threads share one object, processes a directory of the
@@ -18,6 +23,7 @@ the first 5-6 ticks of each agent missed their deadline at 200 Hz).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import gc
 import os
@@ -25,7 +31,9 @@ import sys
 import threading
 import time
 from collections.abc import Callable
+from contextlib import ExitStack
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -35,12 +43,17 @@ __all__ = [
     "COMMAND_RESERVE",
     "COMMAND_RESERVE_SHARE",
     "NEIGHBOUR_DEADLINE",
+    "NEIGHBOUR_DEADLINE_RT",
+    "RT_PRIORITY_MAX",
     "DirectoryGate",
     "SlackCollector",
     "ThreadGate",
     "WallSchedule",
+    "enter_realtime",
+    "enter_wall_loop",
     "freeze_heap",
     "latency_figures",
+    "realtime_counts",
     "sleep_until",
     "tighten_timer_slack",
 ]
@@ -56,6 +69,14 @@ COMMAND_RESERVE_SHARE = 0.2
 #: (Waiting up to 1 ms before the plant's deadline instead, 3.7 ms at 200 Hz, halved the
 #: waits that ran out but doubled the deadline misses in a 60 s run on the standard machine.)
 NEIGHBOUR_DEADLINE = 0.5
+#: The same share for a controller that runs under ``SCHED_FIFO`` (``--rt-priority``): it
+#: is not preempted between the neighbours' message and its command (0.5-1 ms at p99 on the
+#: standard machine), so it can wait longer. At 200 Hz, 3.5 ms of the 4.7 ms before the
+#: plant's deadline: no wait ran out and no deadline was missed in four runs (2 x 30 s,
+#: 2 x 60 s), where 0.5 left 1-8 waits per run that ran out.
+NEIGHBOUR_DEADLINE_RT = 0.7
+#: Highest ``SCHED_FIFO`` priority (Linux; ``--rt-priority`` takes 1 to this).
+RT_PRIORITY_MAX = 99
 #: Seconds between the last plant being ready and tick 0 (time to reach every node).
 START_MARGIN = 0.3
 
@@ -126,6 +147,93 @@ def tighten_timer_slack() -> None:
         pass
 
 
+def enter_realtime(priority: int, *, whole_process: bool) -> str | None:
+    """Run the calling node under ``SCHED_FIFO`` at ``priority`` (1-99), as real-time robot
+    software does (ros2_control's ``thread_priority``).
+
+    A thread of this policy preempts every normally scheduled thread as soon as it wakes,
+    so the node's wake-ups no longer wait behind the other nodes' time slices on a shared
+    core; between themselves, real-time threads of one priority run until they block.
+    With ``whole_process`` every thread of the process is switched (the middleware's
+    receive and event threads deliver the node's messages); otherwise only the calling
+    thread (a node that is a thread of a larger process). Threads started later inherit
+    the policy of the thread that starts them.
+
+    Parameters
+    ----------
+    priority : int
+        ``SCHED_FIFO`` priority, 1 (lowest) to 99.
+    whole_process : bool
+        Switch every thread of this process, not only the calling one.
+
+    Returns
+    -------
+    str or None
+        None when done; otherwise why not (not Linux, or not permitted: the process needs
+        ``CAP_SYS_NICE`` or an ``RLIMIT_RTPRIO`` of at least ``priority``). Threads
+        switched before a refusal are switched back.
+    """
+    if not hasattr(os, "sched_setscheduler") or not sys.platform.startswith("linux"):
+        return "real-time scheduling needs Linux"
+    me = threading.get_native_id()
+    tids = [me]
+    if whole_process:
+        try:
+            tids = [int(t) for t in os.listdir("/proc/self/task")]
+        except OSError as exc:
+            return f"cannot list the threads of this process: {exc.strerror or exc}"
+    done: list[tuple[int, int, os.sched_param]] = []
+    try:
+        for tid in tids:
+            try:
+                before = (os.sched_getscheduler(tid), os.sched_getparam(tid))
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            except ProcessLookupError:  # a thread that ended in between
+                continue
+            done.append((tid, *before))
+    except OSError as exc:
+        for tid, policy, param in done:
+            with contextlib.suppress(OSError):
+                os.sched_setscheduler(tid, policy, param)
+        reason = "not permitted" if isinstance(exc, PermissionError) else exc.strerror or exc
+        return (f"SCHED_FIFO priority {priority}: {reason} (needs CAP_SYS_NICE, e.g. root, "
+                f"or an rtprio limit of at least {priority} in limits.conf)")
+    return None
+
+
+def enter_wall_loop(stack: ExitStack, rt_priority: int = 0, *,
+                    whole_process: bool = True) -> tuple[SlackCollector, str | None]:
+    """Make the calling node ready for its real-time loop, once its warm-up is done.
+
+    Freezes the heap (:func:`freeze_heap`), sets the timer slack to 1 ns
+    (:func:`tighten_timer_slack`), switches to ``SCHED_FIFO`` when ``rt_priority`` > 0
+    (:func:`enter_realtime`) and takes the garbage collection out of the loop
+    (:class:`SlackCollector`, left when ``stack`` closes).
+
+    Returns
+    -------
+    (SlackCollector, str or None)
+        The collector the loop calls after each tick's work, and why the real-time
+        policy could not be set (None when it was, or was not asked for).
+    """
+    freeze_heap()
+    tighten_timer_slack()
+    why = enter_realtime(rt_priority, whole_process=whole_process) if rt_priority else None
+    return stack.enter_context(SlackCollector()), why
+
+
+def realtime_counts(wall: bool, rt_priority: int, error: str | None) -> dict[str, Any]:
+    """A node's result figures of its scheduling: ``rt_priority`` (the ``SCHED_FIFO``
+    priority its loop ran at, 0 for normal scheduling) and ``realtime_error`` (why the
+    priority asked for could not be had); nothing for a lockstep node."""
+    if not wall:
+        return {}
+    out: dict[str, Any] = {"rt_priority": 0 if error else int(rt_priority)}
+    if error:
+        out["realtime_error"] = error
+    return out
+
+
 def sleep_until(t: float) -> float:
     """Sleep until wall time t (s); return how late the wake-up is (s, >= 0; Linux wakes a
     sleeper about 0.1 ms after its time)."""
@@ -157,11 +265,16 @@ class WallSchedule:
         Unix time (s) of tick 0.
     period : float
         The tick T (s).
+    neighbour_share : float
+        Share of the period a controller waits for its neighbours
+        (:data:`NEIGHBOUR_DEADLINE`, or :data:`NEIGHBOUR_DEADLINE_RT` in real time).
     """
 
-    def __init__(self, t0: float, period: float) -> None:
+    def __init__(self, t0: float, period: float,
+                 neighbour_share: float = NEIGHBOUR_DEADLINE) -> None:
         self.t0 = float(t0)
         self.period = float(period)
+        self.neighbour_share = float(neighbour_share)
 
     def start(self, k: int) -> float:
         """Wall time (s) at which tick k starts (its stamp)."""
@@ -174,7 +287,7 @@ class WallSchedule:
 
     def neighbour_deadline(self, k: int) -> float:
         """Wall time (s) until which a controller waits for its neighbours at tick k."""
-        return self.t0 + (k + NEIGHBOUR_DEADLINE) * self.period
+        return self.t0 + (k + self.neighbour_share) * self.period
 
     def tick_of(self, stamp: float) -> int:
         """The tick a stamp (s) belongs to."""

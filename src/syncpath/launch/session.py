@@ -191,6 +191,8 @@ def _node_figures(r: NodeResult) -> dict[str, Any]:
     for key in ("loop_wall_s", "loop_cpu_s"):
         if key in r.counts:
             out[key] = float(r.counts[key])
+    if "rt_priority" in r.counts:  # a wall-clock node: its scheduling (schedule.realtime_counts)
+        out["rt_priority"] = int(r.counts["rt_priority"])
     if r.status != st.OK:
         out["error"] = r.message
     return out
@@ -393,6 +395,9 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
     from ..scenario.build import post_run_checks
 
     res.warnings = list(p.build.warnings) + list(p.notes) + post_run_checks(p.build, res)
+    res.warnings += [f"--rt-priority: {_node_name(r)} ran with normal scheduling: "
+                     f"{r.counts['realtime_error']}" for r in results
+                     if r.counts.get("realtime_error")]
     res.summary["warnings"] = list(res.warnings)
     res.scenario = p.build.scenario
     return res
