@@ -485,3 +485,29 @@ def test_rt_priority_refused_runs_normally_and_warns(tmp_path, monkeypatch):
     # nodes that are threads of one process switch only their own thread
     assert warned == sorted(f"--rt-priority: {n} ran with normal scheduling: refused 5 False"
                             for n in nodes), warned
+
+
+def test_wall_clock_without_a_miss_computes_what_lockstep_computes(tmp_path):
+    """Under the wall clock, a launch in which no deadline was missed, no state skipped and
+    no wait for a neighbour ran out uses the data of the same instants as the lockstep
+    launch, so it computes the same numbers: every trajectory column is equal. (The ages of
+    the neighbours' messages of the current instant are exactly 0: their Unix-time stamps,
+    2.4e-7 s apart near 1.8e9 s, are taken as the ticks' starts; before, the extrapolation
+    of a neighbour by such an age moved the inputs by up to 1e-3.) The controllers and the
+    laws at 50 Hz, so that a miss is unlikely even on a loaded machine; a run with one is
+    not a run this test is about."""
+    path = _sampled("default", tmp_path, 1.5, 50.0, output_dt=0.02)
+    text = path.read_text()
+    assert "rate = 1000.0" in text
+    path.write_text(text.replace("rate = 1000.0", "rate = 50.0"))
+    wall = launch(path, transport="inproc", clock="wall")
+    agents = wall.summary["agents"].values()
+    if any(a["deadline_misses"] or a["states_skipped"] or a["neighbour_misses"]
+           or a["late_cycles"] for a in agents):
+        pytest.skip("the machine missed a 20 ms tick: " + ", ".join(
+            f"{n}: {a['deadline_misses']} misses, {a['neighbour_misses']} waits ran out"
+            for n, a in wall.summary["agents"].items()))
+    ref = launch(path, transport="inproc", clock="lockstep")
+    assert len(wall.t) == len(ref.t) == 76
+    for k, v in ref.signals.items():
+        np.testing.assert_array_equal(np.asarray(wall.signals[k]), np.asarray(v), err_msg=k)

@@ -196,3 +196,19 @@ def test_rt_priority_zero_leaves_scheduling_alone(monkeypatch):
         assert why is None and not gc.isenabled()
         assert isinstance(gcs, SlackCollector)
     assert gc.isenabled()
+
+
+def test_launch_time_takes_round_tripped_tick_stamps_as_the_ticks_starts():
+    """Stamps of tick starts near 1.8e9 s, through the ROS time type (nanoseconds) and
+    back, come back up to 2.4e-7 s off; ``launch_time`` gives exactly k T for them, and the
+    time since tick 0 for any other stamp."""
+    from syncpath.runtime.ros_types import time_from_seconds, time_to_seconds
+
+    s = WallSchedule(1.79e9 + 0.123456789, 5e-3)
+    off = []
+    for k in range(0, 20_000, 7):
+        stamp = time_to_seconds(time_from_seconds(s.start(k)))
+        off.append(abs(stamp - s.start(k)))
+        assert s.launch_time(stamp) == k * 5e-3
+    assert max(off) > 0.0  # the round trip does move them
+    assert s.launch_time(s.start(10) + 1e-3) == pytest.approx(10 * 5e-3 + 1e-3, abs=5e-7)

@@ -122,6 +122,7 @@ class ControllerNode:
         self.inproc = isinstance(transport, InprocBus)
         self.rt_priority = int(rt_priority)  # SCHED_FIFO priority of the loop; 0: normal
         self.realtime_error: str | None = None
+        self.sched: WallSchedule | None = None  # the wall clock's, from the first state
         self.ap = ap = plan.agents[name]
         self.agent = run.agents[ap.index]
         self.key = key
@@ -228,6 +229,7 @@ class ControllerNode:
                                          else stamp, self.plan.dt,
                                          NEIGHBOUR_DEADLINE_RT if real_time
                                          else NEIGHBOUR_DEADLINE)
+                    self.sched = sched
                 k = sched.tick_of(stamp)
                 if k > k_last and k <= self.plan.n_ticks:
                     newer.append((k, msg))
@@ -333,11 +335,14 @@ class ControllerNode:
                     keep.append(msg)
                     continue
                 if self.filter.check(inbox.topic, msg) is None and not final:
+                    stamp = time_to_seconds(msg.stamp)
                     if self.wall:
-                        self.ages.append(time.time() - time_to_seconds(msg.stamp))
+                        self.ages.append(time.time() - stamp)
+                        if self.sched is not None:  # the law's time: since tick 0
+                            stamp = self.sched.launch_time(stamp)
                     self.sync.receive(TangentialMessage(
-                        msg.sender, int(msg.seq), time_to_seconds(msg.stamp), msg.eta,
-                        msg.eta_dot, msg.v, msg.length))
+                        msg.sender, int(msg.seq), stamp, msg.eta, msg.eta_dot, msg.v,
+                        msg.length))
             inbox.queue.clear()
             inbox.queue.extend(keep)
 
@@ -379,8 +384,9 @@ class ControllerNode:
         self._deliver()
         if sched is None:
             v = self.sync.step(m.eta, m.eta_dot)
-        else:  # the messages aged to now (held as they are: SyncNode's "hold")
-            v = self.sync.step(m.eta, m.eta_dot, stamp)
+        else:  # the messages aged to now, in time since tick 0 (held as they are by
+            # SyncNode's "hold"); a message of this instant has age 0
+            v = self.sync.step(m.eta, m.eta_dot, sched.launch_time(stamp))
         self.fallback = float(self.sync.fallback)
         self.fallback_instants += int(self.sync.fallback)
         self.ctl.state.v_held = v

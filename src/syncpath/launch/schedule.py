@@ -77,6 +77,10 @@ NEIGHBOUR_DEADLINE = 0.5
 NEIGHBOUR_DEADLINE_RT = 0.7
 #: Highest ``SCHED_FIFO`` priority (Linux; ``--rt-priority`` takes 1 to this).
 RT_PRIORITY_MAX = 99
+#: Largest distance (s) of a stamp from a tick's start for it to be taken as that start
+#: (:meth:`WallSchedule.launch_time`): far above the rounding of Unix-time stamps (< 1e-6
+#: s), far below any period.
+STAMP_SNAP = 1e-6
 #: Seconds between the last plant being ready and tick 0 (time to reach every node).
 START_MARGIN = 0.3
 
@@ -292,6 +296,21 @@ class WallSchedule:
     def tick_of(self, stamp: float) -> int:
         """The tick a stamp (s) belongs to."""
         return round((stamp - self.t0) / self.period)
+
+    def launch_time(self, stamp: float) -> float:
+        """Seconds since tick 0 of a stamp (Unix time, s), exact for the start of a tick.
+
+        Stamps are Unix times near 1.8e9 s, whose doubles are 2.4e-7 s apart and which the
+        ROS time type rounds to the nanosecond; a message stamped at the start of tick j
+        therefore comes back up to a few 1e-7 s off ``start(j)``. A stamp within
+        ``STAMP_SNAP`` of a tick's start is taken as that tick's ``j T``, so that the
+        age of a message of the current instant is exactly 0, as under the lockstep
+        clock (an age of up to 2.4e-7 s extrapolated a neighbour by about 1e-8 m, which
+        the finite-time law turned into differences of 1e-3 in the inputs)."""
+        k = self.tick_of(stamp)
+        if abs(stamp - self.start(k)) <= STAMP_SNAP:
+            return k * self.period
+        return stamp - self.t0
 
 
 class ThreadGate:
