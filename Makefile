@@ -28,8 +28,10 @@ lint: $(STAMP)
 clean: clean-cache
 	rm -rf $(VENV) out build *.egg-info src/*.egg-info
 
-# compiled code lives in one directory per version of the sources (syncpath/compile_cache.py)
+# compiled code lives in one directory per version of the sources (syncpath/compile_cache.py);
+# the checks that passed are remembered by scenario and version (syncpath/check_cache.py)
 clean-cache:
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
 	rm -rf "$${SYNCPATH_CODEGEN_DIR:-$${XDG_CACHE_HOME:-$$HOME/.cache}/syncpath/codegen}"
 	rm -rf "$${XDG_CACHE_HOME:-$$HOME/.cache}/syncpath/numba"
+	rm -rf "$${XDG_CACHE_HOME:-$$HOME/.cache}/syncpath/checks"

@@ -183,6 +183,37 @@ def bench_default_scenario(results: dict) -> None:
     }
 
 
+def _fresh_process(args: list[str], env: dict) -> tuple[float, float]:
+    """Wall time (s) and peak resident memory (MB) of ``python -m syncpath ARGS``."""
+    import subprocess
+
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-m", "syncpath", *args], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise RuntimeError(f"syncpath {' '.join(args)} exited {proc.returncode}")
+    return wall, usage.ru_maxrss / 1024.0  # Linux: kB
+
+
+def bench_check(results: dict, repeats: int = 3) -> None:
+    """``syncpath check default`` in a fresh process (issue target: <= 1 s, <= 150 MB):
+    checked in full (``--no-cache``, warm compilation caches) and remembered."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "SYNCPATH_CHECK_CACHE": tmp}
+        full = [_fresh_process(["check", "default", "--no-cache"], env) for _ in range(repeats)]
+        _fresh_process(["check", "default"], env)  # remembers it
+        hit = [_fresh_process(["check", "default"], env) for _ in range(repeats)]
+    for label, runs in (("checked in full", full), ("remembered", hit)):
+        results[f"syncpath check default, fresh process, {label}"] = {
+            "s": min(w for w, _ in runs), "median_s": statistics.median(w for w, _ in runs),
+            "peak_MB": max(m for _, m in runs)}
+
+
 def main() -> int:
     results: dict = {}
     bench_closest(results)
@@ -191,6 +222,7 @@ def main() -> int:
         bench_default_scenario(results)
     except Exception as exc:  # the scenario layer may be absent in a partial checkout
         results["default scenario"] = {"error": repr(exc)}
+    bench_check(results)
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import bench_kernels
     import bench_team
@@ -201,11 +233,14 @@ def main() -> int:
     bench_team.bench_growth(results, repeats=3, t_final=20.0)
     import bench_launch
 
-    for rate, t_final in ((200.0, 60.0), (1000.0, 20.0)):
-        r = bench_launch.measure(rate, t_final, "dds")
-        fig: dict = {"launch wall s": r["launch_wall_s"],
+    may_rt = os.geteuid() == 0  # SCHED_FIFO (launch --rt-priority) needs CAP_SYS_NICE
+    runs = [(200.0, 60.0, 0), (1000.0, 20.0, 0)] + ([(200.0, 60.0, 10)] if may_rt else [])
+    for rate, t_final, prio in runs:
+        r = bench_launch.measure(rate, t_final, "dds", prio)
+        fig: dict = {"launch wall s": r["launch_wall_s"], "steal s": r["steal_s"],
                      "max diff vs lockstep": r["max_signal_diff_vs_lockstep"]}
-        for k in ("path_error_diff_after_10s", "sync_error_diff_after_10s"):
+        for k in ("path_error_diff_all", "sync_error_diff_all", "sync_e1_diff_all",
+                  "path_error_diff_after_10s", "sync_error_diff_after_10s"):
             if k in r:
                 fig[k.replace("_", " ")] = r[k]
         for name, a in r["agents"].items():
@@ -214,7 +249,8 @@ def main() -> int:
                 fig[f"{name} {k}"] = a[k]
         for name, n in r["nodes"].items():
             fig[f"{name} CPU s"] = n["cpu_s"]
-        results[f"launch --clock wall over dds, {rate:g} Hz, {t_final:g} s"] = fig
+        rt = f", --rt-priority {prio}" if prio else ""
+        results[f"launch --clock wall over dds, {rate:g} Hz, {t_final:g} s{rt}"] = fig
     try:
         import bench_runtime
     except ImportError as exc:  # the dds extra (cyclonedds) is not installed

@@ -67,6 +67,10 @@ def _parser() -> _Parser:
                     "tube, gains, the synchronization law and its communication pattern. "
                     "Nothing is simulated.")
     check.add_argument("scenario", metavar="SCENARIO", help="TOML file or bundled scenario name")
+    check.add_argument("--no-cache", dest="no_cache", action="store_true",
+                       help="check again even if this scenario passed this version's checks "
+                            "before (a check that passed is remembered by the scenario's text "
+                            "and the code's version)")
     sub.add_parser("scenarios", help="list the bundled scenarios",
                    description="List the bundled scenarios with a one-line description.")
     _sweep_parsers(sub)
@@ -184,44 +188,72 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from .scenario.build import build
-    from .scenario.schema import load_scenario, sampling_rates
+    from . import check_cache
 
-    sc = load_scenario(args.scenario)
-    b = build(sc)
+    text = None if args.no_cache else check_cache.scenario_bytes(args.scenario)
+    key = check_cache.check_key(text) if text is not None else None
+    known = check_cache.recall(key) if key is not None else None
+    if known is not None:  # this very scenario passed this very code's checks before
+        _warn(known["warnings"])
+        print("\n".join(known["lines"]))
+        return 0
+    from .scenario.build import build
+    from .scenario.schema import load_scenario
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sc = load_scenario(args.scenario)
+        b = build(sc)
+    for w in caught:  # to main's reporting, as if not caught here
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    lines = _check_report(sc, b)
     _warn(b.warnings)
+    print("\n".join(lines))
+    if key is not None and not any(issubclass(w.category, UserWarning | RuntimeWarning)
+                                   for w in caught):
+        check_cache.remember(key, lines, list(b.warnings))
+    return 0
+
+
+def _check_report(sc: Any, b: Any) -> list[str]:
+    """The lines ``syncpath check`` prints for a scenario that passed (``sc``, its build
+    ``b``)."""
+    from .scenario.schema import sampling_rates
+
+    out = []
     s = sc.sync
-    print(f"ok: {sc.name}: {len(sc.agents)} agent(s), sync {s.type}; every check passed, "
-          "nothing simulated")
+    out.append(f"ok: {sc.name}: {len(sc.agents)} agent(s), sync {s.type}; every check passed, "
+               "nothing simulated")
     for name, info in b.agents.items():
         extra = ", starts in the singular chart" if info.singular_start else ""
         extra += ", self-intersecting curve (tracked projection)" if info.self_intersecting else ""
-        print(f"  {name}: {info.model}, curve length {info.curve_length:.6f} m, start "
-              f"{info.start_distance:.4g} m from the curve (tube radius {info.tube_radius:.4g} "
-              f"m){extra}")
+        out.append(f"  {name}: {info.model}, curve length {info.curve_length:.6f} m, start "
+                   f"{info.start_distance:.4g} m from the curve (tube radius "
+                   f"{info.tube_radius:.4g} m){extra}")
     if s.type != "none" and s.agents is None:  # a graph of [[sync.edges]]
         _, rate = sampling_rates(sc)
         when = f"sampled at {rate:g} Hz" if rate is not None else "continuous"
         root = f", root {s.leader}" if s.leader else ""
-        print(f"  sync: {s.type}, {s.topology or 'leader'} graph of {len(s.edges or ())} "
-              f"edge(s){root}, {when}")
+        out.append(f"  sync: {s.type}, {s.topology or 'leader'} graph of {len(s.edges or ())} "
+                   f"edge(s){root}, {when}")
         for e in s.edges or ():
             leader_tree = s.type == "position" and s.topology != "leaderless"
             law = f", {e.controller or s.controller} law" if leader_tree else ""
-            print(f"    {e.from_}-{e.to}{law}")
+            out.append(f"    {e.from_}-{e.to}{law}")
     elif s.type != "none":
         _, rate = sampling_rates(sc)
         when = f"sampled at {rate:g} Hz" if rate is not None else "continuous"
         if s.type == "position":
             pacer = s.pacer or s.agents[1]
-            print(f"  sync: position {s.agents[1]} = f({s.agents[0]}), f(s) = {s.constraint}, "
-                  f"{s.controller} law, pacer {pacer}, communication {s.communication}, {when}")
+            out.append(f"  sync: position {s.agents[1]} = f({s.agents[0]}), f(s) = "
+                       f"{s.constraint}, {s.controller} law, pacer {pacer}, communication "
+                       f"{s.communication}, {when}")
         else:
-            print(f"  sync: velocity of {s.agents[0]} and {s.agents[1]}, {when}")
+            out.append(f"  sync: velocity of {s.agents[0]} and {s.agents[1]}, {when}")
     sim = sc.simulation
-    print(f"  output: {sc.output_rows()} rows of trajectory.csv ({sim.t_final:g} s every "
-          f"{sim.output_dt:g} s)")
-    return 0
+    out.append(f"  output: {sc.output_rows()} rows of trajectory.csv ({sim.t_final:g} s every "
+               f"{sim.output_dt:g} s)")
+    return out
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
