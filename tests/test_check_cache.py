@@ -84,6 +84,7 @@ def test_scenarios_that_name_files_are_never_remembered(cache, capsys):
     assert check_cache.check_key(bundled.text("panda").encode()) is None
     assert check_cache.check_key(b"[agents.a]\nmodel = 'urdf'\nurdf = 'x.urdf'\n") is None
     assert check_cache.check_key(b"not = [toml") is None
+    assert check_cache.check_key(b"x = " + b"[" * 5000 + b"]" * 5000) is None  # too deep
     assert check_cache.check_key(bundled.text("default").encode()) is not None
 
 
@@ -101,6 +102,7 @@ def test_an_unreadable_entry_is_ignored_and_replaced(cache, capsys, monkeypatch)
 def test_off_turns_it_off(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv(check_cache.ENV, "off")
     assert check_cache.cache_dir() is None
+    assert check_cache.check_key(bundled.text("default").encode()) is None
     assert _check(["circle-regular"], capsys)[0] == 0
     check_cache.remember("k", ["x"], [])  # nowhere to go: nothing happens
     assert check_cache.recall("k") is None
@@ -124,3 +126,13 @@ def test_a_recalled_check_imports_no_numerical_stack(cache, capsys):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, timeout=120).stdout.splitlines()
     assert out[0].startswith("ok: default: ") and out[-1] == "0 []", out
+
+
+def test_input_too_deep_to_read_is_still_one_error_line_with_the_cache_on(cache, tmp_path,
+                                                                         capsys):
+    path = tmp_path / "deep.toml"
+    path.write_text(bundled.text("circle-regular") + "\n[extra]\nx = " + "[" * 5000
+                    + "]" * 5000 + "\n", encoding="utf-8")
+    rc, out, err = _check([str(path)], capsys)
+    assert rc == 2 and out == "" and len(err.splitlines()) == 1 and err.startswith("error: ")
+    assert not cache.exists() or not list(cache.glob("*.json"))

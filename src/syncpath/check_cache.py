@@ -83,11 +83,14 @@ def _names_files(data: Any) -> bool:
 
 def check_key(text: bytes) -> str | None:
     """The key of a check of the scenario ``text``, or None when it may not be remembered
-    (it refers to other files, or is not valid TOML: the check reports that)."""
+    (it refers to other files, or is not valid TOML, nested too deeply to read: the check
+    reports that) or there is no cache (``SYNCPATH_CHECK_CACHE=off``)."""
+    if cache_dir() is None:
+        return None
     try:
         data = tomllib.loads(text.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError):
-        return None
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, MemoryError):
+        return None  # the check itself says what is wrong
     if _names_files(data):
         return None
     from .compile_cache import source_fingerprint
