@@ -435,6 +435,9 @@ class ControllerNode:
                 gcs, self.realtime_error = enter_wall_loop(
                     stack, self.rt_priority, whole_process=not self.inproc)
             wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
+            if self.wall:  # a reader's first take costs about 1 ms: not in tick 0
+                for ib in (self.state_in, *self.inboxes.values()):
+                    ib.drain()
             self._alive()  # ready: the first assertion (a lone plant starts on it)
             if self.wall:
                 if self.gate is not None and self.start_time is None:

@@ -221,6 +221,8 @@ class PlantNode:
                     stack, self.rt_priority, whole_process=not self.inproc)
             wait_matched([(self.writer, 1 + self.extra_readers), (self.inbox.reader, 1)],
                          max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
+            if self.wall:  # a reader's first take costs about 1 ms: not in tick 0 (what
+                self.inbox.drain()  # it finds is dropped at tick 0, as every early command)
             self.writer.assert_liveliness()
             if self.wall:
                 if self.gate is not None:  # the launch's common start
