@@ -138,19 +138,22 @@ def measure(rate: float, t_final: float, transport: str, rt_priority: int = 0) -
             "max_summary_diff_vs_lockstep": fig_diff, **errors}
 
 
-def measure_fault(rate: float, t_final: float, kill: float, restart: float) -> dict:
+def measure_fault(rate: float, t_final: float, kill: float, restart: float,
+                  rt_priority: int = 0) -> dict:
     """The kill-and-restart experiment (and the same launch without the fault)."""
     from syncpath.launch import launch
     from syncpath.sim.result import SimulationError
 
-    out: dict = {"rate_hz": rate, "t_final_s": t_final, "kill_s": kill, "restart_s": restart}
+    out: dict = {"rate_hz": rate, "t_final_s": t_final, "kill_s": kill, "restart_s": restart,
+                 "rt_priority": rt_priority}
     with tempfile.TemporaryDirectory() as tmp:
         path = _scenario(rate, t_final, Path(tmp))
         for label, faults in (("fault", [f"kill:arm.controller@{kill!r}",
                                          f"restart:arm.controller@{restart!r}"]),
                               ("no_fault", [])):
             try:
-                res = launch(str(path), transport="dds", clock="wall", faults=faults)
+                res = launch(str(path), transport="dds", clock="wall", faults=faults,
+                             rt_priority=rt_priority)
                 error = ""
             except SimulationError as exc:
                 res, error = exc.result, str(exc)
@@ -187,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
     from run_all import machine
 
     if args.fault is not None:
-        r = measure_fault((args.rate or [200.0])[0], args.t_final, *args.fault)
+        r = measure_fault((args.rate or [200.0])[0], args.t_final, *args.fault,
+                          rt_priority=args.rt_priority)
         print(json.dumps(r, indent=1))
         out = Path("out")
         out.mkdir(exist_ok=True)
