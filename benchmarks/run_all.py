@@ -214,6 +214,21 @@ def bench_check(results: dict, repeats: int = 3) -> None:
             "peak_MB": max(m for _, m in runs)}
 
 
+def bench_cold_run(results: dict) -> None:
+    """``syncpath run default`` on empty compilation caches (issue target: <= 30 s), with
+    the engine compiled in a second process (the default) and without it."""
+    import tempfile
+
+    for mode in ("on", "off"):
+        with tempfile.TemporaryDirectory() as tmp:
+            env = {k: v for k, v in os.environ.items()
+                   if k not in ("NUMBA_CACHE_DIR", "SYNCPATH_CODEGEN_DIR")}
+            env.update(XDG_CACHE_HOME=tmp, SYNCPATH_COMPILE_AHEAD=mode)
+            wall, peak = _fresh_process(["run", "default", "--out", f"{tmp}/out"], env)
+        results[f"syncpath run default, empty caches, compile ahead {mode}"] = {
+            "s": wall, "peak_MB (main process)": peak}
+
+
 def main() -> int:
     results: dict = {}
     bench_closest(results)
@@ -223,6 +238,7 @@ def main() -> int:
     except Exception as exc:  # the scenario layer may be absent in a partial checkout
         results["default scenario"] = {"error": repr(exc)}
     bench_check(results)
+    bench_cold_run(results)
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import bench_kernels
     import bench_team

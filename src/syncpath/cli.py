@@ -151,6 +151,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .scenario.build import build, run
     from .scenario.output import check_out_dir, write_outputs
     from .scenario.schema import ScenarioError, load_scenario
+    from .sim import compile_ahead
     from .sim.result import SimulationError
 
     t_final = _t_final(args.t_final)
@@ -158,18 +159,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario or bundled.DEFAULT)
     if t_final is not None:
         sc = sc.with_t_final(t_final)
-    b = build(sc)
-    _warn(b.warnings)
-    n_warn = len(b.warnings)
-    print(f"running {sc.name}: {sc.simulation.t_final:g} s, {len(sc.agents)} agent(s), sync "
-          f"{sc.sync.type}", flush=True)
-    failure = None
+    # on empty caches, the engine compiles in a second process while the agents are built
+    ahead = compile_ahead.start()
     try:
-        res = run(b)
-    except SimulationError as exc:
-        if exc.result is None:
-            raise
-        failure, res = exc, exc.result
+        b = build(sc)
+        _warn(b.warnings)
+        n_warn = len(b.warnings)
+        print(f"running {sc.name}: {sc.simulation.t_final:g} s, {len(sc.agents)} agent(s), "
+              f"sync {sc.sync.type}", flush=True)
+        if ahead is not None:
+            ahead.wait()
+        failure = None
+        try:
+            res = run(b)
+        except SimulationError as exc:
+            if exc.result is None:
+                raise
+            failure, res = exc, exc.result
+    finally:
+        if ahead is not None:
+            ahead.stop()
     _warn(res.warnings[n_warn:])
     try:
         files = write_outputs(res, out)

@@ -186,7 +186,7 @@ class UnicycleAgent(Agent):
             0,
             (self.true_plant or self.plant).record,
         )
-        self.packed = pack(self.record, ak.control_cb.address)
+        self.packed = pack(self.record, ak.control_callback().address)
 
     def _start_chart(self, x0: np.ndarray) -> int:
         """The chart a run starting at x0 begins in: singular while |x4| <= delta."""
@@ -276,4 +276,4 @@ class EulerLagrangeAgent(Agent):
             int(self._extra.shape[0]),
             (self.true_plant or self.plant).record,
         )
-        self.packed = pack(self.record, ak.control_cb.address)
+        self.packed = pack(self.record, ak.control_callback().address)

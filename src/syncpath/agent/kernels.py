@@ -9,7 +9,7 @@ parameter vector ``par`` is laid out as :mod:`.layout` says; these kernels read 
 through the offsets defined there.
 
 The control law :func:`agent_control` takes the tuple; it is compiled once, behind the C
-callback :func:`control_cb`. Everything else here (and every loop of the simulator) takes
+callback :func:`control_callback`. Everything else here (and every loop of the simulator) takes
 the agent's *packed* record ``r`` (:mod:`.records`, a float64 array) and calls the law
 through that callback, so that no loop links the law's code into its own (see
 :mod:`.records` for why).
@@ -27,6 +27,8 @@ Per evaluation (:func:`agent_control`)::
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 from numba import carray, cfunc, njit
@@ -57,7 +59,7 @@ __all__ = [
     "agent_on_event",
     "agent_rhs",
     "control",
-    "control_cb",
+    "control_callback",
     "par_size",
     "plant_rhs",
     "record_row",
@@ -147,9 +149,8 @@ def par_size(kind, p, n_extra):
     return EL_TRANSVERSAL + 2 * (p - 1) + 3 * n_extra
 
 
-@cfunc(CONTROL_SIG, cache=True)
-def control_cb(rp, xp, pp, up, zp, zdp, ip):  # pragma: no cover - called from compiled code
-    """The control law behind a C callback (the address in every packed record)."""
+def _control_entry(rp, xp, pp, up, zp, zdp, ip):  # pragma: no cover - called from compiled code
+    """The control law on raw pointers: the body of :func:`control_callback`."""
     r = carray(rp, (pk.SIZE,))
     A = pk.unpack(r)
     n_x = np.int64(r[pk.N_X])
@@ -157,6 +158,18 @@ def control_cb(rp, xp, pp, up, zp, zdp, ip):  # pragma: no cover - called from c
     npar = par_size(A[0], A[2][2], A[7])
     agent_control(A, carray(xp, (n_x,)), carray(pp, (npar,)), carray(up, (np.int64(r[pk.N_U]),)),
                   carray(zp, (n_z,)), carray(zdp, (n_z,)), carray(ip, (np.int64(r[pk.N_INFO]),)))
+
+
+@functools.cache
+def control_callback():
+    """The control law behind a C callback: its ``address`` goes into every packed record.
+
+    numba compiles a ``cfunc`` when it is made, so the callback is made on first use rather
+    than at import: a process that imports the simulator's loops without building an agent
+    (:mod:`syncpath.sim.compile_ahead` compiling the engine while the main process compiles
+    this law) does not compile it. Loaded from numba's disk cache once compiled.
+    """
+    return cfunc(CONTROL_SIG, cache=True)(_control_entry)
 
 
 # --------------------------------------------------------------------------- packed records

@@ -1,7 +1,7 @@
 """Packed agent records: an agent's whole description in one float64 array.
 
 The compiled closed loop reaches an agent's control law through the address of a C
-callback (:func:`~syncpath.agent.kernels.control_cb`) and the address of this array,
+callback (:func:`~syncpath.agent.kernels.control_callback`) and the address of this array,
 never by linking the law's code into its own. numba optimizes the code of every function a
 compiled function calls again with it, so a loop that linked the control law (projection,
 path jet, both normal forms) would pay for its compilation once per caller; behind a
