@@ -43,14 +43,14 @@ def test_a_cached_engine_starts_no_child(ran_once):
 
 def test_disabled_or_single_cpu_starts_no_child(monkeypatch):
     monkeypatch.setenv(compile_ahead.ENV, "off")
-    assert compile_ahead.start(SLEEPER) is None
+    assert compile_ahead.start(argv=SLEEPER) is None
     monkeypatch.delenv(compile_ahead.ENV)
     monkeypatch.setattr(os, "sched_getaffinity", lambda _pid: {0})
-    assert compile_ahead.start(SLEEPER) is None
+    assert compile_ahead.start(argv=SLEEPER) is None
 
 
 def test_a_child_past_its_limit_is_ended_by_pid():
-    ahead = compile_ahead.start(SLEEPER)
+    ahead = compile_ahead.start(argv=SLEEPER)
     assert ahead is not None
     pid = ahead.process.pid
     assert ahead.wait(limit=0.3) is False  # still sleeping: ended, not waited for
@@ -59,14 +59,14 @@ def test_a_child_past_its_limit_is_ended_by_pid():
 
 
 def test_the_child_fills_an_empty_cache(tmp_path):
-    """The child compiles the engine into the cache directory it inherits; a later
-    process finds it there (numba would load it instead of compiling)."""
+    """The child compiles the engine (and the arm's kernels) into the cache directory it
+    inherits; a later process finds the engine there (numba loads it instead of compiling)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
     check = [sys.executable, "-c",
              "from syncpath.sim import compile_ahead as c; print(c.engine_cached())"]
     before = subprocess.run(check, env=env, capture_output=True, text=True, timeout=300)
     assert before.stdout.strip() == "False", before.stderr
-    child = subprocess.run([sys.executable, "-m", "syncpath.sim.compile_ahead"], env=env,
+    child = subprocess.run(compile_ahead.child_command(["arm4"]), env=env,
                            capture_output=True, text=True, timeout=600)
     assert child.returncode == 0, child.stderr[-2000:]
     after = subprocess.run(check, env=env, capture_output=True, text=True, timeout=300)
@@ -76,9 +76,9 @@ def test_the_child_fills_an_empty_cache(tmp_path):
 def test_run_ends_its_child_when_the_build_fails(tmp_path, monkeypatch, capsys):
     started = []
 
-    def start():
+    def start(models=()):
         ahead = compile_ahead.Ahead(subprocess.Popen(SLEEPER), 0.0)
-        started.append(ahead)
+        started.append((ahead, list(models)))
         return ahead
 
     monkeypatch.setattr(compile_ahead, "start", start)
@@ -89,4 +89,12 @@ def test_run_ends_its_child_when_the_build_fails(tmp_path, monkeypatch, capsys):
     assert cli.main(["run", str(bad), "--out", str(tmp_path / "out")]) == 2
     assert capsys.readouterr().err.startswith("error: ")
     assert len(started) == 1
-    assert started[0].process.returncode is not None and _gone(started[0].process.pid)
+    ahead, models = started[0]
+    assert models == ["unicycle", "arm4"]  # the scenario's models, for the arm's kernels
+    assert ahead.process.returncode is not None and _gone(ahead.process.pid)
+
+
+def test_the_child_compiles_the_kernels_of_known_models_only():
+    cmd = compile_ahead.child_command(["unicycle", "arm4", "urdf", "arm4"])
+    assert cmd == [sys.executable, "-m", "syncpath.sim.compile_ahead", "arm4"]
+    assert compile_ahead.child_command() == [sys.executable, "-m", "syncpath.sim.compile_ahead"]

@@ -160,7 +160,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if t_final is not None:
         sc = sc.with_t_final(t_final)
     # on empty caches, the engine compiles in a second process while the agents are built
-    ahead = compile_ahead.start()
+    ahead = compile_ahead.start([a.model for a in sc.agents.values()])
     try:
         b = build(sc)
         _warn(b.warnings)

@@ -79,3 +79,13 @@ def _arm4_lagrangian() -> tuple[
 def _arm4_model() -> _CompiledModel:
     q, dq, L, output, params = _arm4_lagrangian()
     return _compile_lagrangian(q, dq, L, output, None, tuple(params))
+
+
+def compile_arm4_kernels() -> None:
+    """Generate and compile the arm's kernels (or load them from the caches).
+
+    The kernels take the parameters at run time, so they are the same for every arm4; this
+    makes them ahead of the first :class:`~syncpath.plants.arm4.Arm4` (in the process that
+    :mod:`syncpath.sim.compile_ahead` starts).
+    """
+    _arm4_model()

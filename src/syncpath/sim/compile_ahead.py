@@ -6,7 +6,8 @@ while the agents are built) and the simulator's :func:`~syncpath.sim.loops.engin
 (compiled on the run's first call). The two are independent: the loops reach the law only
 through its C callback's address, and the engine has one signature whatever the scenario
 (:func:`engine_signature`). :func:`start` therefore compiles the engine in a child process
-(``python -m syncpath.sim.compile_ahead``) while the caller builds its agents, and
+(``python -m syncpath.sim.compile_ahead``) while the caller builds its agents (then, if
+the scenario has 4-DOF arms, the arm's generated kernels, which the caller needs last), and
 :meth:`Ahead.wait`, called before the run, waits for the child to finish: the engine is
 then loaded from numba's disk cache (the same ``NUMBA_CACHE_DIR``, inherited by the child)
 instead of being compiled on the critical path.
@@ -25,14 +26,18 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
-__all__ = ["ENV", "WAIT_LIMIT_S", "Ahead", "engine_cached", "engine_signature", "start"]
+__all__ = ["ENV", "MODELS", "WAIT_LIMIT_S", "Ahead", "child_command", "engine_cached",
+           "engine_signature", "start"]
 
 #: Environment variable that disables the child process (``off``, ``0`` or ``no``).
 ENV = "SYNCPATH_COMPILE_AHEAD"
 #: Longest wait for the child (s); after it the caller compiles the engine itself.
 WAIT_LIMIT_S = 600.0
+#: Plant models whose kernels the child compiles after the engine when a scenario has them.
+MODELS = ("arm4",)
 
 
 def engine_signature() -> tuple:
@@ -122,11 +127,20 @@ class Ahead:
             self.process.wait(timeout=10.0)
 
 
-def start(argv: list[str] | None = None) -> Ahead | None:
+def child_command(models: Sequence[str] = ()) -> list[str]:
+    """The child's command line: this interpreter running this module, with the models of
+    :data:`MODELS` among ``models`` (sorted, once each)."""
+    return [sys.executable, "-m", __name__, *sorted(set(models) & set(MODELS))]
+
+
+def start(models: Sequence[str] = (), argv: list[str] | None = None) -> Ahead | None:
     """Start compiling the engine in a child process, unless it is cached or disabled.
 
     Parameters
     ----------
+    models : sequence of str
+        The scenario's plant models; the child compiles those of :data:`MODELS` after the
+        engine (the others are ignored).
     argv : list of str, optional
         The child's command (default: this interpreter running this module); for tests.
 
@@ -138,7 +152,7 @@ def start(argv: list[str] | None = None) -> Ahead | None:
     """
     if not _enabled() or (argv is None and engine_cached()):
         return None
-    cmd = argv or [sys.executable, "-m", __name__]
+    cmd = argv or child_command(models)
     try:
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL, env=os.environ.copy())
@@ -147,16 +161,21 @@ def start(argv: list[str] | None = None) -> Ahead | None:
     return Ahead(proc, time.monotonic())
 
 
-def _compile() -> int:
-    """The child: compile the engine for its signature into numba's disk cache."""
+def _compile(models: Sequence[str]) -> int:
+    """The child: compile the engine for its signature into numba's disk cache, then the
+    kernels of the given plant models."""
     from .. import compile_cache
 
     compile_cache.configure_numba_cache()
     from .loops import engine
 
     engine.compile(engine_signature())
+    if "arm4" in models:
+        from ..plants.arm4_model import compile_arm4_kernels
+
+        compile_arm4_kernels()
     return 0
 
 
 if __name__ == "__main__":  # pragma: no cover - run as the child process
-    sys.exit(_compile())
+    sys.exit(_compile(sys.argv[1:]))
