@@ -40,29 +40,29 @@ _i64 = ir.IntType(64)
 
 @intrinsic
 def call_generic_derivs(typingctx, addr, header, t, out, nrows, p):
-    """Call :data:`generic_derivs` (at ``addr``) for the tape at ``header``."""
+    """Call the generic ``derivs`` callback (at ``addr``) for the tape at ``header``."""
     return (types.void(_i8, _i8, _f8, _p8, types.intp, types.intp),
             _codegen([_dbl, _dptr, _i64, _i64]))
 
 
 @intrinsic
 def call_generic_implicit(typingctx, addr, header, x, y, out):
-    """Call :data:`generic_implicit` (at ``addr``) for the tape at ``header``."""
+    """Call the generic ``implicit`` callback (at ``addr``) for the tape at ``header``."""
     return types.void(_i8, _i8, _f8, _f8, _p8), _codegen([_dbl, _dbl, _dptr])
 
 
 @intrinsic
 def call_generic_jet(typingctx, addr, header, s, out):
-    """Call :data:`generic_jet` (at ``addr``) for the tape at ``header``."""
+    """Call the generic ``jet`` callback (at ``addr``) for the tape at ``header``."""
     return types.void(_i8, _i8, _f8, _p8), _codegen([_dbl, _dptr])
 
 
 _TRAMPOLINES = {
-    "derivs": ("DERIVS_SIG", "t, outp, nrows, p", "call_generic_derivs", "generic_derivs",
+    "derivs": ("DERIVS_SIG", "t, outp, nrows, p", "call_generic_derivs", "derivs",
                "t, outp, nrows, p"),
-    "implicit": ("IMPLICIT_SIG", "x, y, outp", "call_generic_implicit", "generic_implicit",
+    "implicit": ("IMPLICIT_SIG", "x, y, outp", "call_generic_implicit", "implicit",
                  "x, y, outp"),
-    "constraint": ("CONSTRAINT_SIG", "s, outp", "call_generic_jet", "generic_jet", "s, outp"),
+    "constraint": ("CONSTRAINT_SIG", "s, outp", "call_generic_jet", "jet", "s, outp"),
 }
 
 
@@ -112,7 +112,7 @@ def compile_callback(tape: Tape, kind: str) -> TapeCallback:
     header = np.array([tape.code.ctypes.data, tape.code.shape[0], tape.consts.ctypes.data,
                        tape.consts.shape[0], tape.outputs.ctypes.data, tape.outputs.shape[0],
                        tape.n_slots], dtype=np.int64)
-    target = int(getattr(tape_interpreter, generic).address)
+    target = int(tape_interpreter.generic_callback(generic).address)
     source = "\n".join([
         "from numba import cfunc",
         f"from syncpath.kernel_types import {sig}",

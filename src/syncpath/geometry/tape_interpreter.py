@@ -1,9 +1,9 @@
 """The compiled interpreter of tapes (:mod:`.tape`): derivatives by Taylor-mode recurrences.
 
 One compiled function, :func:`run_tape`, runs every tape; the generic callbacks
-(:data:`generic_derivs`, :data:`generic_implicit`, :data:`generic_jet`) read the tape from
-the address of its header, and :func:`tape_values` evaluates a tape at many points from
-Python.
+(:func:`generic_callback`: derivatives of a curve, an implicit function, a constraint's
+jet) read the tape from the address of its header, and :func:`tape_values` evaluates a tape
+at many points from Python.
 
 The interpreter is compiled with ``error_model="numpy"``: a division by zero, the log or
 the square root of a negative number give inf or NaN, never an exception. Integer powers
@@ -16,8 +16,10 @@ derivatives follow from three directions (:func:`polarize`).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numba import carray, cfunc, njit, types
@@ -272,20 +274,39 @@ _f8 = types.float64
 _p8 = types.CPointer(types.float64)
 
 
-# The generic callbacks, compiled once: the tape enters through the address of its header.
-@cfunc(types.void(_i8, _f8, _p8, types.intp, types.intp), error_model="numpy", cache=True)
-def generic_derivs(hp, t, outp, nrows, p):  # pragma: no cover - compiled
+def _generic_derivs(hp, t, outp, nrows, p):  # pragma: no cover - compiled
     _derivs(carray(as_iptr(hp), (7,)), t, carray(outp, (nrows, p)))
 
 
-@cfunc(types.void(_i8, _f8, _f8, _p8), error_model="numpy", cache=True)
-def generic_implicit(hp, x, y, outp):  # pragma: no cover - compiled
+def _generic_implicit(hp, x, y, outp):  # pragma: no cover - compiled
     _implicit(carray(as_iptr(hp), (7,)), x, y, carray(outp, (6,)))
 
 
-@cfunc(types.void(_i8, _f8, _p8), error_model="numpy", cache=True)
-def generic_jet(hp, s, outp):  # pragma: no cover - compiled
+def _generic_jet(hp, s, outp):  # pragma: no cover - compiled
     _jet(carray(as_iptr(hp), (7,)), s, carray(outp, (3,)))
+
+
+#: The generic callbacks: name -> (signature, body). The tape enters through the address
+#: of its header.
+_GENERIC = {
+    "derivs": (types.void(_i8, _f8, _p8, types.intp, types.intp), _generic_derivs),
+    "implicit": (types.void(_i8, _f8, _f8, _p8), _generic_implicit),
+    "jet": (types.void(_i8, _f8, _p8), _generic_jet),
+}
+
+
+@functools.cache
+def generic_callback(kind: str) -> Any:
+    """The generic callback ``kind`` (``"derivs"``, ``"implicit"`` or ``"jet"``), compiled
+    on first use (loaded from numba's disk cache afterwards).
+
+    numba compiles a ``cfunc`` when it is made: made at import, the three would cost every
+    process that imports the geometry about 6 s on empty caches, including the one that
+    compiles only the simulator's engine (:mod:`syncpath.sim.compile_ahead`), which never
+    runs a tape.
+    """
+    sig, body = _GENERIC[kind]
+    return cfunc(sig, error_model="numpy", cache=True)(body)
 
 
 @njit(cache=True, error_model="numpy")
