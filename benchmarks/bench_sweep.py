@@ -9,7 +9,8 @@ tube is narrowest), heading in [-pi, pi] and speed in [0, 0.3] m/s. Two parts:
 
 1. **Where the time of one run goes**, in this process after the kernels are loaded, over
    ``--sample`` runs: validation of the scenario, its build alone (curve, checks, agents),
-   its build with the structure reused (what a sweep does), and the simulation.
+   its build with the structure reused (what a sweep does), and the simulation, alone (median
+   and mean) and of all ``--sample`` runs in batched compiled calls (mean; what a sweep does).
 2. **The whole sweep on Dask** (a local cluster of ``--workers`` processes), from nothing:
    the wall time, the cluster's start, and the workers' time summed over all tasks (validate,
    build, simulate), from the table's ``attrs["timing"]``.
@@ -46,7 +47,7 @@ def base_scenario(t_final: float) -> dict:
 
 def per_run(sample: int, t_final: float, seed: int) -> dict[str, float]:
     """Median seconds per run of each phase, in this process."""
-    from syncpath.scenario.build import build, run
+    from syncpath.scenario.build import build, run, run_many
     from syncpath.scenario.reuse import reuse
     from syncpath.scenario.schema import validate_scenario
     from syncpath.sweep.api import plan
@@ -59,6 +60,7 @@ def per_run(sample: int, t_final: float, seed: int) -> dict[str, float]:
     phases: dict[str, list[float]] = {"validate": [], "build": [], "build_reused": [],
                                       "simulate": []}
     memo: dict = {}
+    builds = []
     for d in datas:
         t0 = time.perf_counter()
         sc = validate_scenario(d)
@@ -67,6 +69,7 @@ def per_run(sample: int, t_final: float, seed: int) -> dict[str, float]:
         t2 = time.perf_counter()
         with reuse(memo):
             b = build(sc)
+        builds.append(b)
         t3 = time.perf_counter()
         try:
             run(b)
@@ -77,7 +80,12 @@ def per_run(sample: int, t_final: float, seed: int) -> dict[str, float]:
         phases["build"].append(t2 - t1)
         phases["build_reused"].append(t3 - t2)
         phases["simulate"].append(t4 - t3)
-    return {k: statistics.median(v) for k, v in phases.items()}
+    out = {k: statistics.median(v) for k, v in phases.items()}
+    out["simulate_mean"] = statistics.fmean(phases["simulate"])
+    t0 = time.perf_counter()
+    run_many(builds)  # what a sweep's worker does: one batched compiled call
+    out["simulate_batched"] = (time.perf_counter() - t0) / len(builds)
+    return out
 
 
 def whole(runs: int, workers: int, t_final: float, seed: int) -> dict[str, float]:
@@ -111,7 +119,8 @@ def main() -> int:
           flush=True)
     pr = per_run(args.sample, args.t_final, args.seed)
     for k, v in pr.items():
-        print(f"  {k:13s} {1e3 * v:9.2f} ms (median)")
+        print(f"  {k:16s} {1e3 * v:9.2f} ms" + (" (mean)" if k.endswith(("batched", "mean")) else
+                                                  " (median)"))
     print(f"sweep of {args.runs} runs on {args.workers} local worker processes:", flush=True)
     wh = whole(args.runs, args.workers, args.t_final, args.seed)
     n = max(wh.get("runs", 0.0), 1.0)

@@ -40,7 +40,8 @@ from .schema import (
     sampling_rates,
 )
 
-__all__ = ["AgentInfo", "Build", "build", "build_system", "post_run_checks", "simulate"]
+__all__ = ["AgentInfo", "Build", "build", "build_system", "post_run_checks", "run", "run_many",
+           "simulate"]
 
 
 @dataclass
@@ -198,19 +199,61 @@ def run(b: Build) -> Any:
         When the run stops before its horizon (its ``result`` holds the trajectory up to
         the stop, with the warnings; the message says when and why).
     """
-    from ..sim.simulator import SimulationError, simulate_system
+    from ..sim.simulator import simulate_system
 
-    sim = b.scenario.simulation
-    res = catch_warnings(lambda: simulate_system(
-        b.system, sim.t_final, output_dt=sim.output_dt, rtol=sim.rtol, atol=sim.atol,
-        control_rate=sim.control_rate, interpolate=sim.interpolate, max_steps=sim.max_steps,
-        max_wall_time=sim.max_wall_time), b.warnings)
+    return _finish(b, lambda: simulate_system(b.system, b.scenario.simulation.t_final,
+                                              **_settings(b.scenario.simulation)))
+
+
+def _settings(sim: Any) -> dict[str, Any]:
+    """The keyword arguments of the simulator for a scenario's ``[simulation]``."""
+    return {"output_dt": sim.output_dt, "rtol": sim.rtol, "atol": sim.atol,
+            "control_rate": sim.control_rate, "interpolate": sim.interpolate,
+            "max_steps": sim.max_steps, "max_wall_time": sim.max_wall_time}
+
+
+def _finish(b: Build, simulate: Any) -> Any:
+    """The result of ``simulate()`` for build ``b``, with the warnings and the post-run
+    checks (see :func:`run`)."""
+    from ..sim.simulator import SimulationError
+
+    res = catch_warnings(simulate, b.warnings)
     res.warnings = list(b.warnings) + post_run_checks(b, res)
     res.scenario = b.scenario
     res.summary["warnings"] = list(res.warnings)
     if not res.ok:
         raise SimulationError(res.message, res)
     return res
+
+
+def run_many(builds: list[Build]) -> list[Any]:
+    """Simulate many builds, those of one agent alone in batched compiled calls
+    (:func:`syncpath.sim.batch.simulate_many`).
+
+    Returns
+    -------
+    list
+        In the order of ``builds``: what :func:`run` returns for each (its SimulationResult)
+        or, for a run that stops before its horizon or fails, the exception :func:`run`
+        would raise (SimulationError, with the partial result).
+    """
+    from ..sim.batch import simulate_many
+
+    out: list[Any] = [None] * len(builds)
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for i, b in enumerate(builds):
+        sim = b.scenario.simulation
+        groups.setdefault((sim.t_final, *_settings(sim).values()), []).append(i)
+    for members in groups.values():
+        sim = builds[members[0]].scenario.simulation
+        finished = simulate_many([builds[i].system for i in members], sim.t_final,
+                                 **_settings(sim))
+        for i, fin in zip(members, finished, strict=True):
+            try:
+                out[i] = _finish(builds[i], fin.result)
+            except Exception as exc:
+                out[i] = exc
+    return out
 
 
 def simulate(scenario: Any, t_final: float | None = None) -> Any:

@@ -29,17 +29,24 @@ from ..sync import tables as tb
 from ..sync.laws import node_input
 from ..sync.network import complete, deliver, send, view_of
 from . import status as st
-from .integrate import ACCEPTED, CHUNK_END, REJECTED, STATUS, integrate
+from .integrate import ACCEPTED, CHUNK_END, PAUSE, REJECTED, STATUS, integrate
 from .recording import record_system, record_team
 from .systems import HELD, SOLO, agent_of, member
 
+#: Steps of one chunk of a dense sweep (the driver checks the wall clock and SIGINT between
+#: chunks).
+CHUNK_STEPS = 20_000
+
 __all__ = [
+    "BATCH_DENSE",
+    "CHUNK_STEPS",
     "CONTINUOUS_DENSE",
     "CONTINUOUS_TICKS",
     "SAMPLED_TICKS",
     "SOLO_DENSE",
     "SOLO_TICKS",
     "advance",
+    "batch_dense",
     "continuous_dense",
     "continuous_ticks",
     "engine",
@@ -133,6 +140,37 @@ def solo_dense(S, x, par, t, t_end, rtol, atol, h, stats, tout, xout, pout, rec,
     for r in range(j0, j):
         record_row(agent_of(S), xout[r], pout[r], rec[r, cols[0]:])
     return t, h, j
+
+
+@njit(cache=True)
+def batch_dense(members, n, G, goff, xs, pars, off, t_end, rtol, atol, hs, stats, tout, xout,
+                pout, rec, starts, ts, js):
+    """One chunk (:data:`CHUNK_STEPS` steps at most) of the dense sweep of every unfinished
+    agent of a batch of independent agents.
+
+    Each agent goes through :func:`solo_dense` exactly as it would alone, so that its rows
+    equal those of its own run. ``members`` is the address of the agents' packed-record
+    addresses (n,); their states and parameter vectors lie one after the other in ``xs``,
+    ``pars`` at the offsets ``off`` (states, then parameters: n + 1 each); ``hs`` (n,),
+    ``stats`` (n, N_STATS), ``ts`` (n,: time reached) and ``js`` (n,: next output index)
+    are per agent, all zero and fresh at the start; agent a records its rows into ``rec``
+    from column ``starts[a]``. ``xout``, ``pout`` are work arrays (a row per output) of the
+    agents' common state and parameter sizes; ``G`` and ``goff`` are the records of no
+    graph. An agent is finished when it reached ``t_end`` or failed (its status entry).
+    """
+    addrs = carray(as_iptr(members), (n,))
+    for a in range(n):
+        if ts[a] >= t_end or stats[a, STATUS] != st.OK:
+            continue
+        stats[a, PAUSE] = stats[a, ACCEPTED] + stats[a, REJECTED] + CHUNK_STEPS
+        # np.int64: the record's type must be that of solo_record's (one compilation)
+        S = (np.int64(SOLO), addrs[a], goff, np.int64(1), G, goff)
+        t, h, j = solo_dense(S, xs[off[a] : off[a + 1]], pars[off[n + 1 + a] : off[n + 2 + a]],
+                             ts[a], t_end, rtol, atol, hs[a], stats[a], tout, xout, pout, rec,
+                             starts[a : a + 1], js[a])
+        ts[a] = t
+        hs[a] = h
+        js[a] = j
 
 
 # --------------------------------------------------------------------------- a sampled team
@@ -300,6 +338,7 @@ SOLO_DENSE = 1
 SAMPLED_TICKS = 2
 CONTINUOUS_TICKS = 3
 CONTINUOUS_DENSE = 4
+BATCH_DENSE = 5
 
 
 @njit(cache=True)
@@ -314,6 +353,11 @@ def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync,
     loop does not use are ignored (``stats`` is (members, N_STATS); a lone agent or a
     continuous team uses row 0). Returns ``(tick, t, h, j)``: the tick reached (tick
     loops), the time reached (dense sweeps), the next step size, the next output index.
+
+    ``BATCH_DENSE`` runs a chunk of each of ``n`` independent agents (:func:`batch_dense`):
+    ``team`` is then the address of their packed-record addresses, ``off`` their offsets,
+    ``hs`` and ``stats`` theirs, ``cols`` the first column of each one's rows, and each
+    one's time reached and next output index go to ``ages`` and ``fresh``.
     """
     if kind == SOLO_TICKS:
         tick, h = solo_ticks(S, Sh, x, par, paru, dt, per_out, zoh, rtol, atol, h, stats[0],
@@ -332,6 +376,10 @@ def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync,
         tick, h = continuous_ticks(S, x, par, dt, per_out, rtol, atol, h, stats[0], rec, cols,
                                    k0, k1)
         return tick, t, h, j
+    if kind == BATCH_DENSE:
+        batch_dense(team, n, G, goff, x, par, off, t_end, rtol, atol, hs, stats, tout, xout,
+                    pout, rec, cols, ages, fresh)
+        return k0, t, h, j
     t, h, j = continuous_dense(S, x, par, t, t_end, rtol, atol, h, stats[0], tout, xout, pout,
                                rec, cols, j)
     return k0, t, h, j

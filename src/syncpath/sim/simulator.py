@@ -42,6 +42,7 @@ from . import defaults
 from . import status as st
 from .integrate import CHUNK_END, PAUSE, STATUS, new_stats
 from .loops import (
+    CHUNK_STEPS,
     CONTINUOUS_DENSE,
     CONTINUOUS_TICKS,
     SAMPLED_TICKS,
@@ -54,12 +55,11 @@ from .recording import EXTRAS
 from .result import SimulationError, SimulationResult
 from .systems import NO_GRAPH, held_record, solo_record, team_record
 
-__all__ = ["SimulationError", "SimulationResult", "System", "prepare_stepped_run", "result_of_run",
-           "simulate_system"]
+__all__ = ["SimulationError", "SimulationResult", "System", "execute", "new_run",
+           "prepare_stepped_run", "result_of_run", "simulate_system"]
 
-#: Chunks: simulated seconds of a tick loop, steps of a dense sweep.
+#: Chunks: simulated seconds of a tick loop (a dense sweep: ``loops.CHUNK_STEPS`` steps).
 _CHUNK_SECONDS = 1.0
-_CHUNK_STEPS = 20_000
 
 
 @dataclass
@@ -177,21 +177,26 @@ class _Group:
 
     def run_chunk(self, sim) -> None:
         if self.kind in (SOLO_DENSE, CONTINUOUS_DENSE):
-            self.stats[0, PAUSE] = self.stats[0, 0] + self.stats[0, 1] + _CHUNK_STEPS
+            self.stats[0, PAUSE] = self.stats[0, 0] + self.stats[0, 1] + CHUNK_STEPS
             k1 = self.tick
         elif self.kind == SAMPLED_TICKS:
             k1 = min(self.tick + sim.chunk_ticks, sim.n_ticks + 1)
         else:
             k1 = min(self.tick + sim.chunk_ticks, sim.n_ticks)
         if self.kind not in (SOLO_DENSE, CONTINUOUS_DENSE):
-            # a chunk ends after about 1 s of simulated time or _CHUNK_STEPS steps
-            self.stats[:, CHUNK_END] = self.stats[:, 0] + self.stats[:, 1] + _CHUNK_STEPS
+            # a chunk ends after about 1 s of simulated time or CHUNK_STEPS steps
+            self.stats[:, CHUNK_END] = self.stats[:, 0] + self.stats[:, 1] + CHUNK_STEPS
         tick, self.t, self.h, self.j = engine(
             self.kind, self.S, self.Sh, self.team, self.n, self.G, self.goff, self.x,
             self.par, self.paru, self.off, self.uoff, sim.dt, self.per_sync, sim.per_out,
             sim.zoh, sim.rtol, sim.atol, self.h, self.hs, self.stats, self.t, sim.t_end,
             sim.tout, self.xout, self.pout, sim.rec, self.cols, self.view, self.fresh,
             self.fall, self.ages, self.NET, self.acc, sim.n_ticks, self.tick, k1, self.j)
+        self.after_chunk(sim, tick)
+
+    def after_chunk(self, sim, tick: int) -> None:
+        """Rows recorded and whether the group is done, after a chunk reached ``tick``
+        (tick loops) or ``self.t`` with output index ``self.j`` (dense sweeps)."""
         failed = self.failure() != st.OK
         if self.kind in (SOLO_DENSE, CONTINUOUS_DENSE):
             self.rows = self.j
@@ -294,6 +299,7 @@ class _Run:
                  atol: float, control_rate: float | None, interpolate: bool, max_steps: int,
                  max_wall_time: float, stepped: bool = False) -> None:
         self.system = system
+        self.stepped = bool(stepped)
         self.agents = system.agents
         self.index = {a.name: k for k, a in enumerate(self.agents)}
         self.rtol, self.atol = float(rtol), float(atol)
@@ -358,6 +364,13 @@ class _Run:
                     break
         except KeyboardInterrupt:
             status = st.INTERRUPTED
+        status, who = self.conclude(status, who)
+        return status, who, time.perf_counter() - start
+
+    def conclude(self, status: int, who: str) -> tuple[int, str]:
+        """Set the rows of the result after the groups stopped with ``status`` (the
+        groups' own rows, cut at the first row outside a tube); returns the final status
+        and the agents it concerns."""
         rows = min(g.rows for g in self.groups)
         bad = first_out_of_tube(self.rec, 0, rows, self.dist_cols, self.tubes)
         if bad >= 0:
@@ -366,7 +379,7 @@ class _Run:
                             if not self.rec[bad, self.dist_cols[k]] < self.tubes[k])
             rows = bad + 1
         self.rows = rows
-        return status, who, time.perf_counter() - start
+        return status, who
 
     def _who(self, g) -> str:
         if isinstance(g, _Solo):
@@ -462,6 +475,19 @@ def simulate_system(
         With ``status`` 0 when the horizon was reached; otherwise the trajectory up to the
         stop and ``message`` saying when and why.
     """
+    run = new_run(system, t_final, output_dt=output_dt, rtol=rtol, atol=atol,
+                  control_rate=control_rate, interpolate=interpolate, max_steps=max_steps,
+                  max_wall_time=max_wall_time, stepped=stepped)
+    status, who, wall = execute(run)
+    return result_of_run(run, status, who, wall, t_final)
+
+
+def new_run(system: System, t_final: float, *, output_dt: float = defaults.OUTPUT_DT,
+            rtol: float = defaults.RTOL, atol: float = defaults.ATOL,
+            control_rate: float | None = None, interpolate: bool = True,
+            max_steps: int = defaults.MAX_STEPS, max_wall_time: float = math.inf,
+            stepped: bool | None = None) -> _Run:
+    """The plan of a run of :func:`simulate_system` (same arguments), not yet started."""
     external = any(getattr(a, "external_plant", None) is not None for a in system.agents)
     if stepped is None:
         stepped = external
@@ -470,15 +496,17 @@ def simulate_system(
     if stepped and system.network is not None:
         raise ValueError("the stepped driver (external plants) does not simulate a network: "
                          "messages arrive at once there")
-    run = _Run(system, t_final, output_dt, rtol, atol, control_rate, interpolate, max_steps,
-               max_wall_time, stepped=stepped)
-    if stepped:
+    return _Run(system, t_final, output_dt, rtol, atol, control_rate, interpolate, max_steps,
+                max_wall_time, stepped=stepped)
+
+
+def execute(run: _Run) -> tuple[int, str, float]:
+    """Run a planned run to its end or its stop: ``(status, agents concerned, wall s)``."""
+    if run.stepped:
         from .stepped import simulate_stepped
 
-        status, who, wall = simulate_stepped(run)
-    else:
-        status, who, wall = run.run()
-    return result_of_run(run, status, who, wall, t_final)
+        return simulate_stepped(run)
+    return run.run()
 
 
 def prepare_stepped_run(system: System, t_final: float, *, output_dt: float,

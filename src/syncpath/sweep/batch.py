@@ -7,14 +7,15 @@ the normal schema (an invalid combination is an error row), then grouped by thei
 *structure* (:func:`structure_key`: the curves, models, wrist set points and constraint:
 what is expensive to build), and each group goes through :func:`run_batch`.
 
-:func:`run_batch` is the seam for a compiled batch kernel. It builds each variation with the
-structure's expensive objects reused (:func:`syncpath.scenario.reuse.reuse`: curves and their
-compiled callbacks, the arm's reachability and normal-form checks, the compiled constraint,
-built once per worker process and structure), then simulates them. Today the simulation is
-one call of :func:`syncpath.scenario.build.run` per variation (:func:`simulate_each`); a
-compiled call over all variations replaces :func:`simulate_each` and must return the same
-results. Every variation's build is the full :func:`syncpath.scenario.build.build` with its
-checks, so each row equals what ``syncpath run`` gives for that scenario.
+:func:`run_batch` builds each variation with the structure's expensive objects reused
+(:func:`syncpath.scenario.reuse.reuse`: curves and their compiled callbacks, the arm's
+reachability and normal-form checks, the compiled constraint, built once per worker process
+and structure), then simulates them together (:func:`simulate_batched`): the runs of one
+agent alone go through one compiled call per batch (:func:`syncpath.sim.batch.simulate_many`,
+not one Python round trip per run), the others one by one. :func:`simulate_each`, one
+:func:`syncpath.scenario.build.run` per variation, is the reference it equals. Every
+variation's build is the full :func:`syncpath.scenario.build.build` with its checks, so each
+row equals what ``syncpath run`` gives for that scenario.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = ["Chunk", "ChunkResult", "Variation", "flatten_summary", "run_batch", "run_chunk",
-           "simulate_each", "structure_key"]
+           "simulate_batched", "simulate_each", "structure_key"]
 
 #: Summary entries that are not figures of the run (differ between identical runs).
 NOT_FIGURES = ("wall_time_s", "name", "warnings")
@@ -213,12 +214,10 @@ def result_row(v: Variation, keys: Sequence[str]) -> dict[str, Any]:
 
 
 def simulate_each(variations: list[Variation]) -> None:
-    """Simulate every built variation, one :func:`~syncpath.scenario.build.run` call each.
+    """Simulate every built variation, one :func:`~syncpath.scenario.build.run` call each
+    (the reference of :func:`simulate_batched`).
 
-    Sets ``result`` (or ``error``) of each variation. This is the inner loop a compiled
-    batch call replaces: the variations share their structure (same curves, models and
-    constraint records; different initial states ``build.system.agents[i].x0``, parameter
-    vectors ``agents[i].par0`` and law parameters).
+    Sets ``result`` (or ``error``) of each variation.
     """
     from ..scenario.build import run
 
@@ -229,6 +228,24 @@ def simulate_each(variations: list[Variation]) -> None:
             v.result = run(v.build)
         except Exception as exc:
             v.error = _error_line(exc)
+
+
+def simulate_batched(variations: list[Variation]) -> None:
+    """Simulate every built variation, in batched compiled calls where they allow it
+    (:func:`syncpath.scenario.build.run_many`); sets the same ``result`` (or ``error``) of
+    each as :func:`simulate_each`.
+
+    The variations share their structure (same curves, models and constraint records;
+    different initial states, parameter vectors and law parameters).
+    """
+    from ..scenario.build import run_many
+
+    built = [v for v in variations if v.build is not None]
+    for v, out in zip(built, run_many([v.build for v in built]), strict=True):
+        if isinstance(out, Exception):
+            v.error = _error_line(out)
+        else:
+            v.result = out
 
 
 def run_batch(structure: str, base_build: dict[Hashable, Any],
@@ -266,7 +283,7 @@ def run_batch(structure: str, base_build: dict[Hashable, Any],
             except Exception as exc:
                 v.error = _error_line(exc)
     t1 = time.perf_counter()
-    simulate_each(variations)
+    simulate_batched(variations)
     t2 = time.perf_counter()
     if timing is not None:
         timing["build_s"] = timing.get("build_s", 0.0) + (t1 - t0)
