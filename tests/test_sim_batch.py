@@ -148,3 +148,23 @@ def test_simulate_many_reports_a_run_it_cannot_plan_as_that_runs_error():
         bad.result()
     assert str(batched.value) == str(alone.value)
     assert math.isfinite(good.wall) and good.wall >= 0.0
+
+
+def test_a_run_stopped_for_its_wall_clock_budget_is_not_advanced_further():
+    # two chunks each alone; stopped after the first, as alone (its rows end there)
+    builds = _ellipse_builds(3, 1100.0, output_dt=1.0, max_wall_time=1e-9)
+    batched = run_many(builds)
+    stopped = 0
+    for b, x in zip(builds, batched, strict=True):
+        _compare(x, _alone(b))
+        if x.result.status == st.WALL_TIME:
+            stopped += 1
+            assert x.result.t[-1] < 1100.0
+    assert stopped
+
+
+def test_a_horizon_of_no_output_step_records_its_first_row():
+    b = _ellipse_builds(1, 2.0)[0]
+    fin = simulate_many([b.system], 0.001, output_dt=0.01)[0]
+    _same(fin.result(), simulate_system(b.system, 0.001, output_dt=0.01))
+    assert fin.result().t.shape == (1,)

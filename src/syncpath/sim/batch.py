@@ -7,15 +7,14 @@ graph, its outputs interpolated, no zero-order hold, no external plant) together
 call of the compiled engine (:data:`~.loops.BATCH_DENSE`) gives every unfinished run of a
 batch one chunk of its dense sweep (:data:`~.loops.CHUNK_STEPS` steps at most), through the
 very loop a lone run takes, so each run's rows, step counts and status equal those of its
-own :func:`~.simulator.simulate_system`. The other runs go through
-:func:`~.simulator.execute` one by one.
+own :func:`~.simulator.simulate_system`; a batch whose runs need one chunk each (most runs)
+is one call. The other runs go through :func:`~.simulator.execute` one by one.
 
 Between calls the driver checks each run's wall-clock budget and SIGINT, as a lone run
-does between its chunks. A run in a batch is charged the whole time of every call it took
-part in (it cannot be timed alone inside a call), so a run can stop for its wall-clock
-budget in a batch where it would not alone only when a call's chunks of all its runs take
-longer than that budget; its summary's ``wall_time_s`` is its share of the calls it took
-part in.
+does between its chunks, and a run stopped there is not advanced any further. A run cannot
+be timed alone inside a call: it is charged its share of each call it took part in (the
+call's time over the number of runs the call advanced), which is also its summary's
+``wall_time_s``. A SIGINT stops every unfinished run of the batch.
 """
 
 from __future__ import annotations
@@ -40,8 +39,8 @@ from .systems import NO_GRAPH
 
 __all__ = ["BATCH_BYTES", "FinishedRun", "batchable", "simulate_many"]
 
-#: Bound of the output rows of one compiled call (bytes): runs are batched in calls whose
-#: records together stay below it.
+#: Bound of the combined output record of one batch (bytes; each run keeps its own record
+#: as well): runs are batched in groups whose records together stay below it.
 BATCH_BYTES = 64 * 2**20
 
 
@@ -109,7 +108,10 @@ def simulate_many(systems: Sequence[System], t_final: float, *,
         per_call = max(1, BATCH_BYTES // max(8 * members[0][1].rec.size, 1))
         for k in range(0, len(members), per_call):
             part = members[k : k + per_call]
-            finished = _Batch([r for _, r in part]).run(t_final)
+            try:
+                finished = _Batch([r for _, r in part]).run(t_final)
+            except Exception as exc:  # e.g. no memory for the batch: each run's error
+                finished = [FinishedRun(r, st.OK, "", 0.0, t_final, exc) for _, r in part]
             for (i, _), fin in zip(part, finished, strict=True):
                 done[i] = fin
     return [done[i] for i in range(len(systems))]
@@ -142,19 +144,21 @@ class _Batch:
         self.pout = np.empty((sim.n_out, len(groups[0].par)))
         self.view = np.zeros((n, N_M))
         self.unused = np.zeros(n)
-        self.charged = np.zeros(n)  # wall time of the calls each run took part in (s)
-        self.share = np.zeros(n)  # each one's share of them (s)
+        self.share = np.zeros(n)  # each run's share of the calls it took part in (s)
         self.no_offsets = int(groups[0].S[2])
 
     def _finished(self, sim: _Run) -> np.ndarray:
-        return (self.ts >= sim.t_end) | (self.stats[:, STATUS] != st.OK)
+        """Runs that reached the end (after their first row) or stopped (see
+        :func:`~.loops.batch_dense`)."""
+        return (((self.js > 0) & (self.ts >= sim.t_end))
+                | (self.stats[:, STATUS] != st.OK))
 
     def run(self, t_final: float) -> list[FinishedRun]:
         """Advance every run to its end or stop; their :class:`FinishedRun` in order."""
         sim = self.runs[0]
         budgets = np.array([r.max_wall_time for r in self.runs])
         stopped = np.full(self.n, st.OK, dtype=np.int64)  # wall-clock budget, SIGINT
-        active = ~self._finished(sim)
+        active = np.ones(self.n, dtype=bool)  # every run records its first row
         try:
             while active.any():
                 t0 = time.perf_counter()
@@ -164,15 +168,15 @@ class _Batch:
                        self.hs, self.stats, 0.0, sim.t_end, sim.tout, self.xout, self.pout,
                        self.rec, self.starts, self.view, self.js, self.unused, self.ts,
                        NO_NETWORK, self.unused, sim.n_ticks, 0, 0, 0)
-                spent = time.perf_counter() - t0
-                self.charged[active] += spent
-                self.share[active] += spent / int(active.sum())
-                # as a lone run: the budget is checked after each chunk, even the last one
-                over = active & (self.charged > budgets)
+                self.share[active] += (time.perf_counter() - t0) / int(active.sum())
+                # as a lone run: the budget is checked after each chunk, even the last one,
+                # unless the chunk failed
+                over = active & (self.share > budgets) & (self.stats[:, STATUS] == st.OK)
                 stopped[over] = st.WALL_TIME
                 active &= ~self._finished(sim) & ~over
+                self.stats[over, STATUS] = st.WALL_TIME  # skipped by the next calls
         except KeyboardInterrupt:
-            stopped[active] = st.INTERRUPTED
+            stopped[active & ~self._finished(sim)] = st.INTERRUPTED
         return [self._finish(a, int(stopped[a]), t_final) for a in range(self.n)]
 
     def _finish(self, a: int, stopped: int, t_final: float) -> FinishedRun:
@@ -182,6 +186,8 @@ class _Batch:
         g.x[:] = self.x[s0:s1]
         g.par[:] = self.par[p0:p1]
         g.stats[0] = self.stats[a]
+        if stopped != st.OK:  # the driver's stop, not the integration's
+            g.stats[0, STATUS] = st.OK
         g.h, g.t, g.j = float(self.hs[a]), float(self.ts[a]), int(self.js[a])
         g.after_chunk(run, 0)
         width = run.rec.shape[1]

@@ -156,11 +156,12 @@ def batch_dense(members, n, G, goff, xs, pars, off, t_end, rtol, atol, hs, stats
     are per agent, all zero and fresh at the start; agent a records its rows into ``rec``
     from column ``starts[a]``. ``xout``, ``pout`` are work arrays (a row per output) of the
     agents' common state and parameter sizes; ``G`` and ``goff`` are the records of no
-    graph. An agent is finished when it reached ``t_end`` or failed (its status entry).
+    graph. An agent is finished when it reached ``t_end`` after its first row (``js[a] >
+    0``) or its status entry is not OK (a failure, or a stop the driver set).
     """
     addrs = carray(as_iptr(members), (n,))
     for a in range(n):
-        if ts[a] >= t_end or stats[a, STATUS] != st.OK:
+        if (js[a] > 0 and ts[a] >= t_end) or stats[a, STATUS] != st.OK:
             continue
         stats[a, PAUSE] = stats[a, ACCEPTED] + stats[a, REJECTED] + CHUNK_STEPS
         # np.int64: the record's type must be that of solo_record's (one compilation)

@@ -102,7 +102,7 @@ def _ticks(t_final: float, output_dt: float, rates: list[float]) -> tuple[float,
                 f"output_dt = {output_dt} s must be a multiple of the sampling period {dt} s"
             )
     else:
-        dt = output_dt
+        dt = float(output_dt)  # a float: the engine's one signature
         per_out = 1
     n_ticks = round(t_final / dt)
     n_ticks -= n_ticks % per_out
