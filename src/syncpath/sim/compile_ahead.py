@@ -6,8 +6,9 @@ while the agents are built) and the simulator's :func:`~syncpath.sim.loops.engin
 (compiled on the run's first call). The two are independent: the loops reach the law only
 through its C callback's address, and the engine has one signature whatever the scenario
 (:func:`engine_signature`). :func:`start` therefore compiles the engine in a child process
-(``python -m syncpath.sim.compile_ahead``) while the caller builds its agents (then, if
-the scenario has 4-DOF arms, the arm's generated kernels, which the caller needs last), and
+(``python -m syncpath.sim.compile_ahead``) while the caller builds its agents (first, if
+the scenario has 4-DOF arms, the arm's generated kernels, which the caller needs right
+after the law, then the engine, which it needs last), and
 :meth:`Ahead.wait`, called before the run, waits for the child to finish: the engine is
 then loaded from numba's disk cache (the same ``NUMBA_CACHE_DIR``, inherited by the child)
 instead of being compiled on the critical path.
@@ -36,7 +37,7 @@ __all__ = ["ENV", "MODELS", "WAIT_LIMIT_S", "Ahead", "child_command", "engine_ca
 ENV = "SYNCPATH_COMPILE_AHEAD"
 #: Longest wait for the child (s); after it the caller compiles the engine itself.
 WAIT_LIMIT_S = 600.0
-#: Plant models whose kernels the child compiles after the engine when a scenario has them.
+#: Plant models whose kernels the child compiles before the engine when a scenario has them.
 MODELS = ("arm4",)
 
 
@@ -139,7 +140,7 @@ def start(models: Sequence[str] = (), argv: list[str] | None = None) -> Ahead | 
     Parameters
     ----------
     models : sequence of str
-        The scenario's plant models; the child compiles those of :data:`MODELS` after the
+        The scenario's plant models; the child compiles those of :data:`MODELS` before the
         engine (the others are ignored).
     argv : list of str, optional
         The child's command (default: this interpreter running this module); for tests.
@@ -162,18 +163,19 @@ def start(models: Sequence[str] = (), argv: list[str] | None = None) -> Ahead | 
 
 
 def _compile(models: Sequence[str]) -> int:
-    """The child: compile the engine for its signature into numba's disk cache, then the
-    kernels of the given plant models."""
+    """The child: compile the kernels of the given plant models, then the engine for its
+    signature, into numba's disk cache."""
     from .. import compile_cache
 
     compile_cache.configure_numba_cache()
-    from .loops import engine
-
-    engine.compile(engine_signature())
+    # the arm's kernels first: the caller needs them right after the law, the engine last
     if "arm4" in models:
         from ..plants.arm4_model import compile_arm4_kernels
 
         compile_arm4_kernels()
+    from .loops import engine
+
+    engine.compile(engine_signature())
     return 0
 
 
