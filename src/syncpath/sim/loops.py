@@ -358,16 +358,14 @@ def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync,
     ``BATCH_DENSE`` runs a chunk of each of ``n`` independent agents (:func:`batch_dense`):
     ``team`` is then the address of their packed-record addresses, ``off`` their offsets,
     ``hs`` and ``stats`` theirs, ``cols`` the first column of each one's rows, and each
-    one's time reached and next output index go to ``ages`` and ``fresh``.
+    one's time reached and next output index go to ``ages`` and ``fresh``. A lone agent's
+    dense sweep (``SOLO_DENSE``) is a batch of one: the same branch, so that the dense
+    sweep's loop is compiled once.
     """
     if kind == SOLO_TICKS:
         tick, h = solo_ticks(S, Sh, x, par, paru, dt, per_out, zoh, rtol, atol, h, stats[0],
                              rec, cols, k0, k1)
         return tick, t, h, j
-    if kind == SOLO_DENSE:
-        t, h, j = solo_dense(S, x, par, t, t_end, rtol, atol, h, stats[0], tout, xout, pout,
-                             rec, cols, j)
-        return k0, t, h, j
     if kind == SAMPLED_TICKS:
         tick = sampled_ticks(team, n, G, goff, x, par, paru, off, uoff, dt, per_sync, per_out,
                              zoh, rtol, atol, hs, stats, rec, cols, view, fresh, fall, ages,
@@ -377,7 +375,7 @@ def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync,
         tick, h = continuous_ticks(S, x, par, dt, per_out, rtol, atol, h, stats[0], rec, cols,
                                    k0, k1)
         return tick, t, h, j
-    if kind == BATCH_DENSE:
+    if kind == BATCH_DENSE or kind == SOLO_DENSE:
         batch_dense(team, n, G, goff, x, par, off, t_end, rtol, atol, hs, stats, tout, xout,
                     pout, rec, cols, ages, fresh)
         return k0, t, h, j

@@ -42,6 +42,7 @@ from . import defaults
 from . import status as st
 from .integrate import CHUNK_END, PAUSE, STATUS, new_stats
 from .loops import (
+    BATCH_DENSE,
     CHUNK_STEPS,
     CONTINUOUS_DENSE,
     CONTINUOUS_TICKS,
@@ -176,7 +177,10 @@ class _Group:
         self.pout = np.empty((rows, n_par))
 
     def run_chunk(self, sim) -> None:
-        if self.kind in (SOLO_DENSE, CONTINUOUS_DENSE):
+        if self.kind == SOLO_DENSE:
+            self._run_solo_dense(sim)
+            return
+        if self.kind == CONTINUOUS_DENSE:
             self.stats[0, PAUSE] = self.stats[0, 0] + self.stats[0, 1] + CHUNK_STEPS
             k1 = self.tick
         elif self.kind == SAMPLED_TICKS:
@@ -193,6 +197,19 @@ class _Group:
             sim.tout, self.xout, self.pout, sim.rec, self.cols, self.view, self.fresh,
             self.fall, self.ages, self.NET, self.acc, sim.n_ticks, self.tick, k1, self.j)
         self.after_chunk(sim, tick)
+
+    def _run_solo_dense(self, sim) -> None:
+        """A chunk of a lone agent's dense sweep: a batch of one (``BATCH_DENSE``, the loop
+        of :mod:`.batch`), so that a run alone and in a batch take the same compiled code."""
+        self.ts[0], self.js[0], self.hs[0] = self.t, self.j, self.h
+        engine(BATCH_DENSE, self.S, self.Sh, self.team, 1, self.G, int(self.S[2]), self.x,
+               self.par, self.paru, self.off, self.uoff, sim.dt, self.per_sync, sim.per_out,
+               sim.zoh, sim.rtol, sim.atol, self.h, self.hs, self.stats, self.t, sim.t_end,
+               sim.tout, self.xout, self.pout, sim.rec, self.cols[:1], self.view, self.js,
+               self.fall, self.ts, self.NET, self.acc, sim.n_ticks, self.tick, self.tick,
+               self.j)
+        self.t, self.h, self.j = float(self.ts[0]), float(self.hs[0]), int(self.js[0])
+        self.after_chunk(sim, self.tick)
 
     def after_chunk(self, sim, tick: int) -> None:
         """Rows recorded and whether the group is done, after a chunk reached ``tick``
@@ -230,11 +247,14 @@ class _Solo(_Group):
         self.x = np.array(a.x0, dtype=float)
         self.par = a.initial_par(self.x)
         self.paru = np.zeros(a.n_inputs)
-        self.off = np.zeros(4, dtype=np.int64)
+        # offsets of the state and the parameters (a batch of one, see _run_solo_dense)
+        self.off = np.array([0, len(self.x), 0, len(self.par)], dtype=np.int64)
         self.uoff = np.zeros(2, dtype=np.int64)
         self.cols = sim.layout.cols([k])
         self.kind = SOLO_DENSE if sim.interpolate and not sim.zoh else SOLO_TICKS
         self._setup_work(sim, len(self.x), len(self.par), 1)
+        self.ts = np.zeros(1)  # time reached and next output index of the batch of one
+        self.js = np.zeros(1, dtype=np.int64)
 
     @property
     def names(self) -> list[int]:
