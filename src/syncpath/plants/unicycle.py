@@ -16,6 +16,7 @@ The vehicle's own inputs are wheel speeds; ``x4`` is a software integrator (thes
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -96,22 +97,38 @@ def unicycle_output_kernel(x: FloatArray, params: FloatArray, y: FloatArray) -> 
     y[1] = x[1]
 
 
-# Callbacks by address for the generic compiled kernels (see syncpath.kernel_types).
-@cfunc(PLANT_OUTJET_SIG, cache=True)
-def _outjet_cb(xp, pp, yp, ydp, ap, bp):  # pragma: no cover - called from compiled code
+def _outjet_body(xp, pp, yp, ydp, ap, bp):  # pragma: no cover - called from compiled code
     unicycle_output_jet_kernel(carray(xp, (4,)), carray(pp, (2,)), carray(yp, (2,)),
                                carray(ydp, (2,)), carray(ap, (2,)), carray(bp, (2, 2)))
 
 
-@cfunc(PLANT_DYN_SIG, cache=True)
-def _dyn_cb(xp, up, pp, xdp):  # pragma: no cover - called from compiled code
+def _dyn_body(xp, up, pp, xdp):  # pragma: no cover - called from compiled code
     unicycle_dynamics_kernel(carray(xp, (4,)), carray(up, (2,)), carray(pp, (2,)),
                              carray(xdp, (4,)))
 
 
-@cfunc(PLANT_CFGJET_SIG, cache=True)
-def _no_cfgjet_cb(xp, pp, ap, bp):  # pragma: no cover - placeholder, never called
+def _no_cfgjet_body(xp, pp, ap, bp):  # pragma: no cover - placeholder, never called
     return
+
+
+@functools.cache
+def plant_callbacks() -> tuple[int, int, int]:
+    """Addresses of the unicycle's C callbacks for the generic compiled kernels (output
+    jet, configuration jet (a placeholder: the unicycle has none), dynamics; see
+    :mod:`syncpath.kernel_types`).
+
+    Made on first use: numba compiles a ``cfunc`` when it is made, and a process that
+    imports the plants without building a unicycle (the compile-ahead child,
+    :mod:`syncpath.sim.compile_ahead`) need not compile them.
+    """
+    out = cfunc(PLANT_OUTJET_SIG, cache=True)(_outjet_body)
+    cfg = cfunc(PLANT_CFGJET_SIG, cache=True)(_no_cfgjet_body)
+    dyn = cfunc(PLANT_DYN_SIG, cache=True)(_dyn_body)
+    _KEEP.extend((out, cfg, dyn))
+    return int(out.address), int(cfg.address), int(dyn.address)
+
+
+_KEEP: list[Any] = []  # the callbacks' objects, alive as long as their addresses are used
 
 
 @dataclass(frozen=True)
@@ -194,8 +211,7 @@ class Unicycle:
         the parameter array alive."""
         self._record_params = np.ascontiguousarray(self.params_array, dtype=np.float64)
         return (4, 2, 2, address(self._record_params),
-                int(self._record_params.shape[0]), int(_outjet_cb.address),
-                int(_no_cfgjet_cb.address), int(_dyn_cb.address))
+                int(self._record_params.shape[0]), *plant_callbacks())
 
     @property
     def params(self) -> dict[str, float]:
