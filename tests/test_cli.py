@@ -61,6 +61,22 @@ def test_check_prints_warnings_on_stderr(capsys):
     assert "(0, 0)" in err[0]
 
 
+def test_an_invalid_expression_is_reported_without_the_compiled_stack(tmp_path):
+    """Schema validation parses expressions with sympy alone: a typo is reported before
+    numba or scipy is imported (in a fresh process, as a user meets it)."""
+    path = tmp_path / "typo.toml"
+    path.write_text(bundled.text("default").replace('"0.4*sin(t)"', '"0.4*sin(t"'),
+                    encoding="utf-8")
+    code = ("import sys\nfrom syncpath.cli import main\n"
+            f"rc = main(['check', {str(path)!r}, '--no-cache'])\n"
+            "print(rc, sorted(m for m in ('numba', 'scipy') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.stdout.splitlines()[-1] == "2 []", proc
+    err = proc.stderr.splitlines()
+    assert len(err) == 1 and err[0].startswith("error: agents.arm.curve.components[1]: "), err
+
+
 def _rows(path: Path) -> list[list[str]]:
     with path.open(newline="") as f:
         return list(csv.reader(f))
