@@ -51,6 +51,14 @@ def test_grid_order_and_random_samples_are_reproducible():
     assert np.all((arr[:, 0] >= 0) & (arr[:, 0] < 1) & (arr[:, 1] >= -2) & (arr[:, 1] < -1))
 
 
+def test_a_grid_too_large_is_refused_before_it_is_built():
+    """One key of 10^12 points: refused from the count alone (building the grid first
+    would take all the memory)."""
+    with pytest.raises(SpecError, match=r"the grid has 1000000000000 runs; at most"):
+        points(vary_ranges({"sync.alpha": (0.2, 0.8, 10**12)}))
+    assert len(points(vary_ranges({"sync.alpha": (0.2, 0.8, 7)}))) == 7
+
+
 def test_chunk_size_depends_on_the_number_of_runs_only():
     assert chunk_size_for(10) == 1
     assert chunk_size_for(64) == 1

@@ -57,7 +57,7 @@ def points(ranges: list[Range], random: int | None = None, seed: int = 0
         u = rng.random((random, len(ranges)))
         pts = lo + u * (hi - lo)
         return [tuple(float(x) for x in row) for row in pts]
-    n = math.prod(len(r.grid()) for r in ranges)
+    n = math.prod(r.size for r in ranges)  # counted before any grid is built
     if n > MAX_RUNS:
         raise SpecError(f"the grid has {n} runs; at most {MAX_RUNS} (fewer points per key, or "
                         "--random N)", "--vary")

@@ -52,6 +52,14 @@ class Range:
     n: int | None = None
     values: tuple[float, ...] | None = None
 
+    @property
+    def size(self) -> int:
+        """Number of grid values of this key (without building them)."""
+        if self.values is not None:
+            return len(self.values)
+        assert self.n is not None
+        return self.n
+
     def grid(self) -> list[float]:
         """The grid values of this key."""
         if self.values is not None:
