@@ -95,6 +95,35 @@ def test_closest_point_global_matches_brute_force(spec):
     assert isinstance(s1, float) and abs(s1 - s[0]) <= 1e-15 * c.length and d1 == dist[0]
 
 
+def test_global_projection_of_a_curve_of_many_wiggles_anywhere_in_its_box():
+    """A circle with 600 wiggles of 1 mm: 512 samples alias it. The coarse table grows
+    with the curve's turning and every candidate valley is refined, so the global closest
+    point of any point (far outside the tiny reach, 4.5e-4 m) matches a brute force over
+    2 million samples to its resolution (spacing 3.6e-6 m: distances within 1e-9 m)."""
+    c = curve({"type": "expression",
+               "components": ["cos(t)+0.001*cos(600*t)", "sin(t)+0.001*sin(600*t)"]})
+    assert c._coarse[0].shape[0] > 20 * c.n_coarse
+    rng = np.random.default_rng(0)
+    Y = rng.uniform(-1.3, 1.3, (200, 2))
+    _, dist = c.closest_parameter(Y)
+    P = c(np.linspace(0.0, c.period, 2_000_001))
+    brute = np.array([np.sqrt(np.min(np.sum((P - y) ** 2, axis=1))) for y in Y])
+    assert np.all(dist <= brute + 1e-12)  # never above a sample's distance
+    assert np.max(brute - dist) <= 1e-9
+    # the report's point: the best of 3 coarse minima was 4.6 cm too far
+    lam, d = c.closest_parameter([-1.1993779826100144, 0.4434757209755247])
+    assert d == pytest.approx(0.27775797, abs=1e-8) and lam == pytest.approx(2.790141, abs=1e-6)
+
+
+@pytest.mark.parametrize("spec", CURVES, ids=IDS)
+def test_ordinary_curves_keep_the_512_coarse_samples(spec):
+    """Curves that turn a few times (total turning < 25 rad) keep the coarse table of 512
+    samples, so their projections are unchanged."""
+    c = curve(spec)
+    if c._kind != 0:  # ellipses project in closed form, without a table
+        assert c._coarse[0].shape[0] == c.n_coarse
+
+
 @pytest.mark.parametrize(
     "spec",
     [ELLIPSE, TREFOIL, ARM_LIMACON, WAYPOINTS_3D],

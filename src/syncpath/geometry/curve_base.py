@@ -41,6 +41,10 @@ TWO_PI = 2.0 * math.pi
 #: of up to 8 operations (circles, ellipses, splines, small expressions), fewer to longer
 #: expressions.
 ARC_TABLE_BUDGET = 32 * 2**17 * 8
+#: Largest turn of the tangent (rad) between consecutive coarse samples of the global
+#: projection; and the most samples it takes.
+COARSE_TURN = 0.05
+COARSE_MAX = 2**20
 _NO_BREAKS = np.zeros(2)
 _NO_COEFS = np.zeros((1, 1, 1))
 _X = sp.Symbol("x", real=True)
@@ -105,7 +109,7 @@ class Curve:
     _prm: np.ndarray
     _breaks: np.ndarray
     _coefs: np.ndarray
-    #: number of coarse samples for the global projection
+    #: fewest coarse samples of the global projection (see ``_coarse``)
     n_coarse: int = 512
     #: operations of one evaluation of the derivatives (the tape's for expression curves)
     eval_cost: int = 8
@@ -294,7 +298,25 @@ class Curve:
 
     @cached_property
     def _coarse(self) -> tuple[np.ndarray, np.ndarray]:
-        lam = np.arange(self.n_coarse) * (self.period / self.n_coarse)
+        """The coarse samples of the global projection (:func:`.projection.closest_into`).
+
+        At least :attr:`n_coarse` of them, and enough that the tangent turns by at most
+        :data:`COARSE_TURN` between consecutive samples: the total turning is measured on
+        a pilot grid, doubled until no step of it turns by more than 0.5 rad (a curve of
+        many small wiggles needs thousands of samples; capped at :data:`COARSE_MAX`).
+        """
+        m = 4096
+        while True:
+            d1 = self.derivatives(np.arange(m) * (self.period / m), 1)[1]
+            t = d1 / np.linalg.norm(d1, axis=1)[:, None]
+            cos = np.einsum("ij,ij->i", t, np.roll(t, -1, axis=0))
+            # a zero speed (a non-regular curve, rejected by its checks) counts as no turn
+            turn = np.nan_to_num(np.arccos(np.clip(cos, -1.0, 1.0)), nan=0.0)
+            if np.max(turn) <= 0.5 or m >= COARSE_MAX:
+                break
+            m *= 2
+        n = int(min(COARSE_MAX, max(self.n_coarse, math.ceil(np.sum(turn) / COARSE_TURN))))
+        lam = np.arange(n) * (self.period / n)
         return lam, np.ascontiguousarray(self.derivatives(lam, 0)[0])
 
     def _as_point(self, y: Any, name: str) -> np.ndarray:

@@ -178,42 +178,36 @@ def closest_into(C, y, D, dist):
     p = C[2]
     n = pts.shape[0]
     h = period / n
+    dmin = np.inf
+    chord2 = 0.0
     for i in range(n):
         s = 0.0
+        c2 = 0.0
         for c in range(p):
             r = y[c] - pts[i, c]
             s += r * r
+            e = pts[i, c] - pts[i - 1, c]
+            c2 += e * e
         dist[i] = s
-    # refine the three best discrete local minima of the sampled distance
-    b0 = -1
-    b1 = -1
-    b2 = -1
-    d0 = np.inf
-    d1 = np.inf
-    dd2 = np.inf
-    for i in range(n):
-        di = dist[i]
-        if di <= dist[i - 1] and di <= dist[(i + 1) % n]:
-            if di < d0:
-                b2, dd2 = b1, d1
-                b1, d1 = b0, d0
-                b0, d0 = i, di
-            elif di < d1:
-                b2, dd2 = b1, d1
-                b1, d1 = i, di
-            elif di < dd2:
-                b2, dd2 = i, di
+        dmin = min(dmin, s)
+        chord2 = max(chord2, c2)
+    # The sample nearest (in arc length) to the true closest point lies at most half an arc
+    # between samples farther than the true distance, which is at most the smallest sampled
+    # one; so the discrete local minimum of its valley lies below that bound, and every
+    # discrete local minimum below it is refined (the coarse table resolves the curve's
+    # turning, Curve._coarse, so an arc between samples is within 0.1 % of its chord).
+    bound = math.sqrt(dmin) + 0.5005 * math.sqrt(chord2)
+    bound *= bound
     best_lam = 0.0
     best_d2 = np.inf
-    for k in range(3):
-        i = b0 if k == 0 else (b1 if k == 1 else b2)
-        if i < 0:
-            continue
-        li = coarse_lam[i]
-        lam, d2, _m = refine_into(C, y, li - h, li + h, li, D)
-        if d2 < best_d2:
-            best_d2 = d2
-            best_lam = lam
+    for i in range(n):
+        di = dist[i]
+        if di <= bound and di <= dist[i - 1] and di <= dist[(i + 1) % n]:
+            li = coarse_lam[i]
+            lam, d2, _m = refine_into(C, y, li - h, li + h, li, D)
+            if d2 < best_d2:
+                best_d2 = d2
+                best_lam = lam
     return _wrap(best_lam, period), math.sqrt(best_d2)
 
 
