@@ -19,6 +19,7 @@ from curves_fixtures import (
     WAYPOINTS_2D,
     WAYPOINTS_3D,
 )
+from syncpath.errors import CurveError
 from syncpath.geometry import curve
 
 ALL = [ELLIPSE, CIRCLE, TREFOIL, ARM_LIMACON, ARM_ELLIPSE, WAYPOINTS_2D, WAYPOINTS_3D, CURVE_4D]
@@ -170,3 +171,52 @@ def test_expression_curve_with_custom_period():
     c = curve({"type": "expression", "components": ["2*cos(pi*t)", "sin(pi*t)"], "period": 2.0})
     ref = curve({"type": "ellipse", "a": 2.0, "b": 1.0})
     assert abs(c.length - ref.length) <= 1e-12 * ref.length
+
+
+def test_parameter_arrays_of_any_shape_keep_their_shape():
+    """Parameters of shape (2, 3) give (order+1, 2, 3, p) derivatives, (2, 3, p) points,
+    (2, 3) curvatures and (2, 3, p, p) frames, equal to the flat calls."""
+    c = curve({"type": "expression", "components": ["cos(t)", "0.5*sin(t)"]})
+    lam = np.linspace(0.0, 6.0, 6).reshape(2, 3)
+    flat = lam.ravel()
+    assert np.array_equal(c.derivatives(lam, 2), c.derivatives(flat, 2).reshape(3, 2, 3, 2))
+    assert np.array_equal(c(lam), c(flat).reshape(2, 3, 2))
+    assert np.array_equal(c.curvature(lam), c.curvature(flat).reshape(2, 3))
+    assert np.array_equal(c.frame(lam), c.frame(flat).reshape(2, 3, 2, 2))
+    assert np.array_equal(c.arc_length(lam), c.arc_length(flat).reshape(2, 3))
+    # scalars keep their documented shapes
+    assert c.derivatives(0.2).shape == (1, 1, 2) and c(0.2).shape == (2,)
+    assert c.frame(0.2).shape == (1, 2, 2) and isinstance(c.curvature(0.2), float)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda c: c.derivatives(np.nan), "expected finite values of lam"),
+    (lambda c: c(np.array([0.0, np.inf])), "expected finite values of lam"),
+    (lambda c: c.arc_length(np.nan), "expected finite values of lam"),
+    (lambda c: c.parameter_at(-np.inf), "expected finite values of s"),
+    (lambda c: c.arc_length(1e20), r"expected \|lam\| <= 2\^52 periods"),
+    (lambda c: c.parameter_at(1e40), r"expected \|s\| <= 2\^52 curve lengths"),
+    (lambda c: c.derivatives(0.1, "1"), r"order must be an integer in \[0, "),
+    (lambda c: c.derivatives(0.1, 2.5), r"order must be an integer in \[0, "),
+    (lambda c: c.derivatives("a"), "expected lam as a number or an array of numbers"),
+    (lambda c: c.closest([np.nan, 0.0]), r"expected finite points, got \[nan, 0.0\]"),
+    (lambda c: c.closest(np.array([np.nan, 0.0])), "expected finite points"),
+    (lambda c: c.closest_parameter([[0.0, 0.0], [np.inf, 0.0]]), r"\(row 1\)"),
+    (lambda c: c.track([0.1, 0.2], None), "expected lam_prev as a number, got None"),
+    (lambda c: c.track([1.0, 0.0], 0.0, -1.0), "expected a window > 0"),
+    (lambda c: c.jet([0.7, 0.0], [0.0, 1.0], lam=np.nan), "expected a finite lam"),
+    (lambda c: c.jet([np.nan, 0.0], [0.0, 1.0]), "expected a finite y"),
+])
+def test_invalid_parameters_and_points_are_refused_by_name(call, message):
+    """No NaN, wrong number or numba typing error comes back from a bad argument."""
+    c = curve({"type": "expression", "components": ["cos(t)", "0.5*sin(t)"]})
+    with pytest.raises(ValueError, match=message):
+        call(c)
+
+
+def test_jet_at_a_centre_of_curvature_is_a_curve_error():
+    """At the centre of a circle every point is closest: the path coordinates do not
+    exist there (m = 0), which is said instead of a ZeroDivisionError."""
+    c = curve({"type": "circle", "radius": 1.0})
+    with pytest.raises(CurveError, match="centre of curvature"):
+        c.jet([0.0, 0.0], [1.0, 0.0])

@@ -162,7 +162,7 @@ class Curve:
         Parameters
         ----------
         lam : array_like, shape (n,) or scalar
-            Parameter values.
+            Parameter values (finite; an array of any shape gives ``(order+1, *shape, p)``).
         order : int
             Highest derivative order (0 <= order <= ``kmax``).
 
@@ -171,18 +171,19 @@ class Curve:
         ndarray, shape (order+1, n, p)
             ``out[k]`` is the k-th derivative at every parameter value.
         """
-        if not 0 <= order <= self.kmax:
-            raise ValueError(f"order must be in [0, {self.kmax}], got {order}")
-        lam = np.ascontiguousarray(np.atleast_1d(np.asarray(lam, dtype=float)))
-        out = np.empty((order + 1, lam.shape[0], self.p))
+        if isinstance(order, bool) or not isinstance(order, int | np.integer) \
+                or not 0 <= order <= self.kmax:
+            raise ValueError(f"order must be an integer in [0, {self.kmax}], got {order!r}")
+        flat, shape = _flat_parameters(lam, self.period)
+        out = np.empty((order + 1, flat.shape[0], self.p))
         rec = self.__dict__.get("record") or self._placeholder_record
-        _der.eval_many(rec, lam, order, out)
-        return out
+        _der.eval_many(rec, flat, int(order), out)
+        return out if len(shape) <= 1 else out.reshape(order + 1, *shape, self.p)
 
     def __call__(self, lam: Any) -> np.ndarray:
         """Points sigma(lam), shape (n, p) (or (p,) for a scalar)."""
         pts = self.derivatives(lam, 0)[0]
-        return pts[0] if np.ndim(lam) == 0 else pts
+        return pts[0] if np.ndim(lam) == 0 else pts  # (*shape, p) for an array lam
 
     # ---- arc length -----------------------------------------------------------------
 
@@ -239,19 +240,17 @@ class Curve:
 
     def arc_length(self, lam: Any) -> np.ndarray:
         """Arc length p(lam) from lam = 0, not wrapped (m); same shape as ``lam``."""
-        lam = np.asarray(lam, dtype=float)
-        flat = np.ascontiguousarray(np.atleast_1d(lam).ravel())
+        flat, shape = _flat_parameters(lam, self.period)
         out = np.empty(flat.shape[0])
         _arc.arc_length_many(self.record, flat, out)
-        return out.reshape(lam.shape) if lam.ndim else float(out[0])
+        return out.reshape(shape) if shape else float(out[0])
 
     def parameter_at(self, s: Any) -> np.ndarray:
         """Inverse arc-length map: lam with p(lam) = s (any real s); same shape as ``s``."""
-        s = np.asarray(s, dtype=float)
-        flat = np.ascontiguousarray(np.atleast_1d(s).ravel())
+        flat, shape = _flat_parameters(s, self.length, "s", "curve lengths")
         out = np.empty(flat.shape[0])
         _arc.arc_inverse_many(self.record, flat, out)
-        return out.reshape(s.shape) if s.ndim else float(out[0])
+        return out.reshape(shape) if shape else float(out[0])
 
     # ---- differential geometry ------------------------------------------------------
 
@@ -260,21 +259,21 @@ class Curve:
 
         Positively oriented (det = +1) and orthonormal. In the plane v_2 = R(pi/2) v_1.
         """
-        return self.frame_jet(lam)[:, 0].transpose(0, 2, 1)
+        return np.swapaxes(self.frame_jet(lam)[..., 0, :, :], -1, -2)
 
     def frame_jet(self, lam: Any) -> np.ndarray:
         """Frame vectors and their first two lam-derivatives, shape (n, 3, p, p).
 
         ``out[i, j, k]`` is the j-th derivative of v_{k+1} at lam[i].
         """
-        lam = np.ascontiguousarray(np.atleast_1d(np.asarray(lam, dtype=float)))
-        out = np.empty((lam.shape[0], 3, self.p, self.p))
-        _jet.frames_many(self.record, lam, out)
-        return out
+        flat, shape = _flat_parameters(lam, self.period)
+        out = np.empty((flat.shape[0], 3, self.p, self.p))
+        _jet.frames_many(self.record, flat, out)
+        return out if len(shape) <= 1 else out.reshape(*shape, 3, self.p, self.p)
 
     def curvature(self, lam: Any) -> np.ndarray:
         """Curvature (1/m); signed in the plane (positive turning left), >= 0 in R^p."""
-        d = self.derivatives(lam, 2)
+        d = self.derivatives(np.ravel(lam), 2)
         d1, d2 = d[1], d[2]
         n1 = np.linalg.norm(d1, axis=1)
         if self.p == 2:
@@ -283,16 +282,16 @@ class Curve:
             g = np.einsum("ij,ij->i", d1, d2)
             perp = d2 - (g / n1**2)[:, None] * d1
             k = np.linalg.norm(perp, axis=1) / n1**2
-        return k if np.ndim(lam) else float(k[0])
+        return k.reshape(np.shape(lam)) if np.ndim(lam) else float(k[0])
 
     def torsion(self, lam: Any) -> np.ndarray:
         """Torsion of a curve in R^3 (1/m): det(s', s'', s''') / |s' x s''|^2."""
         if self.p != 3:
             raise ValueError(f"torsion is defined for curves in R^3, this curve is in R^{self.p}")
-        d = self.derivatives(lam, 3)
+        d = self.derivatives(np.ravel(lam), 3)
         cr = np.cross(d[1], d[2])
         tau = np.einsum("ij,ij->i", cr, d[3]) / np.einsum("ij,ij->i", cr, cr)
-        return tau if np.ndim(lam) else float(tau[0])
+        return tau.reshape(np.shape(lam)) if np.ndim(lam) else float(tau[0])
 
     # ---- projection -----------------------------------------------------------------
 
@@ -324,6 +323,8 @@ class Curve:
         y = np.ascontiguousarray(np.asarray(y, dtype=float))
         if y.shape != (self.p,):
             raise ValueError(f"expected {name} of shape ({self.p},), got shape {y.shape}")
+        if not np.all(np.isfinite(y)):
+            raise ValueError(f"expected a finite {name}, got {y.tolist()}")
         return y
 
     def _as_points(self, Y: Any) -> tuple[np.ndarray, bool]:
@@ -332,6 +333,10 @@ class Curve:
         Y2 = Y.reshape(1, -1) if single else Y
         if Y2.ndim != 2 or Y2.shape[1] != self.p:
             raise ValueError(f"expected points of shape (n, {self.p}), got shape {Y.shape}")
+        if not np.all(np.isfinite(Y2)):
+            bad = int(np.argmin(np.all(np.isfinite(Y2), axis=1)))
+            raise ValueError(f"expected finite points, got {Y2[bad].tolist()}"
+                             + ("" if single else f" (row {bad})"))
         return np.ascontiguousarray(Y2), single
 
     def closest_parameter(self, Y: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -366,7 +371,8 @@ class Curve:
         s, dist : ndarray, shape (n,) (floats for a single point)
             ``s = p(varpi(y))`` wrapped into [0, L), ``dist = |y - sigma(varpi(y))|``.
         """
-        if type(Y) is np.ndarray and Y.ndim == 1 and Y.dtype == np.float64 and Y.shape[0] == self.p:
+        if type(Y) is np.ndarray and Y.ndim == 1 and Y.dtype == np.float64 \
+                and Y.shape[0] == self.p and np.isfinite(Y).all():
             return _proj.closest_arc(self.record, Y)  # single point: one compiled call
         Y2, single = self._as_points(Y)
         if single:
@@ -394,8 +400,11 @@ class Curve:
             If no local minimum of the distance lies in the window.
         """
         y = self._as_point(y, "y")
-        w = self.default_window if window is None else float(window)
-        lam, d, ok = _proj.track(self.record, y, float(lam_prev), w)
+        lam_prev = _finite_scalar(lam_prev, "lam_prev")
+        w = self.default_window if window is None else _finite_scalar(window, "window")
+        if not w > 0.0:
+            raise ValueError(f"expected a window > 0, got {w:g}")
+        lam, d, ok = _proj.track(self.record, y, lam_prev, w)
         if not ok:
             raise CurveError(
                 f"tracked projection lost the curve near lam = {lam_prev:.6g} "
@@ -489,14 +498,18 @@ class Curve:
         y = self._as_point(y, "y")
         ydot = self._as_point(ydot, "ydot")
         rec = self.record
-        if lam is None:
-            lam, _ = _proj.closest(rec, y)
+        lam = _proj.closest(rec, y)[0] if lam is None else _finite_scalar(lam, "lam")
         p = self.p
         z = np.empty(p)
         zd = np.empty(p)
         A = np.empty((p, p))
         c = np.empty(p)
-        _jet.path_jet(rec, y, ydot, float(lam), z, zd, A, c)
+        try:
+            _jet.path_jet(rec, y, ydot, lam, z, zd, A, c)
+        except ZeroDivisionError:  # m = 0: y at a centre of curvature of the foot
+            raise CurveError(f"the path coordinates of y = {y.tolist()} are not defined: it "
+                             "lies at the centre of curvature of its closest point (outside "
+                             "the tube)", self.where) from None
         eta = z[0] % self.length
         return PathJet(float(lam), float(eta), z[1:].copy(), float(zd[0]), zd[1:].copy(), A, c)
 
@@ -515,3 +528,39 @@ class Curve:
 def _implicit_source(exprs: list[sp.Expr]) -> str:
     """Module text of the implicit callback (IMPLICIT_SIG) and a Python-callable twin."""
     return values_callback_source("implicit", ["x", "y"], exprs, "IMPLICIT_SIG")
+
+
+def _finite_scalar(value: Any, name: str) -> float:
+    """A finite real number, or a ValueError naming ``name``."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"expected {name} as a number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ValueError(f"expected a finite {name}, got {x}")
+    return x
+
+
+def _flat_parameters(lam: Any, period: float | None = None, name: str = "lam",
+                     unit: str = "periods") -> tuple[np.ndarray, tuple[int, ...]]:
+    """Parameter values as a contiguous 1-D float64 array, with the shape they came in.
+
+    Raises
+    ------
+    ValueError
+        For values that are not numbers, not finite (the kernels would return NaN), or
+        beyond 2^52 periods (where consecutive float64 values are more than a period
+        apart, so the point on the curve is undefined).
+    """
+    try:
+        arr = np.asarray(lam, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"expected {name} as a number or an array of numbers, got {lam!r}"
+                         ) from None
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"expected finite values of {name}, got NaN or infinity")
+    if period is not None and arr.size and np.max(np.abs(arr)) > 2.0**52 * period:
+        raise ValueError(f"expected |{name}| <= 2^52 {unit} ({2.0**52 * period:.4g}), got "
+                         f"{np.max(np.abs(arr)):.4g}: beyond it consecutive float64 values "
+                         f"are more than one of those {unit} apart")
+    return np.ascontiguousarray(arr.ravel()), arr.shape
