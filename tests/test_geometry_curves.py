@@ -19,7 +19,7 @@ from curves_fixtures import (
     WAYPOINTS_2D,
     WAYPOINTS_3D,
 )
-from syncpath.errors import CurveError
+from syncpath.errors import CurveError, SpecError
 from syncpath.geometry import curve
 
 ALL = [ELLIPSE, CIRCLE, TREFOIL, ARM_LIMACON, ARM_ELLIPSE, WAYPOINTS_2D, WAYPOINTS_3D, CURVE_4D]
@@ -220,3 +220,26 @@ def test_jet_at_a_centre_of_curvature_is_a_curve_error():
     c = curve({"type": "circle", "radius": 1.0})
     with pytest.raises(CurveError, match="centre of curvature"):
         c.jet([0.0, 0.0], [1.0, 0.0])
+
+
+@pytest.mark.parametrize("spec, error, message", [
+    ({"type": "waypoints", "points": [[0, 0], [1e300, 0], [1e300, 1e300], [0, 1e300]]},
+     SpecError, r"curve.points: coordinates must be at most 1e\+50 m"),
+    ({"type": "waypoints", "points": [[0, 0], [1, 0], [1, 1], [0, 0]]},
+     SpecError, "expected at least 4 distinct points, got 3 and the closing point"),
+    ({"type": "circle", "radius": 1e200}, CurveError, "the curve's length is not a finite"),
+    ({"type": "expression", "components": ["1e300*cos(t)", "1e300*sin(t)"]}, CurveError,
+     "the curve's length is not a finite"),
+])
+def test_curves_too_large_or_too_few_points_are_refused(spec, error, message):
+    with pytest.raises(error, match=message), np.errstate(over="ignore", invalid="ignore"):
+        _ = curve(spec).length
+
+
+def test_a_curve_without_curvature_is_reported_not_regular():
+    """Collinear waypoints: the closed spline runs to and fro on a line. Its checks said
+    ZeroDivisionError (no curvature anywhere for the chord band); they now report where
+    it stops and turns back."""
+    c = curve({"type": "waypoints", "points": [[0, 0], [1, 0], [2, 0], [3, 0]]})
+    with pytest.raises(CurveError, match="not regular: sigma' = 0 at t = "):
+        c.check()

@@ -13,6 +13,7 @@ import syncpath
 from syncpath.agent.definitions import EulerLagrangeAgent, UnicycleAgent
 from syncpath.scenario import Scenario, build, build_system, bundled, load_scenario
 from syncpath.scenario.output import trajectory_columns
+from syncpath.scenario.schema import ScenarioError
 from syncpath.sim.simulator import System
 from syncpath.sync.graph import SyncGraph
 
@@ -132,6 +133,11 @@ def test_load_scenario_from_dict_file_and_name_are_equal(tmp_path):
     assert isinstance(from_file, Scenario)
     assert load_scenario(from_file) is from_file
     assert from_file.simulation.output_dt == 0.01 and from_file.simulation.t_final == 60.0
+
+
+def test_a_name_too_long_for_the_file_system_is_a_scenario_error():
+    with pytest.raises(ScenarioError, match=r"cannot read scenario file .*File name too long"):
+        load_scenario("x" * 5000)
 
 
 def test_defaults_and_with_t_final():

@@ -325,3 +325,15 @@ def test_syncpath_sweep_is_the_function():
         syncpath.sweep("default", vary=["agents.vehicle.initial_stat.0=0:1:2"])
     with pytest.raises(SpecError, match=r"vary\['sync.alpha'\]: expected a tuple"):
         syncpath.sweep("default", vary={"sync.alpha": (0.1, 0.2)})
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"vary": None}, r"vary: expected a mapping \{KEY: \(START, STOP, N\)\} or a list"),
+    ({"vary": [3]}, "vary: expected a mapping"),
+    ({"vary": {"sync.alpha": (0.2, 0.8, 2)}, "chunk_size": "a"},
+     "chunk_size: expected a chunk size as an integer >= 1, got 'a'"),
+    ({"vary": {"sync.alpha": (0.2, 0.8, 2)}, "chunk_size": 2.5}, "got 2.5"),
+])
+def test_python_sweep_arguments_of_the_wrong_kind_name_themselves(kwargs, message):
+    with pytest.raises(SpecError, match=message):
+        plan("default", **{"random": None, "seed": 0, "chunk_size": None, **kwargs})

@@ -396,6 +396,8 @@ def check_curve(c: Curve, *, n_samples: int | None = None, raise_on_error: bool 
         frenet = not frenet_fail
 
     # ---- self-intersections and bottlenecks
+    if not kap_band > 0.0:  # no curvature at all (a closed curve must turn): a degenerate
+        kap_band = 1.0 / max(size, 1e-300)  # curve, the band only has to be finite
     sep = math.pi / kap_band
     hs = float(np.max(spd)) * h  # largest arc-length step
     d_max = max(2.1 / kap_band, 4.0 * hs)

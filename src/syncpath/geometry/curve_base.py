@@ -216,6 +216,10 @@ class Curve:
             sp_gl = np.empty(gl.shape[0])
             _der.speeds(base, gl, sp_gl)
             cum = np.concatenate([[0.0], np.cumsum(h * (sp_gl.reshape(M, -1) @ _arc.GL_W))])
+            if not math.isfinite(cum[-1]):
+                raise CurveError(f"the curve's length is not a finite number ({cum[-1]}): "
+                                 "its coordinates or their derivatives overflow float64 "
+                                 "(keep them below about 1e150 m)", self.where)
             mid = nodes[:-1] + 0.5 * h
             glm = np.ascontiguousarray((nodes[:-1, None] + 0.5 * h * _arc.GL_X[None, :]).ravel())
             sp_m = np.empty(glm.shape[0])

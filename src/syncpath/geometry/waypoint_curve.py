@@ -11,7 +11,11 @@ from ..errors import CurveError, SpecError
 from . import curve_record as _rec
 from .curve_base import Curve
 
-__all__ = ["WaypointCurve"]
+__all__ = ["MAX_COORDINATE", "WaypointCurve"]
+
+#: Largest waypoint coordinate (m): beyond it the quintic spline's derivatives, which
+#: grow with the coordinates over the chord lengths to the fifth power, overflow float64.
+MAX_COORDINATE = 1e50
 
 
 class WaypointCurve(Curve):
@@ -47,8 +51,15 @@ class WaypointCurve(Curve):
             )
         if not np.all(np.isfinite(P)):
             raise SpecError("points must be finite numbers", f"{where}.points")
+        if np.max(np.abs(P)) > MAX_COORDINATE:
+            raise SpecError(f"coordinates must be at most {MAX_COORDINATE:g} m in magnitude "
+                            f"(the spline's derivatives overflow beyond), got "
+                            f"{np.max(np.abs(P)):.4g}", f"{where}.points")
         if np.linalg.norm(P[0] - P[-1]) == 0.0:
             P = P[:-1]  # closing point given explicitly
+            if P.shape[0] < 4:
+                raise SpecError(f"expected at least 4 distinct points, got {P.shape[0]} and "
+                                "the closing point", f"{where}.points")
         chords = np.linalg.norm(np.diff(np.vstack([P, P[:1]]), axis=0), axis=1)
         if np.min(chords) <= 0.0:
             i = int(np.argmin(chords))

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import numbers
 import sys
 import tempfile
 import time
@@ -67,9 +68,14 @@ def plan(scenario: Any, vary: Mapping[str, Any] | Sequence[str], *, random: int 
     for r in ranges:
         check_key(sc, data, r.key)
     pts = points(ranges, random, seed)
-    cs = chunk_size_for(len(pts)) if chunk_size is None else int(chunk_size)
-    if cs < 1:
-        raise SpecError(f"expected a chunk size >= 1, got {chunk_size!r}", "chunk_size")
+    if chunk_size is None:
+        cs = chunk_size_for(len(pts))
+    elif isinstance(chunk_size, bool) or not isinstance(chunk_size, numbers.Integral) \
+            or chunk_size < 1:
+        raise SpecError(f"expected a chunk size as an integer >= 1, got {chunk_size!r}",
+                        "chunk_size")
+    else:
+        cs = int(chunk_size)
     keys = [r.key for r in ranges]
     manifest = {"scenario": data, "ranges": [r.to_json() for r in ranges],
                 "random": random, "seed": seed if random is not None else None,

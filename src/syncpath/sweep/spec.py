@@ -195,6 +195,9 @@ def vary_ranges(vary: Mapping[str, Any] | Sequence[str], *, random: bool = False
     else:
         if isinstance(vary, str):
             vary = [vary]
+        if not isinstance(vary, Sequence) or not all(isinstance(v, str) for v in vary):
+            raise SpecError("expected a mapping {KEY: (START, STOP, N)} or a list of "
+                            f"'KEY=START:STOP:N' strings, got {vary!r}", "vary")
         out = [parse_vary(v, random=random) for v in vary]
     if not out:
         raise SpecError("expected at least one --vary KEY=START:STOP:N", "--vary")

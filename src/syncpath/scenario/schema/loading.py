@@ -162,11 +162,16 @@ def load_scenario(source: Any) -> Scenario:
 
     path = Path(source)
     text = os.fspath(source)
-    if path.is_file():
+    try:
+        is_file, exists = path.is_file(), path.exists()
+    except OSError as exc:  # e.g. a name too long for the file system
+        raise ScenarioError(f"cannot read scenario file {show(text)}: "
+                            f"{exc.strerror or exc}") from None
+    if is_file:
         return validate_scenario(read_toml(path), base_dir=path.resolve().parent)
     if isinstance(source, str) and text in bundled.names():
         return validate_scenario(bundled.read(text), base_dir=bundled.folder())
-    if path.exists():
+    if exists:
         return validate_scenario(read_toml(path))  # a directory: reported by read_toml
     looks_like_path = isinstance(source, os.PathLike) or text.endswith(".toml") or any(
         sep in text for sep in ("/", os.sep))
