@@ -243,3 +243,25 @@ def test_a_curve_without_curvature_is_reported_not_regular():
     c = curve({"type": "waypoints", "points": [[0, 0], [1, 0], [2, 0], [3, 0]]})
     with pytest.raises(CurveError, match="not regular: sigma' = 0 at t = "):
         c.check()
+
+
+@pytest.mark.parametrize("components, order", [
+    (["abs(cos(t))", "sin(t)"], 1),                  # retraces a half circle (reversal)
+    (["cos(t)", "sin(t) + abs(cos(t))"], 1),         # two corners
+    (["(1 + 0.2*abs(sin(t)))*cos(t)", "sin(t)"], 1),
+    (["cos(t)", "sin(t) + 0.1*abs(cos(t))^3"], 3),   # C^2 only
+])
+def test_a_kink_through_abs_is_refused_when_the_curve_is_built(components, order):
+    with pytest.raises(CurveError, match=rf"not smooth at t = (1\.5708|3\.14159): abs\(.*"
+                       rf"derivative of order {order} of the curve jumps"):
+        curve({"type": "expression", "components": components})
+
+
+@pytest.mark.parametrize("components", [
+    ["cos(t)", "sin(t) + 0.1*abs(cos(t))^5"],   # C^4: smooth enough for the plane
+    ["cos(t)", "sin(t) + 0.1*abs(cos(t)^2)"],   # the argument never changes sign
+    ["0.6*cos(t)", "0.3*sin(t) + 0.01*sinh(abs(2 + sin(t)))"],
+])
+def test_abs_that_leaves_the_curve_smooth_is_accepted(components):
+    c = curve({"type": "expression", "components": components})
+    assert c.check().regular

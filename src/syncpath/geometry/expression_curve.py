@@ -64,6 +64,7 @@ class ExpressionCurve(Curve):
         }
         self._kind = 2
         tape = self._tape(exprs)
+        self._check_smooth(exprs, tape)
         self.eval_cost = tape.n_ops
         module = None
         if small_derivatives(exprs, [_T], self.kmax):  # as generated code (see .symbolic)
@@ -100,6 +101,56 @@ class ExpressionCurve(Curve):
                 f"{values[comp, order, i]} at t = {lam[i]:.6g} (division by zero, log or "
                 "sqrt of a negative number, overflow?)", self.where)
         return tape
+
+    def _check_smooth(self, exprs: list[sp.Expr], tape: Tape) -> None:
+        """Refuse a kink: where the argument of an ``abs`` changes sign, the derivatives of
+        the curve up to the order the geometry uses (``kmax - 1``) must not jump.
+
+        A jump is a difference of the one-sided derivatives at ``t0 +- delta`` that does
+        not shrink with ``delta`` (1e-6 P, then 1e-7 P), above 1e-8 of that derivative's
+        size on the curve; a smooth derivative changes by O(delta) there.
+        """
+        args = sorted({a.args[0] for e in exprs for a in e.atoms(sp.Abs)}, key=sp.default_sort_key)
+        if not args:
+            return
+        P = self.period
+        lam = np.linspace(0.0, P, N_FINITE_CHECK + 1)
+        g = tape_values(build_tape(args, [_T], where=f"{self.where}.components"), lam, 0)[:, 0]
+        order = self.kmax - 1
+        size = np.max(np.abs(tape_values(tape, lam[:-1], order)), axis=(0, 2))
+        for arg, gi in zip(args, g, strict=True):
+            for i in np.nonzero(np.sign(gi[:-1]) * np.sign(gi[1:]) < 0)[0]:
+                t0 = self._root(arg, float(lam[i]), float(lam[i + 1]))
+                jumps = []
+                for delta in (1e-6 * P, 1e-7 * P):
+                    v = tape_values(tape, np.array([t0 - delta, t0 + delta]), order)
+                    jumps.append(np.max(np.abs(v[:, :, 1] - v[:, :, 0]), axis=0))
+                kink = (jumps[1] > 0.5 * jumps[0]) & (jumps[1] > 1e-8 * (1.0 + size))
+                kink[0] = False  # the value itself is continuous (abs is)
+                if kink.any():
+                    k = int(np.argmax(kink))
+                    raise CurveError(
+                        f"the curve is not smooth at t = {t0:.6g}: abs({sp.sstr(arg)}) changes "
+                        f"sign there and the derivative of order {k} of the curve jumps by "
+                        f"{jumps[1][k]:.3g}" + (" (a corner or a reversal)" if k == 1 else "")
+                        + f"; the path coordinates need the derivatives up to order {order} "
+                        "to be continuous", self.where)
+
+    @staticmethod
+    def _root(arg: sp.Expr, a: float, b: float) -> float:
+        """A sign change of ``arg(t)`` in [a, b], by bisection to the last bit."""
+        tp = build_tape([arg], [_T])
+        fa = tape_values(tp, np.array([a]), 0)[0, 0, 0]
+        for _ in range(80):
+            m = 0.5 * (a + b)
+            if m in (a, b):
+                break
+            fm = tape_values(tp, np.array([m]), 0)[0, 0, 0]
+            if np.sign(fm) == np.sign(fa):
+                a, fa = m, fm
+            else:
+                b = m
+        return 0.5 * (a + b)
 
     def _check_periodic(self) -> None:
         lam = np.linspace(0.0, self.period, 7)[:-1]
