@@ -265,3 +265,36 @@ def test_a_kink_through_abs_is_refused_when_the_curve_is_built(components, order
 def test_abs_that_leaves_the_curve_smooth_is_accepted(components):
     c = curve({"type": "expression", "components": components})
     assert c.check().regular
+
+
+def test_numpy_values_in_specs_and_scenarios_are_plain_numbers():
+    """np.int64, np.float32 and arrays are what they hold: a circle of radius np.int64(1)
+    is the unit circle, a scenario with numpy values equals the plain one; numeric strings
+    and booleans stay refused as waypoints (as in the scenario schema)."""
+    from syncpath.scenario import bundled, load_scenario
+
+    c = curve({"type": "circle", "radius": np.int64(1), "center": np.array([0.5, 0.0])})
+    assert c.length == curve({"type": "circle", "radius": 1.0, "center": [0.5, 0]}).length
+    assert curve({"type": "circle", "radius": np.float32(2.0)}).radius == 2.0
+    d = bundled.read("circle-regular")
+    ref = load_scenario(d)
+    d["simulation"]["t_final"] = np.int64(round(ref.simulation.t_final))
+    d["agents"]["vehicle"]["initial_state"] = np.array(ref.agents["vehicle"].initial_state)
+    assert load_scenario(d) == ref
+    for bad in ([["0", "0"], ["1", "0"], ["1", "1"], ["0", "1"]],
+                [[True, False], [1, 0], [1, 1], [0, 1]]):
+        with pytest.raises(SpecError, match="expected a list of points"):
+            curve({"type": "waypoints", "points": bad})
+
+
+@pytest.mark.parametrize("kwargs, error, message", [
+    ({"n_samples": "100"}, ValueError, r"n_samples must be an integer in \[16, 65536\]"),
+    ({"n_samples": 2.5}, ValueError, "got 2.5"),
+    ({"n_samples": 10**6}, ValueError, "got 1000000"),
+    ({"rais_on_error": False}, TypeError, "unexpected keyword argument 'rais_on_error'"),
+])
+@pytest.mark.parametrize("spec", [{"type": "circle", "radius": 1.0},
+                                  {"type": "expression", "components": ["cos(t)", "sin(t)"]}])
+def test_check_keywords_are_validated_for_every_curve(spec, kwargs, error, message):
+    with pytest.raises(error, match=message):
+        curve(spec).check(**kwargs)

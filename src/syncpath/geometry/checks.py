@@ -40,6 +40,7 @@ Algorithms
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -57,6 +58,7 @@ __all__ = [
     "CLOSED_TOL",
     "CROSSING_TOL",
     "FRENET_TOL",
+    "N_SAMPLES_LIMIT",
     "REGULAR_TOL",
     "CurveReport",
     "check_curve",
@@ -73,6 +75,9 @@ CROSSING_TOL = 1e-9
 
 _N_MIN = 1024
 _N_MAX = 16384
+#: most samples an explicit ``n_samples`` may ask for (the search for self-intersections
+#: grows faster than n: about 10 s at this size on a laptop core)
+N_SAMPLES_LIMIT = 65536
 _TURN_PER_SAMPLE = 0.03  # rad
 _MAX_PAIR_CANDIDATES = 256
 
@@ -245,9 +250,11 @@ def check_curve(c: Curve, *, n_samples: int | None = None, raise_on_error: bool 
             lam = np.arange(n) * (P / n)
             D = c.derivatives(lam, order)
     else:
+        if isinstance(n_samples, bool) or not isinstance(n_samples, numbers.Integral) \
+                or not 16 <= n_samples <= N_SAMPLES_LIMIT:
+            raise ValueError(f"n_samples must be an integer in [16, {N_SAMPLES_LIMIT}], got "
+                             f"{n_samples!r}")
         n = int(n_samples)
-        if n < 16:
-            raise ValueError(f"n_samples must be at least 16, got {n_samples!r}")
         lam = np.arange(n) * (P / n)
         D = c.derivatives(lam, order)
     _require_finite(c, lam, D)

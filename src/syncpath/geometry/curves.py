@@ -10,12 +10,14 @@ are re-exported here.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from ..errors import SpecError
+from ..plain_data import plain
 from .curve_base import TWO_PI, Curve
 from .ellipse import Circle, Ellipse
 from .expression_curve import ExpressionCurve
@@ -47,7 +49,7 @@ def _number(
             return float(default)
         raise SpecError(f"missing required key {key!r}", f"{where}")
     v = spec[key]
-    if isinstance(v, bool) or not isinstance(v, int | float):
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
         raise SpecError(f"expected a number, got {v!r:.60}", f"{where}.{key}")
     try:
         v = float(v)
@@ -72,7 +74,7 @@ def _vector(
         raise SpecError(f"expected a list of {n} numbers, got {v!r}", f"{where}.{key}")
     out = []
     for i, x in enumerate(v):
-        ok = not isinstance(x, bool) and isinstance(x, int | float)
+        ok = not isinstance(x, bool) and isinstance(x, numbers.Real)
         try:
             ok = ok and math.isfinite(float(x))
         except OverflowError:
@@ -126,6 +128,7 @@ def curve(spec: Mapping[str, Any] | Curve, *, where: str = "curve") -> Curve:
         return spec
     if not isinstance(spec, Mapping):
         raise SpecError(f"expected a table with a 'type' key, got {spec!r}", where)
+    spec = plain(spec)  # numpy arrays and scalars of a dict built in Python
     kind = spec.get("type")
     if kind is None:
         raise SpecError(f"missing required key 'type' (one of {', '.join(_TYPES)})", where)

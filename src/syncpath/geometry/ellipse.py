@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -54,9 +55,13 @@ class Ellipse(Curve):
         on the major axis, so no bottleneck is shorter. With ``a < b`` the roles swap at
         lam = pi / 2.
         """
+        from .checks import CurveReport, _fmt, check_curve
+
+        unknown = sorted(set(kwargs) - set(inspect.signature(check_curve).parameters) - {"c"})
+        if unknown:  # as check_curve itself says for any other curve
+            raise TypeError(f"check() got an unexpected keyword argument {unknown[0]!r}")
         if kwargs.get("n_samples") is not None:
             return super().check(**kwargs)
-        from .checks import CurveReport, _fmt
 
         lo, hi = min(self.a, self.b), max(self.a, self.b)
         at = 0.0 if self.a >= self.b else 0.5 * math.pi

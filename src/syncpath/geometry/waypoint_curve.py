@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
 from typing import Any
 
@@ -38,6 +39,12 @@ class WaypointCurve(Curve):
         from scipy.interpolate import PPoly, make_interp_spline
 
         self.where = where
+        if isinstance(points, list | tuple) and not all(
+                isinstance(pt, list | tuple) and all(
+                    isinstance(x, numbers.Real) and not isinstance(x, bool) for x in pt)
+                for pt in points):
+            raise SpecError(f"expected a list of points (lists of numbers), got {points!r:.80}",
+                            f"{where}.points")
         try:
             P = np.asarray(points, dtype=float)
         except (TypeError, ValueError):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping
 from typing import Annotated, Any, ClassVar, Literal
 
@@ -73,7 +74,7 @@ def _plant(model: str) -> BeforeValidator:
                 raise _err(f"unknown {model} plant parameter{did_you_mean(key, names)} "
                            f"(parameters: {', '.join(names)})", f".{key}")
             check, expect = _RULES[names[key]]
-            if isinstance(value, bool) or not isinstance(value, int | float):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
                 raise _err(f"expected {expect}, got {show(value)}", f".{key}")
             x = float(value)
             if not math.isfinite(x) or not check(x):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import json
 import math
+import numbers
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Annotated, Any, ClassVar
 
@@ -140,7 +141,7 @@ def _dotted(loc: Sequence[Any]) -> str:
 
 def _finite(v: Any) -> float | None:
     """``float(v)`` for a finite int or float (not a bool), else None."""
-    if isinstance(v, bool) or not isinstance(v, int | float):
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
         return None
     try:
         x = float(v)
@@ -150,7 +151,7 @@ def _finite(v: Any) -> float | None:
 
 
 def _need_number(v: Any, expect: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float):
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
         raise _err(f"expected {expect}, got {show(v)}")
     try:
         x = float(v)
@@ -185,7 +186,7 @@ def _vector(n: int, expect: str, check: Callable[[float], bool] | None = None,
             raise _err(f"expected {expect}, got {len(v)} value{'s' * (len(v) != 1)}: {show(v)}")
         out = []
         for x in v:
-            if isinstance(x, bool) or not isinstance(x, int | float):
+            if isinstance(x, bool) or not isinstance(x, numbers.Real):
                 raise _err(f"expected {expect}, got {show(v)}")
             try:
                 y = float(x)

@@ -12,6 +12,7 @@ from pydantic import (
     ValidationError,
 )
 
+from ...plain_data import plain
 from .agents import MODELS
 from .curves import CURVE_TYPES
 from .fields import (
@@ -89,6 +90,7 @@ def validate_scenario(data: Any, base_dir: str | os.PathLike[str] | None = None)
     problem = check_shape(data)
     if problem is not None:
         raise ScenarioError(problem[1], problem[0])
+    data = plain(data)  # numpy arrays and scalars of a dict built in Python
     try:
         return Scenario.model_validate(data, context={"base_dir": base_dir})
     except ValidationError as exc:
