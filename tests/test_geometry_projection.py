@@ -16,6 +16,7 @@ from curves_fixtures import (
     WAYPOINTS_2D,
     WAYPOINTS_3D,
 )
+from syncpath.errors import CurveError
 from syncpath.geometry import curve
 
 CURVES = [ELLIPSE, CIRCLE, TREFOIL, ARM_LIMACON, ARM_ELLIPSE, WAYPOINTS_2D, WAYPOINTS_3D, CURVE_4D]
@@ -274,3 +275,16 @@ def test_single_point_calls_check_their_shapes():
         c.track(buf[:1], 0.0)
     with pytest.raises(ValueError, match="shape"):
         c.closest(np.zeros((4, 3)))
+
+
+@pytest.mark.parametrize("scale", [1e10, 1.0, 1e-12])
+def test_implicit_forms_are_checked_whatever_their_scale(scale):
+    """F and c F describe the same circle: the checks test F / |grad F| (a distance) and
+    the gradient relative to its largest value, so neither 1e10 F nor 1e-12 F is refused,
+    while a circle of another radius still is."""
+    c = curve({"type": "circle", "radius": 1.0, "implicit": f"{scale:g}*(x^2 + y^2 - 1)"})
+    assert c.transversal([1.1, 0.0])[0] == pytest.approx(scale * 0.21, rel=1e-12)
+    with pytest.raises(CurveError, match=r"is not zero on the curve: .*\(F / \|grad F\| = "):
+        curve({"type": "circle", "radius": 1.0, "implicit": f"{scale:g}*(x^2 + y^2 - 1.01)"})
+    with pytest.raises(CurveError, match="vanishes on the curve"):
+        curve({"type": "circle", "radius": 1.0, "implicit": f"{scale:g}*(x^2 + y^2 - 1)^2"})

@@ -459,15 +459,19 @@ class Curve:
                 f"implicit function {text!r} or its first two derivatives are not finite on "
                 "the curve", where
             )
-        if np.max(np.abs(vals[:, 0])) > 1e-9 * scale:
-            i = int(np.argmax(np.abs(vals[:, 0])))
+        # scale-free tests (F's units and scale are the user's): F / |grad F| is the
+        # distance from the curve to first order, and the gradient must not vanish
+        # relative to its largest value along the curve
+        gn = np.hypot(vals[:, 1], vals[:, 2])
+        off = np.abs(vals[:, 0]) / np.where(gn > 0.0, gn, np.inf)
+        if np.max(off) > 1e-9 * scale:
+            i = int(np.argmax(off))
             raise CurveError(
                 f"implicit function {text!r} is not zero on the curve: "
-                f"{vals[i, 0]:.3g} at lam = {lam[i]:.4g}",
+                f"{vals[i, 0]:.3g} at lam = {lam[i]:.4g} (F / |grad F| = {off[i]:.3g} m)",
                 where,
             )
-        gn = np.hypot(vals[:, 1], vals[:, 2])
-        if np.min(gn) < 1e-9:
+        if np.min(gn) <= 1e-9 * np.max(gn):
             i = int(np.argmin(gn))
             raise CurveError(
                 f"the gradient of {text!r} vanishes on the curve at lam = {lam[i]:.4g}",
