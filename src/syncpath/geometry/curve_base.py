@@ -519,6 +519,7 @@ class Curve:
                              "lies at the centre of curvature of its closest point (outside "
                              "the tube)", self.where) from None
         eta = z[0] % self.length
+        eta = 0.0 if eta >= self.length else eta  # -tiny % L rounds to L
         return PathJet(float(lam), float(eta), z[1:].copy(), float(zd[0]), zd[1:].copy(), A, c)
 
     # ---- misc -----------------------------------------------------------------------
