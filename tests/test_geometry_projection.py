@@ -288,3 +288,9 @@ def test_implicit_forms_are_checked_whatever_their_scale(scale):
         curve({"type": "circle", "radius": 1.0, "implicit": f"{scale:g}*(x^2 + y^2 - 1.01)"})
     with pytest.raises(CurveError, match="vanishes on the curve"):
         curve({"type": "circle", "radius": 1.0, "implicit": f"{scale:g}*(x^2 + y^2 - 1)^2"})
+
+
+def test_jet_eta_is_wrapped_into_the_half_open_interval():
+    c = curve(ELLIPSE)
+    j = c.jet([0.7, 0.0], [0.0, 0.1], lam=-5e-324)
+    assert 0.0 <= j.eta < c.length
