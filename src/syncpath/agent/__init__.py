@@ -12,8 +12,7 @@ Imports are lazy: ``syncpath.agent.layout`` loads without numba.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from ..lazy_exports import lazy_exports
 
 __all__ = [
     "Agent",
@@ -31,10 +30,4 @@ _LAZY = {
     "TangentialMeasurement": ".controller",
 }
 
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _LAZY)

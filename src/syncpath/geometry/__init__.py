@@ -7,8 +7,7 @@ invalid expression is reported in a fraction of a second.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from ..lazy_exports import lazy_exports
 
 __all__ = [
     "Circle",
@@ -34,10 +33,4 @@ _LAZY = {
     "parse_expression": ".expressions",
 }
 
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _LAZY)

@@ -17,18 +17,11 @@ See ``docs/launch.md``.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from ..lazy_exports import lazy_exports
 
 __all__ = ["Prepared", "launch", "prepare"]
 
 # imported on first use: the command line builds its parsers from .commands alone
 _LAZY = {"launch": ".launcher", "Prepared": ".session", "prepare": ".session"}
 
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _LAZY)

@@ -5,8 +5,7 @@ Imports are lazy: ``syncpath.sim.defaults`` and ``syncpath.sim.status`` load wit
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from ..lazy_exports import lazy_exports
 
 __all__ = ["SimulationError", "SimulationResult", "System", "simulate_system"]
 
@@ -17,10 +16,4 @@ _LAZY = {
     "simulate_system": ".simulator",
 }
 
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _LAZY)

@@ -12,8 +12,7 @@ Imports are lazy: the topology checks load without numba.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from ..lazy_exports import lazy_exports
 
 __all__ = ["EdgeSpec", "GraphSpec", "SyncGraph", "SyncNode", "TangentialMessage"]
 
@@ -25,10 +24,4 @@ _LAZY = {
     "TangentialMessage": ".messages",
 }
 
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _LAZY)
