@@ -41,7 +41,7 @@ def test_lower_layers_do_not_import_runtime():
 
 def test_launch_sits_above_the_layers_it_drives():
     allowed = ("syncpath.launch", "syncpath.scenario", "syncpath.sim", "syncpath.sync",
-               "syncpath.agent", "syncpath.runtime", "syncpath.errors")
+               "syncpath.agent", "syncpath.runtime", "syncpath.errors", "syncpath.lazy_exports")
     for path in (SRC / "launch").rglob("*.py"):
         for name in imported_modules(path):
             if name == "syncpath" or name.startswith("syncpath."):
