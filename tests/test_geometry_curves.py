@@ -224,7 +224,7 @@ def test_jet_at_a_centre_of_curvature_is_a_curve_error():
 
 @pytest.mark.parametrize("spec, error, message", [
     ({"type": "waypoints", "points": [[0, 0], [1e300, 0], [1e300, 1e300], [0, 1e300]]},
-     SpecError, r"curve.points: coordinates must be at most 1e\+50 m"),
+     SpecError, r"curve.points: coordinates must be at most 1e\+15 m"),
     ({"type": "waypoints", "points": [[0, 0], [1, 0], [1, 1], [0, 0]]},
      SpecError, "expected at least 4 distinct points, got 3 and the closing point"),
     ({"type": "circle", "radius": 1e200}, CurveError, "the curve's length is not a finite"),

@@ -309,6 +309,20 @@ CASES = [
          args=lambda path, out: ["run", "default", "--out", str(out / "sentinel.txt")]),
     Case("unknown-option", "", "unrecognized arguments: --fast",
          args=lambda path, out: ["run", "default", "--fast", "--out", str(out)]),
+    # ---- found by fuzzing: values that passed the checks and crashed the run
+    Case("max-steps-beyond-int64", "simulation.max_steps", "expected a whole number in [1, 1e+15]",
+         _set(SIM, max_steps=99999999999999999999)),
+    Case("out-empty", "--out", "expected a directory name, got an empty one",
+         args=lambda path, out: ["run", "default", "--out", ""]),
+    Case("device-file", "", "is too large: more than 16,777,216 bytes",
+         args=lambda path, out: ["run", "/dev/zero", "--out", str(out)]),
+    Case("waypoints-spacing-below-resolution", "agents.vehicle.curve.points",
+         "too close for a curve 2e+14 m long",
+         _set(VEH, curve={"type": "waypoints",
+                          "points": [[0.6, 0], [0, 1e14], [-0.6, 0], [0, -0.3]]})),
+    Case("network-delay-too-many-messages", "network.delay",
+         "messages in flight on a link at 1000 Hz; at most 1e+06",
+         lambda d: d.update(network={"delay": 1e6, "timeout": 2e6})),
 ]
 
 assert len({c.id for c in CASES}) == len(CASES)

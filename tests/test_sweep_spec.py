@@ -162,6 +162,16 @@ def test_part_store_round_trip_and_refuses_another_sweep(tmp_path):
         PartStore(tmp_path, {"runs": 3})
 
 
+def test_a_damaged_part_is_set_aside_and_its_chunk_runs_again(tmp_path):
+    store = PartStore(tmp_path, {"runs": 2})
+    store.write(0, [{"run": 0, "status": "ok"}])
+    store.write(1, [{"run": 1, "status": "ok"}])
+    store._part(1).write_text("{bad", encoding="utf-8")
+    assert store.done() == {0}
+    assert store._part(1).with_name("000001.json.corrupt").read_text() == "{bad"
+    assert not store._part(1).exists()
+
+
 # --------------------------------------------------------------------------- the CLI: errors
 
 
@@ -223,6 +233,14 @@ def test_part_store_round_trip_and_refuses_another_sweep(tmp_path):
      "error: --scheduler: port 99999 out of range 1..65535"),
     (["--vary", "sync.alpha=0.1:0.9:2", "--scheduler", "udp://127.0.0.1:8786"],
      "error: --scheduler: unsupported protocol 'udp'"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--scheduler", "tcp://" + "a" * 64 + ":8786"],
+     "error: --scheduler: invalid host name 'aaaa"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--scheduler", "tcp://a..b:8786"],
+     "error: --scheduler: invalid host name 'a..b'"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--workers", "1000000"],
+     "error: --workers: expected a number of worker processes in [1, 256]"),
+    (["--vary", "sync.alpha=0.1:0.9:2", "--out", ""],
+     "error: --out: expected a directory name, got an empty one"),
 ])
 def test_invalid_sweeps_exit_2_with_one_error_line(argv, expected, capsys, tmp_path):
     out = tmp_path / "out"
@@ -245,6 +263,55 @@ def test_unreachable_scheduler_fails_fast(capsys, tmp_path):
         f"error: --scheduler: cannot reach a Dask scheduler at tcp://127.0.0.1:{port} within "
         "5 s")
     assert elapsed < 60  # bounded (the connection timeout is 5 s), not a speed assertion
+
+
+def _server(reply: bytes | None):
+    """A loopback server in a thread: accepts up to 4 connections (20 s at most), sends
+    ``reply`` (or nothing) on each and closes it after at most 2 s."""
+    import socket
+    import threading
+
+    srv = socket.create_server(("127.0.0.1", 0))
+    srv.settimeout(20.0)
+
+    def serve():
+        for _ in range(4):
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                break
+            with conn:
+                if reply:
+                    conn.sendall(reply)
+                conn.settimeout(2.0)
+                try:
+                    conn.recv(1 << 16)
+                except OSError:
+                    pass
+        srv.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    return srv.getsockname()[1]
+
+
+def test_a_server_that_waits_for_a_request_is_not_taken_for_a_scheduler():
+    """An HTTP server (the dashboard's port, say) sends nothing first: refused, instead of
+    Dask's client reading its reply as frames of any length (it hung)."""
+    from syncpath.sweep.runner import probe_scheduler
+
+    port = _server(None)
+    with pytest.raises(SpecError, match=r"sent nothing within 0\.5 s: not a Dask scheduler"):
+        probe_scheduler(f"tcp://127.0.0.1:{port}", timeout=0.5)
+
+
+def test_a_server_of_another_protocol_is_one_error_line(capsys, tmp_path):
+    port = _server(b"SSH-2.0-OpenSSH_8.9\r\n" + b"\xff" * 64)
+    rc = main(["sweep", "default", "--vary", "sync.alpha=0.1:0.9:2", "--out",
+               str(tmp_path / "o"), "--scheduler", f"127.0.0.1:{port}"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(
+        f"error: --scheduler: the server at tcp://127.0.0.1:{port} is not a Dask scheduler"), err
 
 
 def test_bundled_sweep_with_vary_and_unknown_name(capsys, tmp_path):

@@ -227,6 +227,22 @@ def test_invalid_graph_exits_2_with_one_line_naming_the_edge(tmp_path, capsys, c
     assert f"error: {key}" in err[0] and words in err[0], err[0]
 
 
+def test_edges_whose_output_names_collide_are_refused(tmp_path, capsys):
+    """Agents "a", "b-c", "a-b", "c": the edges a -> b-c and a-b -> c would both write
+    sync.a-b-c.* columns (one edge's figures silently overwritten); exit 2 instead."""
+    agents = {"a": VEHICLE, "b-c": VEHICLE2, "a-b": ARM, "c": ARM2}
+    sync = {"type": "position", "topology": "leader", "leader": "a",
+            "edges": [{"from": "a", "to": "b-c"}, {"from": "a", "to": "a-b"},
+                      {"from": "a-b", "to": "c"}]}
+    path = tmp_path / "s.toml"
+    path.write_text(to_toml(scenario(agents, sync)))
+    assert main(["check", str(path), "--no-cache"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("error: sync.edges[2]: the edge a-b -> c and "
+                                               "sync.edges[0], a -> b-c, would both be named "
+                                               "'a-b-c'"), err
+
+
 def test_phase_maps_are_checked():
     base = scenario({"v1": VEHICLE, "a1": ARM},
                     {"type": "position", "topology": "leaderless",

@@ -362,6 +362,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         name = load_scenario(scenario).name
         kwargs = {"vary": args.vary, "random": random, "seed": seed or 0}
     safe = "".join(ch if ch.isalnum() or ch in "-_." else "-" for ch in name) or "sweep"
+    if args.out is not None and not args.out.strip():
+        raise SpecError("expected a directory name, got an empty one (use --out . for the "
+                        "current directory)", "--out")
     out = Path(args.out) if args.out is not None else Path(DEFAULT_OUT) / f"sweep-{safe}"
     try:
         df = sweep(scenario, out=out, scheduler=args.scheduler, workers=workers,

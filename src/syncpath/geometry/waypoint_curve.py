@@ -14,9 +14,9 @@ from .curve_base import Curve
 
 __all__ = ["MAX_COORDINATE", "WaypointCurve"]
 
-#: Largest waypoint coordinate (m): beyond it the quintic spline's derivatives, which
-#: grow with the coordinates over the chord lengths to the fifth power, overflow float64.
-MAX_COORDINATE = 1e50
+#: Largest waypoint coordinate (m), far beyond any workspace: the parameter is the
+#: cumulative chord length, whose small steps float64 must still resolve next to it.
+MAX_COORDINATE = 1e15
 
 
 class WaypointCurve(Curve):
@@ -59,8 +59,8 @@ class WaypointCurve(Curve):
         if not np.all(np.isfinite(P)):
             raise SpecError("points must be finite numbers", f"{where}.points")
         if np.max(np.abs(P)) > MAX_COORDINATE:
-            raise SpecError(f"coordinates must be at most {MAX_COORDINATE:g} m in magnitude "
-                            f"(the spline's derivatives overflow beyond), got "
+            raise SpecError(f"coordinates must be at most {MAX_COORDINATE:g} m in magnitude, "
+                            f"got "
                             f"{np.max(np.abs(P)):.4g}", f"{where}.points")
         if np.linalg.norm(P[0] - P[-1]) == 0.0:
             P = P[:-1]  # closing point given explicitly
@@ -74,6 +74,12 @@ class WaypointCurve(Curve):
                 f"consecutive waypoints {i} and {(i + 1) % len(P)} coincide", f"{where}.points"
             )
         x = np.concatenate([[0.0], np.cumsum(chords)])
+        if np.min(np.diff(x)) <= 1e-12 * x[-1]:
+            i = int(np.argmin(np.diff(x)))
+            raise CurveError(
+                f"waypoints {i} and {(i + 1) % len(P)} are {chords[i]:.3g} m apart, too close "
+                f"for a curve {x[-1]:.3g} m long (spacings must be above 1e-12 of the "
+                "length)", f"{where}.points")
         self.p = P.shape[1]
         self.period = float(x[-1])
         self.kmax = max(3, self.p + 1) + 1

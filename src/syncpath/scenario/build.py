@@ -44,6 +44,11 @@ __all__ = ["AgentInfo", "Build", "build", "build_system", "post_run_checks", "ru
            "simulate"]
 
 
+#: Most messages a simulated network link may hold in flight ((delay + jitter) x rate):
+#: each is a slot of the link's buffers, allocated before the run.
+MAX_IN_FLIGHT = 10**6
+
+
 @dataclass
 class Build:
     """Result of :func:`build`.
@@ -148,7 +153,15 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
         raise SpecError("is not simulated with an external plant (engine = \"mujoco\") "
                         "yet: remove [network] or the external plant", "network")
     if network is not None:
+        _, rate = sampling_rates(scenario)
         for sub in [network, *network.edges.values()]:
+            in_flight = (sub.delay + sub.jitter) * (rate or 0.0)
+            if not in_flight <= MAX_IN_FLIGHT:  # the simulated links hold them all
+                raise ScenarioError(
+                    f"delay + jitter = {sub.delay + sub.jitter:g} s keeps {in_flight:.3g} "
+                    f"messages in flight on a link at {rate:g} Hz; at most "
+                    f"{MAX_IN_FLIGHT:.0e} (a shorter delay or a lower sync.rate)",
+                    f"{sub.key}.delay")
             if sub.timeout <= sub.delay:
                 warns.append(f"{sub.key}.timeout: {sub.timeout:g} s is not above the delay "
                              f"{sub.delay:g} s: every message arrives stale and the agents "

@@ -102,6 +102,9 @@ def check_out_dir(out: str | os.PathLike[str]) -> Path:
     """
     from .schema import ScenarioError
 
+    if not os.fspath(out).strip():
+        raise ScenarioError("expected a directory name, got an empty one (use --out . for "
+                            "the current directory)", "--out")
     p = Path(out)
     if p.exists() and not p.is_dir():
         raise ScenarioError(f"{p} exists and is not a directory", "--out")

@@ -17,6 +17,7 @@ refused, never overwritten.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -127,13 +128,28 @@ class PartStore:
         return self.parts / f"{index:06d}.json"
 
     def done(self) -> set[int]:
-        """Chunks whose part file exists."""
+        """Chunks whose part file holds rows.
+
+        A part that cannot be read back (damaged by hand or by the disk: parts are written
+        atomically) is renamed to ``NNNNNN.json.corrupt`` and its chunk runs again.
+        """
         out: set[int] = set()
         if not self.parts.is_dir():
             return out
         for p in self.parts.glob("*.json"):
-            if p.stem.isdigit():
+            if not p.stem.isdigit():
+                continue
+            try:
+                data = json.loads(p.read_text(encoding="utf-8"))
+                ok = isinstance(data, list) and all(isinstance(r, dict) and "run" in r
+                                                    for r in data)
+            except (OSError, ValueError):
+                ok = False
+            if ok:
                 out.add(int(p.stem))
+            else:
+                with contextlib.suppress(OSError):
+                    p.replace(p.with_name(p.name + ".corrupt"))
         return out
 
     def write(self, index: int, rows: Sequence[Mapping[str, Any]]) -> None:

@@ -13,9 +13,11 @@ the same output directory starts from the chunks that are missing.
 from __future__ import annotations
 
 import contextlib
+import gc
 import logging
 import os
 import re
+import socket
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -24,10 +26,13 @@ from typing import Any, TextIO
 from ..errors import SpecError
 from .batch import Chunk, ChunkResult
 
-__all__ = ["CONNECT_TIMEOUT", "Progress", "check_address", "client", "execute"]
+__all__ = ["CONNECT_TIMEOUT", "MAX_LOCAL_WORKERS", "Progress", "check_address", "client", "execute",
+           "probe_scheduler"]
 
 #: Seconds to wait for an external scheduler before giving up.
 CONNECT_TIMEOUT = 5.0
+#: Most worker processes of a local cluster (each is a Python process with the kernels).
+MAX_LOCAL_WORKERS = 256
 
 _ADDRESS = re.compile(r"(?:(?P<scheme>[a-z]+)://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.\-_]+)"
                       r":(?P<port>\d+)")
@@ -53,7 +58,55 @@ def check_address(address: str) -> str:
     port = int(m["port"])
     if not 1 <= port <= 65535:
         raise SpecError(f"port {port} out of range 1..65535 in {address!r}", "--scheduler")
+    host = m["host"].strip("[]")
+    try:  # a host name must be one the resolver accepts (labels of 1 to 63 characters)
+        host.encode("idna")
+    except UnicodeError:
+        raise SpecError(f"invalid host name {m['host']!r} in {address!r} (labels of 1 to 63 "
+                        "letters, digits or hyphens)", "--scheduler") from None
     return f"tcp://{m['host']}:{port}"
+
+
+def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Check that something speaking first answers at ``address`` (``tcp://HOST:PORT``).
+
+    A Dask scheduler sends its handshake as soon as a connection is accepted; a server of
+    another protocol (an HTTP dashboard, say) waits for a request, and Dask's client would
+    then read that server's reply as frames of any length. Refused before the client is
+    made.
+
+    Raises
+    ------
+    SpecError
+        Keyed ``--scheduler``: nothing listens, or the server sends nothing in ``timeout`` s.
+    """
+    hostport = address.removeprefix("tcp://")
+    host, _, port = hostport.rpartition(":")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout) as sock:
+            sock.settimeout(timeout)
+            first = sock.recv(1)
+    except TimeoutError:
+        raise SpecError(f"the server at {address} sent nothing within {timeout:g} s: not a "
+                        "Dask scheduler (is it the dashboard's HTTP port? the scheduler's is "
+                        "8786 by default)", "--scheduler") from None
+    except OSError as exc:
+        raise SpecError(f"cannot reach a Dask scheduler at {address} within {timeout:g} s "
+                        f"({type(exc).__name__}); start one with `dask scheduler` or check "
+                        "the address", "--scheduler") from None
+    if not first:
+        raise SpecError(f"the server at {address} closed the connection: not a Dask "
+                        "scheduler", "--scheduler")
+
+
+def _collect_quietly() -> None:
+    """Collect garbage with the hook for errors raised in ``__del__`` silenced."""
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda _unraisable: None
+    try:
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
 
 
 def _quiet() -> None:
@@ -92,20 +145,28 @@ def client(scheduler: Any = None, workers: int | None = None,
         yield scheduler
         return
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
-        raise SpecError(f"expected a number of worker processes >= 1, got {workers!r}",
-                        "--workers")
+                                or not 1 <= workers <= MAX_LOCAL_WORKERS):
+        raise SpecError(f"expected a number of worker processes in [1, {MAX_LOCAL_WORKERS}] "
+                        f"(one process each), got {workers!r}", "--workers")
     if scheduler is not None:
         if workers is not None:
             raise SpecError("--workers sets the size of the local cluster; with --scheduler "
                             "the cluster's own workers run the sweep", "--workers")
         address = check_address(scheduler)
+        probe_scheduler(address, timeout)
+        failure = None
         try:
             c = distributed.Client(address, timeout=timeout, set_as_default=False)
         except (OSError, TimeoutError) as exc:
-            raise SpecError(f"cannot reach a Dask scheduler at {address} within {timeout:g} s "
-                            f"({type(exc).__name__}); start one with `dask scheduler` or "
-                            "check the address", "--scheduler") from None
+            failure = (f"cannot reach a Dask scheduler at {address} within {timeout:g} s "
+                       f"({type(exc).__name__}); start one with `dask scheduler` or check "
+                       "the address")
+        except Exception as exc:  # a server that answers, but not in Dask's protocol
+            failure = (f"the server at {address} is not a Dask scheduler (its reply failed "
+                       f"Dask's handshake: {type(exc).__name__})")
+        if failure is not None:
+            _collect_quietly()  # the half-made client's __del__ would print a traceback
+            raise SpecError(failure, "--scheduler")
         try:
             yield c
         finally:

@@ -190,7 +190,8 @@ def check_topology(spec: GraphSpec, agents: Sequence[str]) -> None:
     Raises
     ------
     SpecError
-        Unknown agent, an edge from an agent to itself, the same pair twice, a graph that
+        Unknown agent, an edge from an agent to itself, the same pair twice, two edges of
+        the same output name (``a-b -> c`` and ``a -> b-c``), a graph that
         is not connected, a leader tree that is not a tree or misses its leader, leaderless
         offsets that disagree around a cycle.
     """
@@ -217,6 +218,14 @@ def check_topology(spec: GraphSpec, agents: Sequence[str]) -> None:
             raise SpecError(f"{edge_label(e)}: {e.frm!r} and {e.to!r} are already joined by "
                             f"{edge_label(pairs[pair])}", e.key)
         pairs[pair] = e
+    names: dict[str, EdgeSpec] = {}
+    for e in spec.edges:  # "a-b" -> "c" and "a" -> "b-c" would share their output columns
+        if e.name in names:
+            other = names[e.name]
+            raise SpecError(f"the edge {e.frm} -> {e.to} and {other.key}, {other.frm} -> "
+                            f"{other.to}, would both be named {e.name!r} in the outputs "
+                            "(agent names with '-'); rename an agent", e.key)
+        names[e.name] = e
     members = spec.members
     start = spec.leader if spec.leader in members else members[0]
     reached = {a for a, _ in spanning_order(start, spec.edges)}

@@ -110,7 +110,11 @@ def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise ScenarioError(f"scenario file {p} is too large: {size:,} bytes, at most "
                             f"{MAX_FILE_BYTES:,}")
     try:
-        raw = p.read_bytes()
+        with p.open("rb") as f:  # at most one byte past the limit (a device or FIFO has
+            raw = f.read(MAX_FILE_BYTES + 1)  # no size to test beforehand)
+        if len(raw) > MAX_FILE_BYTES:
+            raise ScenarioError(f"scenario file {p} is too large: more than "
+                                f"{MAX_FILE_BYTES:,} bytes")
     except FileNotFoundError:
         raise ScenarioError(f"scenario file not found: {p}") from None
     except IsADirectoryError:

@@ -53,9 +53,13 @@ def _bool(v: Any) -> bool:
     raise _err(f"expected true or false, got {show(v)}")
 
 
+#: Largest step budget (the integrator counts steps in int64; 10^15 steps would take years).
+MAX_STEP_BUDGET = 10**15
+
+
 def _count(v: Any) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-        raise _err(f"expected a positive whole number, got {show(v)}")
+    if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_STEP_BUDGET:
+        raise _err(f"expected a whole number in [1, {MAX_STEP_BUDGET:.0e}], got {show(v)}")
     return int(v)
 
 
@@ -75,7 +79,7 @@ class SimulationSpec(_Table):
     interpolate: Annotated[bool, BeforeValidator(_bool)] = Field(
         True, description="true or false")
     max_steps: Annotated[int, BeforeValidator(_count)] = Field(
-        sim_defaults.MAX_STEPS, description="a positive whole number")
+        sim_defaults.MAX_STEPS, description="a whole number in [1, 1e15]")
     max_wall_time: Positive = Field(sim_defaults.MAX_WALL_TIME, description="a positive number (s)")
 
 
