@@ -471,6 +471,25 @@ def test_internal_error_exits_1_without_traceback(tmp_path, capsys, monkeypatch)
     assert "Traceback" in capsys.readouterr().err
 
 
+def test_a_figure_that_cannot_be_drawn_costs_no_data(tmp_path, capsys):
+    """speed = 1e308 (valid input, the run stops at t = 0): drawing the figures failed in
+    matplotlib and nothing was written. Now summary.json and trajectory.csv are written,
+    with a warning, and the exit status is the run's (1)."""
+    path = tmp_path / "s.toml"
+    d = bundled.read("default")
+    del d["agents"]["arm"], d["sync"]
+    d["simulation"]["t_final"] = 1.0
+    d["agents"]["vehicle"]["speed"] = 1e308
+    path.write_text(to_toml(d))
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "warning: figures: not all drawn (" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert any(w.startswith("figures: not all drawn") for w in summary["warnings"])
+    assert (out / "trajectory.csv").stat().st_size > 0
+
+
 def test_failure_while_writing_leaves_directory_untouched(tmp_path):
     from types import SimpleNamespace
 

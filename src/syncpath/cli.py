@@ -180,11 +180,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if ahead is not None:
             ahead.stop()
     _warn(res.warnings[n_warn:])
+    n_warn = len(res.warnings)
     try:
         files = write_outputs(res, out)
     except OSError as exc:
         raise ScenarioError(f"cannot write the outputs into {out}: {exc.strerror or exc}",
                             "--out") from None
+    _warn(res.warnings[n_warn:])  # a figure that could not be drawn
     print(summary_table(res.summary))
     n_png = sum(1 for f in files if f.suffix == ".png")
     print(f"wrote {out}/summary.json, {out}/trajectory.csv and {n_png} figures "

@@ -128,7 +128,9 @@ def write_outputs(result: Any, out: str | os.PathLike[str], *,
         files are kept.
     figures : callable, optional
         ``figures(result, directory) -> list of paths``; default
-        :func:`syncpath.plots.write_figures`.
+        :func:`syncpath.plots.write_figures`. If it fails to draw (any error but OSError),
+        the figures drawn until then are kept and a warning goes to ``result.warnings``
+        and summary.json; an OSError (cannot write) leaves ``out`` untouched.
 
     Returns
     -------
@@ -147,7 +149,17 @@ def write_outputs(result: Any, out: str | os.PathLike[str], *,
         os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; it may become ``out``
         write_summary(result, tmp / "summary.json")
         write_trajectory(result, tmp / "trajectory.csv")
-        figures(result, tmp)
+        try:
+            figures(result, tmp)
+        except OSError:  # cannot write (disk full, ...): nothing is replaced
+            raise
+        except Exception as exc:  # a figure that cannot be drawn must not cost the data
+            text = " ".join(f"{type(exc).__name__}: {exc}".split())
+            note = (f"figures: not all drawn ({text}); summary.json and trajectory.csv are "
+                    "written")
+            result.warnings = [*getattr(result, "warnings", []), note]
+            result.summary["warnings"] = [*result.summary.get("warnings", []), note]
+            write_summary(result, tmp / "summary.json")
         written = sorted(p.name for p in tmp.iterdir())
         if not out.exists():
             try:
