@@ -239,6 +239,8 @@ def test_a_damaged_part_is_set_aside_and_its_chunk_runs_again(tmp_path):
      "error: --scheduler: invalid host name 'a..b'"),
     (["--vary", "sync.alpha=0.1:0.9:2", "--workers", "1000000"],
      "error: --workers: expected a number of worker processes in [1, 256]"),
+    (["--vary", "agents.vehicle.initial_state.0=-1e308:1e308:3"],
+     "error: --vary: the range -1e+308:1e+308 of agents.vehicle.initial_state.0 is too wide"),
     (["--vary", "sync.alpha=0.1:0.9:2", "--out", ""],
      "error: --out: expected a directory name, got an empty one"),
 ])

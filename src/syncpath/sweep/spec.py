@@ -99,6 +99,9 @@ def _number(text: str, what: str, where: str) -> float:
 
 
 def _check_bounds(key: str, start: float, stop: float, n: int | None, where: str) -> None:
+    if not math.isfinite(stop - start):
+        raise SpecError(f"the range {start:g}:{stop:g} of {key} is too wide: STOP - START "
+                        "overflows float64", where)
     if n is None or n > 1:
         if not start < stop:
             raise SpecError(f"expected START < STOP for {key}, got {start:g}:{stop:g} (write "

@@ -11,6 +11,7 @@ import difflib
 import json
 import math
 import numbers
+import unicodedata
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Annotated, Any, ClassVar
 
@@ -215,12 +216,21 @@ def _choice(*options: str) -> BeforeValidator:
     return BeforeValidator(validate)
 
 
-def _one_line(expect: str) -> BeforeValidator:
+def _one_line(expect: str, required: bool = False) -> BeforeValidator:
+    """A one-line text: no line breaks, and no other control or format character (they
+    would reach the terminal when the text is printed); not empty if ``required``."""
     def validate(v: Any) -> str:
         if not isinstance(v, str):
             raise _err(f"expected {expect}, got {show(v)}")
         if "\n" in v or "\r" in v:
             raise _err(f"expected {expect} on one line, got a text with line breaks")
+        bad = next((ch for ch in v if unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp")),
+                   None)
+        if bad is not None:
+            raise _err(f"expected {expect} of printable characters, got one with the control "
+                       f"character U+{ord(bad):04X}")
+        if required and not v.strip():
+            raise _err(f"expected {expect}, got an empty text")
         return v.strip()
 
     return BeforeValidator(validate)

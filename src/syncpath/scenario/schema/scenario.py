@@ -108,7 +108,7 @@ class Scenario(_Table):
 
     table: ClassVar[str] = "a scenario"
     looks_like: ClassVar[str] = "a scenario table with name, [simulation] and [agents.NAME]"
-    name: Annotated[str, _one_line("a name")] = Field(
+    name: Annotated[str, _one_line("a name", required=True)] = Field(
         description="a one-line name (a string)")
     description: Annotated[str, _one_line("a description")] = Field(
         "", description="a one-line description (a string)")
