@@ -167,8 +167,8 @@ def test_python_m_syncpath(tmp_path):
                           timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
-        "error: missing command: expected run, check, scenarios or reproduce (see syncpath "
-        "--help)"]
+        "error: missing command: expected one of run, check, scenarios, sweep, sweeps, launch, "
+        "node, plant, reproduce (see syncpath --help)"]
 
 
 def test_version(capsys):

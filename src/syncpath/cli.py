@@ -463,7 +463,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     if args.command is None:
-        _error("missing command: expected run, check, scenarios or reproduce (see syncpath "
+        sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+        _error(f"missing command: expected one of {', '.join(sub.choices)} (see syncpath "
                "--help)")
         return 2
     try:

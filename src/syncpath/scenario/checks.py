@@ -143,7 +143,8 @@ def _agent_curve(name: str, spec: Any, dim: int, model: str,
         c = make_curve(curve_dict(spec.curve), where=key)
     if c.p != dim:
         what = "planar curves (2 components)" if dim == 2 else "curves in R^3 (3 components)"
-        raise ScenarioError(f"{'an' if model[0] in 'aeiou' else 'a'} {model} agent follows "
+        article = "an" if model.startswith(("arm", "a")) else "a"  # a unicycle, a urdf, an arm4
+        raise ScenarioError(f"{article} {model} agent follows "
                             f"{what}, got a curve in R^{c.p}", key)
     with keyed(key, rekey=True):
         lam = np.linspace(0.0, c.period, 1024, endpoint=False)

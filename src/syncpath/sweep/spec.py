@@ -343,6 +343,9 @@ def check_key(scenario: Any, data: Mapping[str, Any], key: str, where: str = "--
                 model = model[part]
         elif isinstance(model, list | tuple):
             seq = raw if isinstance(raw, list | tuple) else model
+            if not seq:
+                raise SpecError(f"{here} is an empty list: it has no index {part!r}",
+                                f"{where} {key}")
             if not re.fullmatch(r"\d+", part):
                 raise SpecError(f"{here} is a list of {len(seq)} values: expected an index "
                                 f"0..{len(seq) - 1} after it, got {part!r}", f"{where} {key}")

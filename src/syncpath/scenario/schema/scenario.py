@@ -220,7 +220,8 @@ class Scenario(_Table):
         rows = sim.t_final / sim.output_dt + 1
         if rows > MAX_OUTPUT_ROWS:
             raise _err(f"t_final / output_dt + 1 = {rows:.3g} output rows; at most "
-                       f"{MAX_OUTPUT_ROWS:.0e} (choose a larger output_dt)", "simulation.output_dt")
+                       f"{MAX_OUTPUT_ROWS:.0e} (a larger output_dt or a shorter t_final = "
+                       f"{sim.t_final:g} s)", "simulation.output_dt")
         rates, sync_rate = sampling_rates(self)
         if rates:
             dt = 1.0 / max(rates)
