@@ -227,7 +227,9 @@ def test_jet_at_a_centre_of_curvature_is_a_curve_error():
      SpecError, r"curve.points: coordinates must be at most 1e\+15 m"),
     ({"type": "waypoints", "points": [[0, 0], [1, 0], [1, 1], [0, 0]]},
      SpecError, "expected at least 4 distinct points, got 3 and the closing point"),
-    ({"type": "circle", "radius": 1e200}, CurveError, "the curve's length is not a finite"),
+    ({"type": "circle", "radius": 1e200}, SpecError,
+     r"curve.radius: expected a size in \[1e-09, 1e\+15\] m, got 1e\+200"),
+    ({"type": "ellipse", "a": 0.6, "b": 1e-300}, SpecError, "curve.b: expected a size in"),
     ({"type": "expression", "components": ["1e300*cos(t)", "1e300*sin(t)"]}, CurveError,
      "the curve's length is not a finite"),
 ])

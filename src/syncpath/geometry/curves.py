@@ -62,6 +62,20 @@ def _number(
     return v
 
 
+#: Range of the radius and semi-axes of circles and ellipses (m): from a nanometre to
+#: beyond any workspace (their curvature, length and reach stay far from over- and
+#: underflow).
+SIZE_RANGE = (1e-9, 1e15)
+
+
+def _size(spec: Mapping[str, Any], key: str, where: str) -> float:
+    v = _number(spec, key, where, positive=True)
+    lo, hi = SIZE_RANGE
+    if not lo <= v <= hi:
+        raise SpecError(f"expected a size in [{lo:g}, {hi:g}] m, got {v!r}", f"{where}.{key}")
+    return v
+
+
 def _vector(
     spec: Mapping[str, Any], key: str, where: str, n: int, default: Sequence[float] | None = None
 ) -> np.ndarray:
@@ -146,7 +160,7 @@ def curve(spec: Mapping[str, Any] | Curve, *, where: str = "curve") -> Curve:
     if kind == "circle":
         _check_keys(spec, {"type", "radius", "center"} | imp, where)
         c: Curve = Circle(
-            _number(spec, "radius", where, positive=True),
+            _size(spec, "radius", where),
             _vector(spec, "center", where, 2, (0.0, 0.0)),
             spec=sp_,
             where=where,
@@ -154,8 +168,8 @@ def curve(spec: Mapping[str, Any] | Curve, *, where: str = "curve") -> Curve:
     elif kind == "ellipse":
         _check_keys(spec, {"type", "a", "b", "center"} | imp, where)
         c = Ellipse(
-            _number(spec, "a", where, positive=True),
-            _number(spec, "b", where, positive=True),
+            _size(spec, "a", where),
+            _size(spec, "b", where),
             _vector(spec, "center", where, 2, (0.0, 0.0)),
             spec=sp_,
             where=where,
