@@ -135,6 +135,12 @@ def test_load_scenario_from_dict_file_and_name_are_equal(tmp_path):
     assert from_file.simulation.output_dt == 0.01 and from_file.simulation.t_final == 60.0
 
 
+def test_a_file_with_a_byte_order_mark_loads_as_without(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + bundled.text("default").encode())
+    assert load_scenario(path) == load_scenario("default")
+
+
 def test_a_name_too_long_for_the_file_system_is_a_scenario_error():
     with pytest.raises(ScenarioError, match=r"cannot read scenario file .*File name too long"):
         load_scenario("x" * 5000)

@@ -326,6 +326,8 @@ CASES = [
          lambda d: d.update(name="x\x1b[2Jy")),
     Case("description-bidi-override", "description", "control character U+202E",
          lambda d: d.update(description="abc\u202edef")),
+    Case("network-seed-beyond-int64", "network.seed", "expected a whole number in [0, 2^63 - 1]",
+         lambda d: d.update(network={"seed": 2**63})),
     Case("network-delay-too-many-messages", "network.delay",
          "messages in flight on a link at 1000 Hz; at most 1e+06",
          lambda d: d.update(network={"delay": 1e6, "timeout": 2e6})),

@@ -162,6 +162,13 @@ def test_part_store_round_trip_and_refuses_another_sweep(tmp_path):
         PartStore(tmp_path, {"runs": 3})
 
 
+def test_a_damaged_manifest_is_named_as_such(tmp_path):
+    PartStore(tmp_path, {"runs": 2}).ensure()
+    (tmp_path / ".sweep" / "manifest.json").write_text("{bad", encoding="utf-8")
+    with pytest.raises(SpecError, match=r"manifest.json is damaged \(not readable JSON\)"):
+        PartStore(tmp_path, {"runs": 2})
+
+
 def test_a_damaged_part_is_set_aside_and_its_chunk_runs_again(tmp_path):
     store = PartStore(tmp_path, {"runs": 2})
     store.write(0, [{"run": 0, "status": "ok"}])

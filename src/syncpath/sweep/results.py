@@ -101,7 +101,10 @@ class PartStore:
             try:
                 old = json.loads(self.manifest_path.read_text(encoding="utf-8"))
             except (OSError, ValueError):
-                old = None
+                raise SpecError(f"{self.out / STATE}/manifest.json is damaged (not readable "
+                                "JSON), so the finished runs cannot be matched to this sweep; "
+                                f"remove {self.out / STATE} to start over, or choose another "
+                                "--out", "--out") from None
             if old != json.loads(json.dumps(mine)):
                 raise SpecError(f"{self.out} holds another sweep (its {STATE}/manifest.json "
                                 "differs: other scenario, ranges, samples or seed); choose "

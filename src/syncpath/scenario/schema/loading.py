@@ -122,7 +122,7 @@ def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
     except OSError as exc:
         raise ScenarioError(f"cannot read scenario file {p}: {exc.strerror or exc}") from None
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # a byte-order mark (some editors write one) is dropped
     except UnicodeDecodeError as exc:
         raise ScenarioError(f"{p}: not a UTF-8 text file (byte {exc.start})") from None
     try:

@@ -23,7 +23,7 @@ def _probability(v: Any) -> float:
 
 def _seed(v: Any) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < 0 or v >= 2**63:
-        raise _err(f"expected a whole number >= 0, got {show(v)}")
+        raise _err(f"expected a whole number in [0, 2^63 - 1], got {show(v)}")
     return int(v)
 
 
@@ -57,7 +57,8 @@ class NetworkTable(_Table):
     jitter: NonNegative = Field(0.0, description="a number >= 0 (s)")
     loss: Annotated[float, BeforeValidator(_probability)] = Field(
         0.0, description="a probability in [0, 1]")
-    seed: Annotated[int, BeforeValidator(_seed)] = Field(0, description="a whole number >= 0")
+    seed: Annotated[int, BeforeValidator(_seed)] = Field(
+        0, description="a whole number in [0, 2^63 - 1]")
     timeout: Positive = Field(0.2, description="a positive number (s)")
     estimator: Annotated[str, _choice("hold", "extrapolate")] = Field(
         "hold", description='"hold" or "extrapolate"')
