@@ -216,3 +216,18 @@ def test_every_key_is_documented():
             assert documented, f"{model.__name__}.{key} is not in docs/scenarios.md"
     for name in bundled.names():
         assert f"`{name}`" in text
+
+
+@pytest.mark.parametrize("x, warned", [(0.455, True), (0.745, False), (0.7, False)])
+def test_a_start_near_a_centre_of_curvature_is_warned_about(x, warned):
+    """The ellipse's reach is 0.15 m; inside, 0.145 m from the vertex (0.6, 0), the start
+    lies near the centre of curvature (0.45, 0), where the closest-point map degenerates
+    (1 - kappa d = 0.033); 0.145 m outside is as far from the curve but well conditioned."""
+    d = bundled.read("default")
+    del d["agents"]["arm"], d["sync"]
+    d["agents"]["vehicle"]["initial_state"] = [x, 0.0, 1.5707963, 0.1]
+    warns = [w for w in build(d).warnings if "centre of curvature" in w]
+    assert bool(warns) == warned, warns
+    if warned:
+        assert warns[0].startswith("agents.vehicle.initial_state: the start position (0.455, 0)")
+        assert "(1 - kappa d = 0.0333)" in warns[0]

@@ -35,7 +35,7 @@ def build_unicycle(name: str, spec: UnicycleSpec, warns: list[str]) -> tuple[Any
     c, report = agent_curve(name, spec, 2, "unicycle", warns)
     x0 = np.asarray(spec.initial_state, dtype=float)
     dist, radius, reason = check_start(name, f"{base}.initial_state", c, report, x0[:2],
-                                        "the start position")
+                                        "the start position", warns)
     with keyed(base):
         transversal = TransversalPD.from_gains(list(spec.transversal_gains), 1,
                                                key=f"{base}.transversal_gains")
@@ -126,7 +126,7 @@ def build_arm4(name: str, spec: Arm4Spec, warns: list[str]) -> tuple[Any, AgentI
             "the end effector on the base axis)", qkey)
     y0 = arm.forward_kinematics(q0)
     dist, radius, reason = check_start(name, qkey, c, report, y0,
-                                        "the initial end-effector position")
+                                        "the initial end-effector position", warns)
     with keyed(base):
         transversal = TransversalPD.from_gains([list(p) for p in spec.transversal_gains], 2,
                                                key=f"{base}.transversal_gains")

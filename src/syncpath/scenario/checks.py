@@ -174,17 +174,39 @@ def tube(c: Any, report: Any) -> tuple[float, str]:
         "1/max curvature (the curve crosses itself, so its reach is 0)")
 
 
+#: A start where the closest-point map is this ill-conditioned (``m / |sigma'|^2``, 1 on
+#: the curve, 0 at a centre of curvature) gets a warning.
+NEAR_SINGULAR = 0.05
+
+
 def check_start(name: str, key: str, c: Any, report: Any, y0: np.ndarray,
-                 what: str) -> tuple[float, float, str]:
+                what: str, warns: list[str] | None = None) -> tuple[float, float, str]:
+    """The start's distance to the curve, which must be below the tube's radius.
+
+    A start near a centre of curvature of its closest point is accepted with a warning in
+    ``warns``: there ``m = |sigma'|^2 - <sigma'', y - sigma>``, the derivative of the
+    closest-point map's equation, tends to 0, and the normal form's inputs grow as
+    ``1 / m``; below :data:`NEAR_SINGULAR` of ``|sigma'|^2`` a run may fail at once.
+    """
     radius, reason = tube(c, report)
+    y0 = np.asarray(y0, dtype=float)
     with keyed(key):
-        _, dist = c.closest_parameter(np.asarray(y0, dtype=float))
+        lam, dist = c.closest_parameter(y0)
     dist = float(dist)
     if not dist < radius:
         raise ScenarioError(
             f"{what} {fmt_point(y0)} is {dist:.4g} m from the curve, outside its tubular "
             f"neighbourhood of radius {radius:.4g} m ({reason}); start closer than "
             f"{radius:.4g} m to the curve", key)
+    if warns is not None:
+        D = c.derivatives(float(lam), 2)[:, 0]
+        speed2 = float(D[1] @ D[1])
+        q = (speed2 - float(D[2] @ (y0 - D[0]))) / speed2
+        if q < NEAR_SINGULAR:
+            warns.append(f"{key}: {what} {fmt_point(y0)} lies near a centre of curvature of "
+                         f"its closest point (1 - kappa d = {q:.3g}): the normal form's inputs "
+                         f"grow as 1/{q:.3g} there; start closer to the curve if the run "
+                         "fails at once")
     return dist, radius, reason
 
 

@@ -96,7 +96,7 @@ def build_urdf(name: str, spec: UrdfSpec, warns: list[str]) -> tuple[Any, AgentI
             f"moving joints {', '.join(joints[j] for j in moving)} (smallest singular value "
             f"of their Jacobian {smin:.3g} < {tol:.3g} m/rad)", qkey)
     dist, radius, reason = check_start(name, qkey, c, report, y0,
-                                        "the initial end-effector position")
+                                        "the initial end-effector position", warns)
     # reachability along the curve with the extra joints held (continuation from the start)
     lam = np.linspace(0.0, c.period, N_IK_SAMPLES, endpoint=False)
     with keyed(f"{base}.curve", rekey=True):
