@@ -239,3 +239,10 @@ def test_filter_configuration_errors():
     f = ReceiveFilter(KEY, {TOPIC: "vehicle"}, timeout=0.2)
     with pytest.raises(SpecError, match="no sender expected on topic '/syncpath/arm/tangential'"):
         f.check("/syncpath/arm/tangential", message(1))
+
+
+def test_a_fifo_as_key_file_is_refused_without_waiting_for_a_writer(tmp_path):
+    fifo = tmp_path / "key.fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(SpecError, match="not a regular file"):
+        load_key(fifo)  # opened without blocking: returns at once

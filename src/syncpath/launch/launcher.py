@@ -26,6 +26,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -260,33 +261,54 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
         if rt_priority:
             common += ["--rt-priority", str(rt_priority)]
         children: list[_Child] = []
-        try:
-            for name in p.plan.agents:
-                wall = ["--gate", str(gate)] if clock == "wall" else []
-                children.append(_Child("plant", name, [*base, "plant", scenario, "--agent", name,
-                                                       *common, *wall], workdir))
-                children.append(_Child("controller", name,
-                                       [*base, "node", scenario, "--agent", name, "--key-file",
-                                        key_file, *common, *wall], workdir,
-                                       width=row_width(p, name)))
-            _supervise(children, rec, budget,
-                       (gate, [*p.plan.agents, *(f"{n}.controller" for n in p.plan.agents)])
-                       if clock == "wall" else None, faults)
-        except KeyboardInterrupt:
-            for c in children:
-                c.signal(signal.SIGINT)
-            _wait_all(children, _STOP_GRACE)
-        finally:
-            for c in children:  # whatever is still running now is ended
-                c.signal(signal.SIGKILL)
-            for c in children:
-                c.proc.wait()
-            if rec is not None:
-                rec.poll()
-                rec.close()
-            if transport is not None:
-                transport.close()
+        with _terminate_as_interrupt():  # SIGTERM, SIGHUP: as Ctrl-C
+            try:
+                for name in p.plan.agents:
+                    wall = ["--gate", str(gate)] if clock == "wall" else []
+                    children.append(_Child("plant", name, [*base, "plant", scenario, "--agent",
+                                                           name, *common, *wall], workdir))
+                    children.append(_Child("controller", name,
+                                           [*base, "node", scenario, "--agent", name, "--key-file",
+                                            key_file, *common, *wall], workdir,
+                                           width=row_width(p, name)))
+                _supervise(children, rec, budget,
+                           (gate, [*p.plan.agents, *(f"{n}.controller" for n in p.plan.agents)])
+                           if clock == "wall" else None, faults)
+            except KeyboardInterrupt:
+                for c in children:
+                    c.signal(signal.SIGINT)
+                _wait_all(children, _STOP_GRACE)
+            finally:
+                for c in children:  # whatever is still running now is ended
+                    c.signal(signal.SIGKILL)
+                for c in children:
+                    c.proc.wait()
+                if rec is not None:
+                    rec.poll()
+                    rec.close()
+                if transport is not None:
+                    transport.close()
         return [c.outcome() for c in children]
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM and SIGHUP end a launch as Ctrl-C does, so that its children are stopped:
+    they run in sessions of their own, where a signal to the launcher (``kill``, an
+    expiring ``timeout``, a closed terminal) does not reach them."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    old = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
 
 
 def _wait_all(children: list[_Child], seconds: float) -> None:

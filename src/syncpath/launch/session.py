@@ -214,7 +214,8 @@ def _merge_incarnations(p: Prepared, agent: Any, width: int,
         rows = part.arrays.get("rows", np.zeros((0, width)))
         r0 = int(part.arrays.get("first_row", [0])[0])
         for k, _ in _CONTROLLER_ARRAYS:
-            full[k][r0:r0 + len(rows)] = part.arrays[k]
+            if k in part.arrays:  # a node stopped before its first row left none
+                full[k][r0:r0 + len(rows)] = part.arrays[k]
         # a row the controller never recorded (its state skipped, lost from a full reader)
         have[r0:r0 + len(rows)] = np.isfinite(rows[:, 0])
     out_x, out_u = plant.arrays.get("out_x"), plant.arrays.get("out_u")

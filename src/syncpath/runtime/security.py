@@ -49,6 +49,7 @@ import hmac
 import math
 import os
 import secrets
+import stat
 import struct
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -127,7 +128,12 @@ def load_key(path: str | os.PathLike[str]) -> bytes:
     """
     p = Path(path)
     try:
-        with p.open("rb") as f:
+        # opened without blocking and refused unless a regular file: a FIFO would wait for
+        # a writer for ever, a device could be read without end
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as f:
+            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+                raise SpecError(f"key file {str(p)!r}: not a regular file")
             raw = f.read(_KEY_FILE_MAX_BYTES + 1)
     except OSError as exc:
         raise SpecError(f"key file {str(p)!r}: cannot read it ({exc.strerror or exc})") from None
