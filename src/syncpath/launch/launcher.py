@@ -230,9 +230,14 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                 t_final: float | None, clock: str,
                 faults: list[Fault] | tuple[Fault, ...] = (),
                 rt_priority: int = 0) -> list[NodeResult]:
-    from ..runtime.dds_config import free_domain_id, random_tag
+    from ..runtime.dds_config import check_tag, free_domain_id, random_tag
     from ..runtime.security import fresh_key, write_key
 
+    if dds_tag is not None:  # checked before any process starts (each would refuse it)
+        try:
+            check_tag(dds_tag)
+        except SpecError as exc:
+            raise SpecError(str(exc), "--dds-tag") from None
     scenario = _scenario_argument(source)
     load_kernels(p)  # compiled once here, loaded by every node process
     domain = free_domain_id() if domain_id is None else domain_id

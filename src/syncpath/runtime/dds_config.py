@@ -31,14 +31,8 @@ from xml.sax.saxutils import quoteattr
 
 from syncpath.errors import SpecError
 
-__all__ = [
-    "MAX_DOMAIN_ID",
-    "check_domain_id",
-    "cyclone_config",
-    "discovery_ports",
-    "free_domain_id",
-    "random_tag",
-]
+__all__ = ["MAX_DOMAIN_ID", "check_domain_id", "check_tag", "cyclone_config", "discovery_ports",
+           "free_domain_id", "random_tag"]
 
 #: Largest domain id whose ports fit in 16 bits with the default port mapping.
 MAX_DOMAIN_ID = 232
@@ -71,7 +65,8 @@ def _check_address(value: str, what: str) -> str:
         raise SpecError(f"{what} {value!r}: expected an IP address such as '127.0.0.1'") from None
 
 
-def _check_tag(tag: str) -> str:
+def check_tag(tag: str) -> str:
+    """A DDS discovery tag: 1 to 64 letters, digits, '-', '_' or '.' (SpecError otherwise)."""
     if not tag or not all(c.isalnum() or c in "-_." for c in tag) or len(tag) > 64:
         raise SpecError(
             f"DDS discovery tag {tag!r}: expected 1 to 64 letters, digits, '-', '_' or '.'"
@@ -135,7 +130,7 @@ def cyclone_config(
             f"Cyclone verbosity {verbosity!r}: expected one of {', '.join(_VERBOSITIES)}"
         )
     peer_xml = "".join(f"<Peer address={quoteattr(p)}/>" for p in peer_list)
-    tag_xml = f"<Tag>{_check_tag(tag)}</Tag>" if tag is not None else ""
+    tag_xml = f"<Tag>{check_tag(tag)}</Tag>" if tag is not None else ""
     return (
         '<CycloneDDS xmlns="https://cdds.io/config"><Domain Id="any">'
         "<General>"
