@@ -130,7 +130,7 @@ BAD_NETWORKS = [
     ("timeout-zero", {"timeout": 0.0}, "network.timeout", "positive"),
     ("timeout-negative", {"timeout": -0.2}, "network.timeout", "positive"),
     ("estimator-unknown", {"estimator": "kalman"}, "network.estimator", '"extrapolate"'),
-    ("seed-negative", {"seed": -3}, "network.seed", ">= 0"),
+    ("seed-negative", {"seed": -3}, "network.seed", "in [0, 2^63 - 1]"),
     ("seed-float", {"seed": 1.5}, "network.seed", "whole number"),
     ("delay-text", {"delay": "fast"}, "network.delay", ">= 0"),
     ("key-unknown", {"dealy": 0.1}, "network.dealy", 'did you mean "delay"'),
