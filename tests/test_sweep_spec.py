@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from sweep_helpers import ellipse_data, free_port
+from sweep_helpers import ellipse_data, free_port, toml_text
 from syncpath.cli import main
 from syncpath.errors import SpecError
 from syncpath.sweep import bundled as studies
@@ -68,13 +68,15 @@ def test_chunk_size_depends_on_the_number_of_runs_only():
 
 def test_apply_sets_only_the_varied_keys():
     data = ellipse_data()
-    sc_plan = plan(data, ["agents.vehicle.initial_state.2=0:1:2", "sync.alpha=0.3:0.6:2",
+    sc_plan = plan(data, ["agents.vehicle.initial_state.2=0:1:2",
                           "agents.vehicle.plant.track=0.4:0.6:2"])
     out = apply(sc_plan["data"], sc_plan["base"], {"agents.vehicle.initial_state.2": 0.25,
                                                    "sync.alpha": 0.4,
                                                    "agents.vehicle.plant.track": 0.45})
     assert out["agents"]["vehicle"]["initial_state"] == [0.7, 0.0, 0.25, 0.2]
-    assert out["sync"] == {"alpha": 0.4}  # a table the file lacks holds only the key
+    # a table the file lacks holds only the key (plan refuses sync.alpha here: such a
+    # [sync] has no type, see test_a_key_whose_table_the_scenario_lacks_is_refused_up_front)
+    assert out["sync"] == {"alpha": 0.4}
     assert out["agents"]["vehicle"]["plant"] == {"track": 0.45}
     assert data["agents"]["vehicle"]["initial_state"][2] == 1.5707963  # not modified
 
@@ -250,12 +252,76 @@ def test_a_damaged_part_is_set_aside_and_its_chunk_runs_again(tmp_path):
      "error: --vary: the range -1e+308:1e+308 of agents.vehicle.initial_state.0 is too wide"),
     (["--vary", "sync.alpha=0.1:0.9:2", "--out", ""],
      "error: --out: expected a directory name, got an empty one"),
+    (["--vary", "sync.alpha=0.1:0.9:5", "--random", "5"],
+     "error: --vary: expected KEY=START:STOP with --random (the number of samples is --random's "
+     "N), got sync.alpha=0.1:0.9:5; drop the ':5'"),
+    (["--vary", "sync.alpha=0.1:0.9", "--vary", "sync.error_gains.0=-2:-1:1", "--random", "5"],
+     "error: --vary: expected KEY=START:STOP with --random (the number of samples is --random's "
+     "N), got sync.error_gains.0=-2:-1:1; drop the ':1'"),
+    (["--vary", "sync.phase_rate=0.1:1:3"],
+     "error: --vary sync.phase_rate: sync.phase_rate cannot be varied in this scenario: setting "
+     "it to any value makes the scenario invalid (sync.phase_rate: phase_rate belongs to the "
+     "graph form"),
 ])
 def test_invalid_sweeps_exit_2_with_one_error_line(argv, expected, capsys, tmp_path):
     out = tmp_path / "out"
     assert main(["sweep", "default", "--out", str(out), *argv]) == 2
     assert _one_error(capsys).startswith(expected)
     assert not out.exists()  # nothing was written
+
+
+@pytest.mark.parametrize(("key", "expected"), [
+    ("sync.rate=100:1000:3",
+     'error: --vary sync.rate: the scenario has no [sync] table, so sync.rate cannot be varied '
+     '(a [sync] with only rate in it is invalid: sync.type: missing required key; expected '
+     '"none", "velocity" or "position"); add a [sync] table to the scenario first'),
+    ("sync.error_gains.1=-2:-1:2",
+     "error: --vary sync.error_gains.1: the scenario has no [sync] table, so "
+     "sync.error_gains.1 cannot be varied (a [sync] with only error_gains.1 in it is invalid: "
+     "sync.type: missing required key"),
+])
+def test_a_key_whose_table_the_scenario_lacks_is_refused_up_front(key, expected, capsys,
+                                                                   tmp_path):
+    """One agent, no [sync]: every run would be an error row; refused before any run."""
+    base = tmp_path / "alone.toml"
+    base.write_text(toml_text(ellipse_data()), encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["sweep", str(base), "--vary", "agents.vehicle.initial_state.0=0.5:0.7:2",
+                 "--vary", key, "--out", str(out)]) == 2
+    assert _one_error(capsys).startswith(expected)
+    assert not out.exists()
+
+
+def test_keys_the_file_does_not_set_but_can_take_are_still_accepted():
+    """The up-front check is value-independent: defaults, optional keys, tables that may be
+    empty, and ranges whose first point is invalid (those stay error rows) all plan."""
+    alone = ellipse_data()
+    p = plan(alone, ["agents.vehicle.plant.track=0.4:0.6:2"])  # no plant table in the file
+    assert apply(p["data"], p["base"], {"agents.vehicle.plant.track": 0.5})[
+        "agents"]["vehicle"]["plant"] == {"track": 0.5}
+    for scenario, vary in [
+        ("velocity-sync", "sync.rate=100:1000:3"),         # optional, unset in the file
+        ("default", "sync.error_gains.0=-2:-1:2"),         # a default list of [sync]
+        ("default", "sync.alpha=0:1:5"),                   # alpha = 0 and 1: error rows
+        ("default", "agents.arm.plant.m2=0.4:0.6:3"),      # a plant parameter
+        ("default", "simulation.control_rate=100:200:2"),  # optional, unset
+    ]:
+        assert len(plan(scenario, [vary])["points"]) >= 2, vary
+    with pytest.raises(SpecError, match=r"no \[sync\] table, so sync\.alpha cannot be varied"):
+        plan(alone, {"sync.alpha": (0.2, 0.8, 3)})
+
+
+def test_random_takes_no_n_per_key():
+    with pytest.raises(SpecError, match=r"expected KEY=START:STOP with --random .* got "
+                                        r"sync\.alpha=0\.2:0\.8:4; drop the ':4'"):
+        parse_vary("sync.alpha=0.2:0.8:4", random=True)
+    with pytest.raises(SpecError, match=r"vary\['sync\.alpha'\]: expected \(START, STOP\) with "
+                                        r"random \(the number of samples is random's\), got "
+                                        r"\(0\.2, 0\.8, 4\)"):
+        plan("default", {"sync.alpha": (0.2, 0.8, 4)}, random=3)
+    with pytest.raises(SpecError, match="drop the ':4'"):
+        plan("default", {"sync.alpha": "0.2:0.8:4"}, random=3)
+    assert len(plan("default", {"sync.alpha": (0.2, 0.8)}, random=3)["points"]) == 3
 
 
 def test_unreachable_scheduler_fails_fast(capsys, tmp_path):

@@ -98,7 +98,8 @@ def sweep(scenario: Any, vary: Mapping[str, Any] | Sequence[str], *, random: int
     vary : mapping or sequence of str
         ``{"agents.vehicle.initial_state.0": (0.5, 0.7, 11), "sync.alpha": [0.3, 0.5]}``
         (``(START, STOP, N)``, ``"START:STOP:N"``, explicit values) or the CLI strings
-        ``["KEY=START:STOP:N", ...]``. With ``random``, ``(START, STOP)`` is enough.
+        ``["KEY=START:STOP:N", ...]``. With ``random``, ``(START, STOP)`` or
+        ``"KEY=START:STOP"`` without N (the number of samples is ``random``).
     random : int, optional
         Number of uniform random samples in the box of the ranges instead of the grid.
     seed : int

@@ -11,7 +11,10 @@ exists there and a did-you-mean.
 
 :func:`apply` makes the scenario of one run: a copy of the file's data with the run's
 values set. The copy is validated by the normal schema on the worker, so an invalid
-combination becomes an error row of the sweep, not a failure of the sweep.
+combination becomes an error row of the sweep, not a failure of the sweep. A key that no
+value can make valid (e.g. ``sync.rate`` of a file without ``[sync]``: a ``[sync]`` table
+holding only ``rate`` lacks ``type``) is refused up front by :func:`check_key`, which
+validates the base scenario with the key set to the value it already has.
 """
 
 from __future__ import annotations
@@ -26,8 +29,8 @@ from typing import Any
 
 from ..errors import SpecError
 
-__all__ = ["Range", "apply", "check_key", "normalize_key", "parse_vary", "scenario_data",
-           "vary_ranges"]
+__all__ = ["Range", "apply", "check_key", "check_settable", "normalize_key", "parse_vary",
+           "scenario_data", "vary_ranges"]
 
 
 @dataclass(frozen=True)
@@ -114,13 +117,26 @@ def _check_bounds(key: str, start: float, stop: float, n: int | None, where: str
 def parse_vary(text: str, *, random: bool = False) -> Range:
     """Parse one ``KEY=START:STOP:N`` (``KEY=START:STOP`` with ``--random``).
 
+    Parameters
+    ----------
+    text : str
+        The ``--vary`` option's value.
+    random : bool
+        The sweep draws ``--random N`` samples: the range takes no N (the number of
+        samples is ``--random``'s).
+
+    Returns
+    -------
+    Range
+
     Raises
     ------
     SpecError
-        Keyed ``--vary``: no ``=``, not three numbers, N not an integer >= 1, START > STOP.
+        Keyed ``--vary``: no ``=``, not three numbers (two with ``random``), N not an
+        integer >= 1, START > STOP.
     """
     where = "--vary"
-    form = "KEY=START:STOP" + ("[:N]" if random else ":N")
+    form = "KEY=START:STOP" + ("" if random else ":N")
     if not isinstance(text, str) or "=" not in text:
         raise SpecError(f"expected {form}, e.g. agents.vehicle.initial_state.0=0.5:0.7:11, got "
                         f"{text!r}", where)
@@ -129,7 +145,11 @@ def parse_vary(text: str, *, random: bool = False) -> Range:
     if not key:
         raise SpecError(f"expected {form}: the KEY before '=' is empty in {text!r}", where)
     parts = rng.split(":")
-    if len(parts) not in ((2, 3) if random else (3,)):
+    if random and len(parts) == 3:
+        raise SpecError(f"expected {form} with --random (the number of samples is "
+                        f"--random's N), got {key}={rng.strip()}; drop the "
+                        f"':{parts[2].strip()}'", where)
+    if len(parts) not in ((2,) if random else (3,)):
         raise SpecError(f"expected {form} for {key}, got {rng!r}"
                         + ("" if random else " (N = number of grid points)"), where)
     start = _number(parts[0], "START", where)
@@ -153,9 +173,16 @@ def vary_ranges(vary: Mapping[str, Any] | Sequence[str], *, random: bool = False
     Parameters
     ----------
     vary : sequence of str or mapping
-        ``["KEY=START:STOP:N", ...]``, or ``{KEY: (START, STOP, N)}``, ``{KEY: "START:STOP:N"}``,
-        ``{KEY: (START, STOP)}`` (random only) or ``{KEY: [v1, v2, ...]}`` (explicit grid
-        values, grid only).
+        ``["KEY=START:STOP:N", ...]``, or ``{KEY: (START, STOP, N)}``, ``{KEY: "START:STOP:N"}``
+        or ``{KEY: [v1, v2, ...]}`` (explicit grid values) for a grid; ``KEY=START:STOP``,
+        ``{KEY: (START, STOP)}`` or ``{KEY: "START:STOP"}`` with ``random`` (no N: the
+        number of samples is ``random``).
+    random : bool
+        The ranges of random samples instead of a grid.
+
+    Returns
+    -------
+    list of Range
 
     Raises
     ------
@@ -176,7 +203,10 @@ def vary_ranges(vary: Mapping[str, Any] | Sequence[str], *, random: bool = False
             if any(isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x)
                    for x in nums):
                 raise SpecError(f"expected finite numbers, got {spec!r}", where)
-            if isinstance(spec, tuple) and len(spec) in ((2, 3) if random else (3,)):
+            if random and isinstance(spec, tuple) and len(spec) == 3:
+                raise SpecError("expected (START, STOP) with random (the number of samples "
+                                f"is random's), got {spec!r}", where)
+            if isinstance(spec, tuple) and len(spec) == (2 if random else 3):
                 n = None
                 if len(spec) == 3:
                     if (isinstance(spec[2], float) and not spec[2].is_integer()) or spec[2] < 1:
@@ -192,7 +222,7 @@ def vary_ranges(vary: Mapping[str, Any] | Sequence[str], *, random: bool = False
                 vals = tuple(float(x) for x in nums)
                 out.append(Range(normalize_key(key), min(vals), max(vals), len(vals), vals))
             else:
-                raise SpecError(("expected (START, STOP) or (START, STOP, N)" if random else
+                raise SpecError(("expected (START, STOP)" if random else
                                  "expected a tuple (START, STOP, N) or a list of values")
                                 + f", got {spec!r}", where)
     else:
@@ -276,7 +306,11 @@ def _plant_names(agent: Any) -> dict[str, str] | None:
 
 
 def check_key(scenario: Any, data: Mapping[str, Any], key: str, where: str = "--vary") -> None:
-    """Require that ``key`` addresses a number of the scenario.
+    """Require that ``key`` addresses a number of the scenario that a sweep can set.
+
+    First the key must lead to a number (or an unset optional number) of the scenario, its
+    defaults included; then :func:`check_settable` requires that setting it does not by
+    itself make the scenario invalid.
 
     Parameters
     ----------
@@ -286,12 +320,75 @@ def check_key(scenario: Any, data: Mapping[str, Any], key: str, where: str = "--
         The file's data (:func:`scenario_data`).
     key : str
         Normalized dotted key.
+    where : str
+        The option named in the error (``--vary``).
 
     Raises
     ------
     SpecError
         Naming the key, what exists at the point where it goes wrong, and a did-you-mean.
     """
+    _check_path(scenario, data, key, where)
+    check_settable(data, _plain(scenario.model_dump()), key, where)
+
+
+def check_settable(data: Mapping[str, Any], base: Mapping[str, Any], key: str,
+                   where: str = "--vary") -> None:
+    """Require that the file can take ``key`` at all, whatever the varied values.
+
+    The run's scenario is :func:`apply` of the values to ``data``; where the file lacks the
+    table of the key, that makes a table holding the key only, which may be invalid for
+    every value (``sync.rate`` of a file without ``[sync]``: the new table has no
+    ``type``). So ``data`` is validated once with the key set to the value it has in
+    ``base`` (a default where the file does not set it; for a key without a value there,
+    such as an unset optional number or a plant parameter, only its tables are made): the
+    base scenario is valid, so whatever fails does so for every value of the sweep. Only
+    the schema runs (no curve, no build).
+
+    Parameters
+    ----------
+    data : mapping
+        The file's data (:func:`scenario_data`).
+    base : mapping
+        The validated base scenario as plain data (``model_dump``).
+    key : str
+        Normalized dotted key that :func:`check_key` has resolved.
+    where : str
+        The option named in the error (``--vary``).
+
+    Raises
+    ------
+    SpecError
+        Naming the key, the missing table (or the value it was set to) and the schema's
+        error.
+    """
+    from ..scenario.schema import show, validate_scenario
+
+    parts = key.split(".")
+    value = _lookup(base, parts)  # None: an unset optional number, set explicitly unset
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
+        value = _MISSING
+    probe = copy.deepcopy(dict(data))
+    created = _set(probe, base, parts, value)
+    try:
+        validate_scenario(probe)
+    except SpecError as exc:
+        detail = " ".join(str(exc).split())
+        if created:
+            table = created[0]
+            rest = key[len(table) + 1:]
+            raise SpecError(f"the scenario has no [{table}] table, so {key} cannot be varied "
+                            f"(a [{table}] with only {rest} in it is invalid: {detail}); add "
+                            f"a [{table}] table to the scenario first", f"{where} {key}"
+                            ) from None
+        how = ("setting it to any value" if value is None else
+               f"setting it, even to its current value {show(value)},")
+        raise SpecError(f"{key} cannot be varied in this scenario: {how} makes the scenario "
+                        f"invalid ({detail})", f"{where} {key}") from None
+
+
+def _check_path(scenario: Any, data: Mapping[str, Any], key: str, where: str) -> None:
+    """The first part of :func:`check_key`: ``key`` leads to a number of the scenario."""
     from pydantic import BaseModel
 
     from ..scenario.schema import did_you_mean, show
@@ -396,23 +493,52 @@ def apply(data: Mapping[str, Any], base: Mapping[str, Any], values: Mapping[str,
     """
     out = copy.deepcopy(dict(data))
     for key, value in values.items():
-        parts = key.split(".")
-        node: Any = out
-        ref: Any = base
-        for i, part in enumerate(parts):
-            last = i == len(parts) - 1
-            k: Any = int(part) if isinstance(node, list) else part
-            ref_next = _step(ref, k)
-            if last:
-                node[k] = value
-                break
-            child = node[k] if (isinstance(node, list) or k in node) else _MISSING
-            if child is _MISSING:
-                child = copy.deepcopy(_plain(ref_next)) if isinstance(ref_next, list | tuple) \
-                    else {}
-                node[k] = child
-            node, ref = child, ref_next
+        _set(out, base, key.split("."), value)
     return out
+
+
+def _set(out: dict[str, Any], base: Any, parts: list[str], value: Any) -> list[str]:
+    """Set ``value`` at the key ``parts`` of ``out`` in place, making what is missing.
+
+    A missing list is copied from ``base``, a missing table is made empty. With
+    ``value`` ``_MISSING`` only the containers are made.
+
+    Returns
+    -------
+    list of str
+        The dotted keys of the tables made, outermost first.
+    """
+    node: Any = out
+    ref: Any = base
+    created: list[str] = []
+    for i, part in enumerate(parts):
+        k: Any = int(part) if isinstance(node, list) else part
+        ref_next = _step(ref, k)
+        if i == len(parts) - 1:
+            if value is not _MISSING:
+                node[k] = value
+            break
+        child = node[k] if (isinstance(node, list) or k in node) else _MISSING
+        if child is _MISSING:
+            if isinstance(ref_next, list | tuple):
+                child = copy.deepcopy(_plain(ref_next))
+            else:
+                child = {}
+                created.append(".".join(parts[:i + 1]))
+            node[k] = child
+        node, ref = child, ref_next
+    return created
+
+
+def _lookup(base: Any, parts: list[str]) -> Any:
+    """The value at the key ``parts`` of ``base`` (``_MISSING`` where it has none)."""
+    node = base
+    for part in parts:
+        try:
+            node = node[int(part) if isinstance(node, list | tuple) else part]
+        except (KeyError, IndexError, TypeError, ValueError):
+            return _MISSING
+    return node
 
 
 def _step(ref: Any, k: Any) -> Any:
