@@ -101,3 +101,37 @@ def test_wall_time_budget_is_checked_within_a_second_of_stiff_simulated_time():
     steps = res.stats["vehicle"]["steps"] + res.stats["vehicle"]["rejected"]
     assert 20_000 <= steps < 40_000  # one chunk: the steps of the first ticks past 20,000
     assert 0.0 < res.t[-1] < 0.5 and not res.ok
+
+
+def test_interrupted_run_writes_its_outputs_and_exits_130(tmp_path):
+    """Ctrl-C during ``syncpath run``: the outputs up to the interrupt are written, one
+    ``error:`` line says interrupted, and the exit status is 130 as cli.md says (it was 1,
+    the status of a run stopped by its own failure)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = tmp_path / "long.toml"
+    _toml(path, _scenario(t_final=1e6, output_dt=1.0))  # hours of simulation
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "syncpath", "run", str(path), "--out",
+                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        line = proc.stdout.readline()  # "running ...": built, the integration starts
+        assert line.startswith("running "), line + proc.communicate(timeout=60)[1]
+        time.sleep(3.0)
+        os.kill(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=30)
+    assert proc.returncode == 130, err
+    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1 and errors[0].endswith(
+        "interrupted (the outputs hold the run up to then)"), err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and 0 < summary["t_final"] < 1e6

@@ -152,6 +152,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .scenario.output import check_out_dir, write_outputs
     from .scenario.schema import ScenarioError, load_scenario
     from .sim import compile_ahead
+    from .sim import status as st
     from .sim.result import SimulationError
 
     t_final = _t_final(args.t_final)
@@ -194,7 +195,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if failure is not None:
         # a valid input whose run could not be completed: what was computed is written
         _error(f"{failure} (the outputs hold the run up to then)")
-        return 1
+        return 130 if res.status == st.INTERRUPTED else 1
     return 0
 
 
@@ -296,7 +297,7 @@ def _sweep_parsers(sub: Any) -> None:
                          "(repeatable: the grid is the product)")
     sw.add_argument("--random", default=None, metavar="N",
                     help="N uniform random samples in the box of the ranges instead of the "
-                         "grid (then KEY=START:STOP is enough)")
+                         "grid (then give KEY=START:STOP, without N)")
     sw.add_argument("--seed", default=None, metavar="S", help="seed of --random (default 0)")
     sw.add_argument("--out", default=None, metavar="DIR",
                     help=f"output directory (default: {DEFAULT_OUT}/sweep-NAME)")

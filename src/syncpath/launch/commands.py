@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from typing import Any
 
 from ..errors import SpecError
@@ -37,6 +38,9 @@ def _common(p: Any, *, node: bool) -> None:
                         + "); nodes see only participants with the same tag")
     p.add_argument("--peer-timeout", dest="peer_timeout", default=None, metavar="S",
                    help="longest wait for a message a node needs, in seconds (default 30)")
+    p.add_argument("--start-timeout", dest="start_timeout", default=None, metavar="S",
+                   help="longest wait at the start for the peers to appear, in seconds "
+                        "(default 60: they may still be loading their kernels)")
     p.add_argument("--rt-priority", dest="rt_priority", default=None, metavar="N",
                    help="with --clock wall: run " + ("the node" if node else "every node")
                         + " under SCHED_FIFO at priority N (1-99; needs CAP_SYS_NICE, e.g. "
@@ -97,13 +101,33 @@ def _number(text: str | None, key: str, default: float, *, integer: bool = False
     return value
 
 
+def _namespace(text: str, check: Any) -> str:
+    try:
+        return check(text)
+    except SpecError as exc:
+        raise SpecError(str(exc), "--namespace") from None
+
+
+def _failed(failure: Any, error: Any) -> int:
+    """Report a launch or node that stopped early; 130 when it was interrupted (Ctrl-C,
+    SIGTERM), else 1."""
+    from ..sim import status as st
+
+    res = getattr(failure, "result", None)
+    interrupted = getattr(res, "status", None) == st.INTERRUPTED
+    error(f"{failure} (the outputs hold the run up to then)")
+    return 130 if interrupted else 1
+
+
 def _options(args: argparse.Namespace) -> dict[str, Any]:
     from ..runtime.dds_config import check_domain_id
     from ..runtime.topics import DEFAULT_NAMESPACE, check_namespace
 
     out: dict[str, Any] = {
-        "namespace": check_namespace(args.namespace) if args.namespace else DEFAULT_NAMESPACE,
+        "namespace": (DEFAULT_NAMESPACE if args.namespace is None
+                      else _namespace(args.namespace, check_namespace)),
         "peer_timeout": _number(args.peer_timeout, "--peer-timeout", 30.0),
+        "start_timeout": _number(args.start_timeout, "--start-timeout", 60.0),
         "t_final": _number(args.t_final, "--t-final", None),
         "domain_id": None,
         "dds_tag": args.dds_tag,
@@ -161,7 +185,8 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
                      t_final=opts["t_final"], key_file=args.key_file, record=args.record,
                      namespace=opts["namespace"], domain_id=opts["domain_id"],
                      dds_tag=opts["dds_tag"], peer_timeout=opts["peer_timeout"], prepared=p,
-                     faults=args.fault, rt_priority=opts["rt_priority"])
+                     faults=args.fault, rt_priority=opts["rt_priority"],
+                     start_timeout=opts["start_timeout"])
     except SimulationError as exc:
         if exc.result is None:
             raise
@@ -184,8 +209,7 @@ def cmd_launch(args: argparse.Namespace, warn: Any, error: Any, table: Any) -> i
     print(f"wrote {out}/summary.json, {out}/trajectory.csv, {n_png} figures{extra} "
           f"(launched in {res.summary.get('wall_time_s', math.nan):.1f} s)")
     if failure is not None:
-        error(f"{failure} (the outputs hold the run up to then)")
-        return 1
+        return _failed(failure, error)
     return 0
 
 
@@ -204,6 +228,9 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
     if args.clock not in CLOCKS:
         raise SpecError(f"expected {' or '.join(CLOCKS)}, got {args.clock!r}", "--clock")
     check_rt_priority(opts["rt_priority"], args.clock)
+    if args.result is not None and os.path.lexists(args.result):
+        raise SpecError(f"{args.result!r} exists: a node's result never replaces a file",
+                        "--result")
     extra = _number(args.extra_readers, "--extra-readers", 0, integer=True)
     start_time = getattr(args, "start_time", None)
     if start_time is not None:
@@ -223,6 +250,7 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
 
             gate = DirectoryGate(args.gate)
         res = run_node(p, role, args.agent, tr, key, peer_timeout=opts["peer_timeout"],
+                       start_timeout=opts["start_timeout"],
                        extra_readers=extra, clock=args.clock, gate=gate,
                        start_time=start_time, journal=getattr(args, "journal", None),
                        rt_priority=opts["rt_priority"])
@@ -230,7 +258,7 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
         write_result(res, args.result)
     if res.status != st.OK:
         error(res.message)
-        return 1
+        return 130 if res.status == st.INTERRUPTED else 1
     return 0
 
 

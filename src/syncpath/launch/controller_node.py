@@ -46,7 +46,7 @@ from ..sim import status as st
 from ..sync.messages import TangentialMessage
 from ..sync.node import SyncNode
 from . import robot_io as rio
-from .inbox import Inbox, NodeStoppedError, NodeTimeoutError, wait_matched
+from .inbox import Inbox, NodeStoppedError, NodeTimeoutError, raise_if_stopped, wait_matched
 from .journal import RowJournal
 from .node_result import NodeResult
 from .plan import LaunchPlan
@@ -105,6 +105,13 @@ class ControllerNode:
     gate : ThreadGate or DirectoryGate, optional
         Wall clock: the launch's start gate, passed once this node is ready (its kernels
         warmed up), so that tick 0 does not find it still starting (a restart passes none).
+    rt_priority : int
+        ``SCHED_FIFO`` priority of the wall-clock loop; 0 keeps normal scheduling.
+    start_timeout : float
+        Longest wait (s) at the start for the peers' endpoints to match (and at the wall
+        clock's start gate): peers may still be importing and loading their kernels.
+    stop : threading.Event, optional
+        Set by an in-process launch to stop this node (it ends as on SIGINT).
     """
 
     role = "controller"
@@ -112,8 +119,11 @@ class ControllerNode:
     def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport,
                  key: bytes, *, peer_timeout: float = 30.0, extra_readers: int = 0,
                  wall: bool = False, start_time: float | None = None,
-                 journal: Any = None, gate: Any = None, rt_priority: int = 0) -> None:
+                 journal: Any = None, gate: Any = None, rt_priority: int = 0,
+                 start_timeout: float = 60.0, stop: Any = None) -> None:
         self.plan = plan
+        self.start_timeout = float(start_timeout)
+        self.stop = stop
         self.wall = bool(wall)
         if start_time is not None and not self.wall:
             raise ValueError("a start time is for a wall-clock launch")
@@ -203,6 +213,7 @@ class ControllerNode:
     # ------------------------------------------------------------------ transport
 
     def _alive(self) -> None:
+        raise_if_stopped(self.stop)
         for w in self.writers:
             w.assert_liveliness()
 
@@ -434,19 +445,20 @@ class ControllerNode:
                 self._warm_up()  # longer than a lease would count as a loss at the peers
                 gcs, self.realtime_error = enter_wall_loop(
                     stack, self.rt_priority, whole_process=not self.inproc)
-            wait_matched(ends, max(self.peer_timeout, 60.0), self._alive)
+            wait_matched(ends, self.start_timeout, self._alive)
             if self.wall:  # a reader's first take costs about 1 ms: not in tick 0
                 for ib in (self.state_in, *self.inboxes.values()):
                     ib.drain()
             self._alive()  # ready: the first assertion (a lone plant starts on it)
             if self.wall:
                 if self.gate is not None and self.start_time is None:
-                    self.gate.wait(f"{self.ap.name}.controller", max(self.peer_timeout, 60.0),
+                    self.gate.wait(f"{self.ap.name}.controller", self.start_timeout,
                                    self._alive)
             clocks = (time.monotonic(), time.thread_time())
             sched: WallSchedule | None = None
             k_last = -1
             for step in range(plan.n_ticks + 1):
+                raise_if_stopped(self.stop)
                 if self.wall:
                     k, x, sched = self._wall_state(k_last, sched)
                     if k_last < 0:

@@ -16,7 +16,7 @@ from typing import Any
 from ..errors import SyncpathError
 from ..runtime.transport import Reader
 
-__all__ = ["Inbox", "NodeStoppedError", "NodeTimeoutError", "wait_matched"]
+__all__ = ["Inbox", "NodeStoppedError", "NodeTimeoutError", "raise_if_stopped", "wait_matched"]
 
 #: Longest single wait on a reader (s); between two, the node asserts its liveliness.
 _SLICE = 0.05
@@ -31,6 +31,17 @@ class NodeStoppedError(SyncpathError):
 
 class NodeTimeoutError(NodeStoppedError):
     """A message a node waits for did not come within its time bound."""
+
+
+def raise_if_stopped(stop: Any) -> None:
+    """Raise KeyboardInterrupt once ``stop`` (a :class:`threading.Event`, or None) is set.
+
+    An in-process launch stops its node threads this way (Ctrl-C, or the run's wall-time
+    budget spent): each node then ends as a node process ends on SIGINT, with its result.
+    Called at every tick and between the slices of every wait.
+    """
+    if stop is not None and stop.is_set():
+        raise KeyboardInterrupt
 
 
 class Inbox:

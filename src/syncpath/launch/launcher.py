@@ -64,8 +64,11 @@ def _topics(p: Prepared) -> list[tuple[str, type]]:
 def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | None, *,
              peer_timeout: float = 30.0, extra_readers: int = 0, clock: str = "lockstep",
              gate: Any = None, start_time: float | None = None,
-             journal: Any = None, rt_priority: int = 0) -> NodeResult:
-    """Run one node of a prepared launch to its end and return its result."""
+             journal: Any = None, rt_priority: int = 0, start_timeout: float = 60.0,
+             stop: Any = None) -> NodeResult:
+    """Run one node of a prepared launch to its end and return its result (the keywords
+    are those of :class:`~.controller_node.ControllerNode` and
+    :class:`~.plant_node.PlantNode`)."""
     from .controller_node import ControllerNode
     from .plant_node import PlantNode
 
@@ -75,7 +78,7 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
     if role == "plant":
         node: Any = PlantNode(p.run, p.plan, name, transport, peer_timeout=peer_timeout,
                               extra_readers=extra_readers, wall=clock == "wall", gate=gate,
-                              rt_priority=rt_priority)
+                              rt_priority=rt_priority, start_timeout=start_timeout, stop=stop)
     else:
         if key is None and p.plan.agents[name].readers_of_tangential:
             raise SpecError("a controller in a synchronization graph signs its messages: "
@@ -83,7 +86,8 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
         node = ControllerNode(p.run, p.plan, name, transport, key or bytes(32),
                               peer_timeout=peer_timeout, extra_readers=extra_readers,
                               wall=clock == "wall", start_time=start_time, journal=journal,
-                              gate=gate, rt_priority=rt_priority)
+                              gate=gate, rt_priority=rt_priority, start_timeout=start_timeout,
+                              stop=stop)
     return node.run()
 
 
@@ -100,7 +104,11 @@ def _recorder(path: str | os.PathLike[str] | None, transport: Any, p: Prepared) 
 
 
 def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
-                   clock: str, rt_priority: int = 0) -> list[NodeResult]:
+                   clock: str, rt_priority: int = 0,
+                   start_timeout: float = 60.0) -> tuple[list[NodeResult], int | None]:
+    """The nodes as threads of this process; returns their results and why the launch
+    stopped them (None: it did not; ``INTERRUPTED`` on Ctrl-C, ``WALL_TIME`` when
+    ``simulation.max_wall_time`` was spent)."""
     from ..runtime.transport import InprocBus
     from .schedule import ThreadGate
 
@@ -115,7 +123,8 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
         try:
             results[(role, name)] = run_node(p, role, name, bus, key, peer_timeout=peer_timeout,
                                              extra_readers=extra, clock=clock, gate=gate,
-                                             rt_priority=rt_priority)
+                                             rt_priority=rt_priority,
+                                             start_timeout=start_timeout, stop=stop)
         except Exception as exc:  # a node's own failure: reported as its result
             results[(role, name)] = NodeResult(role, name, st.NODE_STOPPED,
                                                f"{type(exc).__name__}: {exc}")
@@ -123,14 +132,27 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
     threads = [threading.Thread(target=work, args=(role, name), daemon=True,
                                 name=f"{name}-{role}")
                for name in p.plan.agents for role in ("plant", "controller")]
+    stop = threading.Event()
+    stopped = None
+    deadline = time.monotonic() + float(p.build.scenario.simulation.max_wall_time)
     try:
         for th in threads:
             th.start()
-        while any(th.is_alive() for th in threads):
-            if rec is not None:
-                rec.poll()
+        try:
+            while any(th.is_alive() for th in threads):
+                if rec is not None:
+                    rec.poll()
+                for th in threads:
+                    th.join(timeout=0.01)
+                if stopped is None and time.monotonic() > deadline:
+                    stopped = st.WALL_TIME
+                    stop.set()
+        except KeyboardInterrupt:  # the nodes stop at their next tick or wait slice
+            stopped = st.INTERRUPTED
+            stop.set()
+            end = time.monotonic() + _STOP_GRACE
             for th in threads:
-                th.join(timeout=0.01)
+                th.join(timeout=max(0.0, end - time.monotonic()))
     finally:
         if rec is not None:
             rec.poll()
@@ -141,7 +163,7 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
 
             gc.unfreeze()  # the wall-clock nodes froze this process's heap (freeze_heap)
     return [results.get((role, name), NodeResult(role, name, st.NODE_STOPPED, "no result"))
-            for name in p.plan.agents for role in ("plant", "controller")]
+            for name in p.plan.agents for role in ("plant", "controller")], stopped
 
 
 class _Child:
@@ -229,7 +251,10 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                 peer_timeout: float, domain_id: int | None, dds_tag: str | None,
                 t_final: float | None, clock: str,
                 faults: list[Fault] | tuple[Fault, ...] = (),
-                rt_priority: int = 0) -> list[NodeResult]:
+                rt_priority: int = 0,
+                start_timeout: float = 60.0) -> tuple[list[NodeResult], int | None]:
+    """The nodes as processes over Cyclone DDS; returns their results and why the launch
+    stopped them (as :func:`_launch_inproc`)."""
     from ..runtime.dds_config import check_tag, free_domain_id, random_tag
     from ..runtime.security import fresh_key, write_key
 
@@ -260,12 +285,14 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
         common = ["--transport", "dds", "--clock", clock, "--domain-id", str(domain),
                   "--dds-tag", tag,
                   "--namespace", p.plan.namespace, "--peer-timeout", repr(peer_timeout),
+                  "--start-timeout", repr(start_timeout),
                   "--extra-readers", "1" if rec is not None else "0"]
         if t_final is not None:
             common += ["--t-final", repr(t_final)]
         if rt_priority:
             common += ["--rt-priority", str(rt_priority)]
         children: list[_Child] = []
+        stopped = None
         with _terminate_as_interrupt():  # SIGTERM, SIGHUP: as Ctrl-C
             try:
                 for name in p.plan.agents:
@@ -276,10 +303,12 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                                            [*base, "node", scenario, "--agent", name, "--key-file",
                                             key_file, *common, *wall], workdir,
                                            width=row_width(p, name)))
-                _supervise(children, rec, budget,
-                           (gate, [*p.plan.agents, *(f"{n}.controller" for n in p.plan.agents)])
-                           if clock == "wall" else None, faults)
+                stopped = _supervise(
+                    children, rec, budget,
+                    (gate, [*p.plan.agents, *(f"{n}.controller" for n in p.plan.agents)])
+                    if clock == "wall" else None, faults)
             except KeyboardInterrupt:
+                stopped = st.INTERRUPTED
                 for c in children:
                     c.signal(signal.SIGINT)
                 _wait_all(children, _STOP_GRACE)
@@ -293,7 +322,7 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                     rec.close()
                 if transport is not None:
                     transport.close()
-        return [c.outcome() for c in children]
+        return [c.outcome() for c in children], stopped
 
 
 @contextlib.contextmanager
@@ -340,10 +369,12 @@ def _inject(children: list[_Child], faults: list[Fault], t0: float) -> list[Faul
 
 def _supervise(children: list[_Child], rec: Any, budget: float,
                gate: tuple[Path, list[str]] | None,
-               faults: list[Fault] | tuple[Fault, ...] = ()) -> None:
+               faults: list[Fault] | tuple[Fault, ...] = ()) -> int | None:
     """Wait for every child; when one fails, give the others a grace period, then stop.
     Under the wall clock, open the plants' start gate once they are all ready, and then
-    inject the faults when they are due (``children`` grows by the restarted nodes)."""
+    inject the faults when they are due (``children`` grows by the restarted nodes).
+    Returns ``WALL_TIME`` when the budget ran out and the children were stopped, else
+    None."""
     deadline = time.monotonic() + budget
     failed_at = None
     pending = list(faults)
@@ -360,7 +391,7 @@ def _supervise(children: list[_Child], rec: Any, budget: float,
             rec.poll()
         codes = [c.proc.poll() for c in children]
         if all(rc is not None for rc in codes):
-            return
+            return None
         now = time.monotonic()
         codes = [None if c.killed_at is not None else rc for c, rc in zip(children, codes,
                                                                           strict=True)]
@@ -370,12 +401,12 @@ def _supervise(children: list[_Child], rec: Any, budget: float,
                 if rc is None:
                     c.signal(signal.SIGINT)  # writes its result and exits
         if failed_at is not None and now - failed_at > _STOP_GRACE:
-            return
+            return None
         if now > deadline:
             for c in children:
                 c.signal(signal.SIGINT)
             _wait_all(children, _STOP_GRACE)
-            return
+            return st.WALL_TIME
         time.sleep(0.01)
 
 
@@ -437,7 +468,8 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
            record: str | os.PathLike[str] | None = None, namespace: str = DEFAULT_NAMESPACE,
            domain_id: int | None = None, dds_tag: str | None = None,
            peer_timeout: float = 30.0, prepared: Prepared | None = None,
-           faults: list[str] | tuple[str, ...] = (), rt_priority: int = 0) -> Any:
+           faults: list[str] | tuple[str, ...] = (), rt_priority: int = 0,
+           start_timeout: float = 60.0) -> Any:
     """Run a scenario as one controller node and one plant node per agent.
 
     Parameters
@@ -463,6 +495,8 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
         DDS domain and discovery tag (default: a free domain and a random tag).
     peer_timeout : float
         Longest wait of a node for a message it needs (s).
+    start_timeout : float
+        Longest wait of a node at the start for its peers (s): they may still be starting.
     prepared : Prepared, optional
         The result of :func:`~.session.prepare` for ``source``, when already made.
     faults : sequence of str
@@ -483,7 +517,12 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
     Raises
     ------
     SimulationError
-        When a node stopped before the horizon (``.result`` holds what was recorded).
+        When a node stopped before the horizon (``.result`` holds what was recorded), or
+        when the launch stopped its nodes: on Ctrl-C or SIGTERM (``.result.status`` is
+        ``INTERRUPTED``) or once ``simulation.max_wall_time`` was spent (``WALL_TIME``; a
+        DDS launch allows its nodes 120 s more to start).
+    KeyboardInterrupt
+        When interrupted before any node recorded a row.
     """
     from ..runtime.security import fresh_key
     from ..sim.result import SimulationError
@@ -495,13 +534,15 @@ def launch(source: Any, *, transport: str = "inproc", clock: str = "lockstep",
                         transport=transport, clock=clock)
     start = time.perf_counter()
     if transport == "inproc":
-        results = _launch_inproc(p, key or fresh_key(), record, peer_timeout, clock,
-                                 rt_priority)
+        results, stopped = _launch_inproc(p, key or fresh_key(), record, peer_timeout, clock,
+                                          rt_priority, start_timeout)
     else:
-        results = _launch_dds(p, source, key_file, record, peer_timeout, domain_id, dds_tag,
-                              t_final, clock, plan, rt_priority)
+        results, stopped = _launch_dds(p, source, key_file, record, peer_timeout, domain_id,
+                                       dds_tag, t_final, clock, plan, rt_priority,
+                                       start_timeout)
     wall = time.perf_counter() - start
-    res = assemble(p, results, wall, transport=transport, clock=clock, faults=plan)
+    res = assemble(p, results, wall, transport=transport, clock=clock, faults=plan,
+                   stopped=stopped)
     if not res.ok:
         raise SimulationError(res.message, res)
     return res

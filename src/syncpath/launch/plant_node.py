@@ -32,7 +32,7 @@ from ..sim.integrate import ACCEPTED, BUDGET, REJECTED, STATUS, integrate, new_s
 from ..sim.systems import held_record
 from . import robot_io as rio
 from .brake import Brake
-from .inbox import Inbox, NodeStoppedError, wait_matched
+from .inbox import Inbox, NodeStoppedError, raise_if_stopped, wait_matched
 from .node_result import NodeResult
 from .plan import LaunchPlan
 from .schedule import (
@@ -80,14 +80,28 @@ class PlantNode:
         Longest wait (s) for a command.
     extra_readers : int
         Readers of the state topic besides the controller (a recorder).
+    wall : bool
+        Keep real time (else lockstep).
+    gate : ThreadGate or DirectoryGate, optional
+        Wall clock: the launch's start gate.
+    rt_priority : int
+        ``SCHED_FIFO`` priority of the wall-clock loop; 0 keeps normal scheduling.
+    start_timeout : float
+        Longest wait (s) at the start for the peers' endpoints to match (and at the start
+        gate).
+    stop : threading.Event, optional
+        Set by an in-process launch to stop this node (it ends as on SIGINT).
     """
 
     role = "plant"
 
     def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport, *,
                  peer_timeout: float = 30.0, extra_readers: int = 0, wall: bool = False,
-                 gate: Any = None, rt_priority: int = 0) -> None:
+                 gate: Any = None, rt_priority: int = 0, start_timeout: float = 60.0,
+                 stop: Any = None) -> None:
         self.plan = plan
+        self.start_timeout = float(start_timeout)
+        self.stop = stop
         self.wall = bool(wall)
         self.gate = gate
         self.inproc = isinstance(transport, InprocBus)
@@ -111,7 +125,7 @@ class PlantNode:
         self.writer = transport.writer(self.ap.state_topic, Odometry if base else JointState)
         self.inbox = Inbox(reader_for(transport, self.ap.command_topic,
                                       Twist if base else Float64MultiArray),
-                           self.writer.assert_liveliness)
+                           self._alive)
         n = len(self.x) // 2
         self.joint_names = list(self.agent.state_names[:n])
         self.ticks = 0
@@ -131,6 +145,11 @@ class PlantNode:
         # wall clock: when each tick's command came (s after the tick's start; nan: none)
         self.command_at = np.full(plan.n_ticks, np.nan)
         self.published_at = np.full(plan.n_ticks, np.nan)  # when its state had gone out
+
+    def _alive(self) -> None:
+        """Between the slices of a wait: stop if asked to, else assert the liveliness."""
+        raise_if_stopped(self.stop)
+        self.writer.assert_liveliness()
 
     def _publish(self, stamp: float) -> None:
         if self.ap.model == "unicycle":
@@ -220,14 +239,14 @@ class PlantNode:
                 gcs, self.realtime_error = enter_wall_loop(
                     stack, self.rt_priority, whole_process=not self.inproc)
             wait_matched([(self.writer, 1 + self.extra_readers), (self.inbox.reader, 1)],
-                         max(self.peer_timeout, 60.0), self.writer.assert_liveliness)
+                         self.start_timeout, self._alive)
             if self.wall:  # a reader's first take costs about 1 ms: not in tick 0 (what
                 self.inbox.drain()  # it finds is dropped at tick 0, as every early command)
             self.writer.assert_liveliness()
             if self.wall:
                 if self.gate is not None:  # the launch's common start
-                    t0 = self.gate.wait(self.ap.name, max(self.peer_timeout, 60.0),
-                                        self.writer.assert_liveliness)
+                    t0 = self.gate.wait(self.ap.name, self.start_timeout,
+                                        self._alive)
                 else:  # a plant alone starts once a controller is ready (its command
                     # writer asserts its liveliness only after its warm-up), or after
                     # _LONE_START_WAIT at most (a robot does not wait for its controller)
@@ -238,6 +257,7 @@ class PlantNode:
                 sched = WallSchedule(t0, plan.dt)
             clocks = (time.monotonic(), time.thread_time())
             for k in range(plan.n_ticks + 1):
+                raise_if_stopped(self.stop)
                 t = k * plan.dt
                 if k == plan.n_ticks and k % plan.per_out == 0:
                     self.out_x[k // plan.per_out] = self.x

@@ -297,7 +297,7 @@ def _fault_report(p: Prepared, faults: list[Any], results: list[NodeResult],
 
 
 def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
-             transport: str, clock: str, faults: Any = ()) -> Any:
+             transport: str, clock: str, faults: Any = (), stopped: int | None = None) -> Any:
     """The SimulationResult of a launch from its nodes' results.
 
     Parameters
@@ -312,6 +312,10 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
         Recorded in ``summary["launch"]``.
     faults : sequence of Fault
         The faults injected (:mod:`.faults`), reported in ``summary["launch"]["faults"]``.
+    stopped : int, optional
+        Why the launcher stopped the nodes itself, when it did: ``status.INTERRUPTED``
+        (Ctrl-C, SIGTERM) or ``status.WALL_TIME`` (``simulation.max_wall_time`` spent). It
+        replaces the nodes' own statuses, which then only say that they were stopped.
     """
     run = p.run
     system = run.system
@@ -351,7 +355,9 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
                 row[lay.extras + EXTRAS * i + 2] = ctl[n].arrays["fallback"][r]
     status, who = st.OK, ""
     failed = _first_failure(results)
-    if failed is not None:
+    if stopped is not None:
+        status, who = stopped, ""
+    elif failed is not None:
         status, who = failed.status, f"{failed.agent}, {failed.role} node: {failed.message}"
     elif rows < run.n_out:
         status, who = st.NODE_STOPPED, "a node ended before the horizon"
@@ -363,9 +369,12 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
         rows = bad + 1
     run.rows = rows
     if rows == 0:
-        msg = failed.message if failed is not None else "no node recorded a row"
+        if stopped == st.INTERRUPTED:  # before the first row: nothing to write
+            raise KeyboardInterrupt
+        msg = (st.MESSAGES[stopped] if stopped is not None else
+               failed.message if failed is not None else "no node recorded a row")
         raise SpecError(f"the launch recorded nothing: {msg}")
-    res = result_of_run(run, status, who, wall, float(run.tout[rows - 1]))
+    res = result_of_run(run, status, who, wall, float(run.tout[run.n_out - 1]))
     for a in system.agents:
         entry = res.summary["agents"][a.name]
         c, pc = ctl[a.name].counts, plant[a.name].counts
