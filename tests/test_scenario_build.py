@@ -231,3 +231,47 @@ def test_a_start_near_a_centre_of_curvature_is_warned_about(x, warned):
     if warned:
         assert warns[0].startswith("agents.vehicle.initial_state: the start position (0.455, 0)")
         assert "(1 - kappa d = 0.0333)" in warns[0]
+
+
+def _stop_time(d: dict) -> float:
+    from syncpath.sim.result import SimulationError
+
+    with pytest.raises(SimulationError) as info:
+        syncpath.simulate(d)
+    assert "left the tube" in str(info.value)
+    return float(info.value.result.t[-1])
+
+
+@pytest.mark.parametrize("case", ["vehicle", "arm elbow", "arm shoulder"])
+def test_a_start_the_normal_form_carries_out_of_the_tube_is_predicted(case):
+    """In the tube the transversal coordinates follow xi'' = K2 xi' + K1 xi exactly, and the
+    distance to the curve is |xi|: from the start's (xi, xi') the instant at which the run
+    leaves its tube is known in closed form. The check warns with that instant, and the run
+    indeed stops at the first output row at or after it (rows every 1 ms: the stop row
+    lies in [t_exit, t_exit + 1 ms))."""
+    import re
+
+    d = bundled.read("default")
+    d["simulation"].update(t_final=5.0, output_dt=0.001)
+    if case == "vehicle":  # 0.14 m outside the ellipse (reach 0.15 m), heading away at 0.3 m/s
+        del d["agents"]["arm"], d["sync"]
+        d["agents"]["vehicle"]["initial_state"] = [0.74, 0.0, 0.0, 0.3]
+    else:  # the arm's start, with its elbow or shoulder swinging away from the curve
+        del d["agents"]["vehicle"], d["sync"]
+        d["agents"]["arm"]["initial_joint_rates"] = ([0, 0, 3, 0] if case == "arm elbow"
+                                                     else [0, 2, 0, 0])
+    name = next(iter(d["agents"]))
+    warns = [w for w in build(d).warnings if "tube's radius" in w]
+    assert len(warns) == 1 and warns[0].startswith(f"agents.{name}: from its start"), warns
+    t_exit = float(re.search(r"at t = ([0-9.e+-]+) s", warns[0]).group(1))
+    t_stop = _stop_time(d)
+    # the warning's 4 digits round t_exit by at most 5e-4 relative
+    assert t_exit * (1 - 5e-4) <= t_stop < t_exit * (1 + 5e-4) + 1e-3
+
+
+def test_no_tube_exit_is_predicted_for_the_bundled_scenarios():
+    for name in bundled.names():
+        d = bundled.read(name)
+        if any(a.get("model") == "urdf" for a in d["agents"].values()):
+            continue  # their robots come from example-robot-data (tests/test_scenario_urdf.py)
+        assert not [w for w in build(d).warnings if "tube's radius" in w], name

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import SpecError
 from .agents import BUILDERS
-from .checks import AgentInfo, catch_warnings
+from .checks import AgentInfo, catch_warnings, warn_if_leaving_tube
 from .reuse import memoized
 from .schema import (
     Scenario,
@@ -136,6 +136,8 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
     infos: dict[str, AgentInfo] = {}
     for name, spec in scenario.agents.items():
         agent, info = BUILDERS[spec.model](name, spec, warns)
+        warn_if_leaving_tube(agent, info.tube_radius, scenario.simulation.t_final,
+                             f"agents.{name}", warns)
         agents.append(agent)
         infos[name] = info
     sim = scenario.simulation

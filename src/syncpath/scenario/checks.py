@@ -4,7 +4,8 @@ Errors raised by the layers below (geometry, plants, control) become
 :class:`~syncpath.scenario.schema.ScenarioError` naming the scenario key they concern
 (:func:`keyed`). :func:`agent_curve` builds and checks an agent's curve, and
 :func:`check_start` requires the start to lie in the tubular neighbourhood where the normal
-form exists.
+form exists; :func:`predicted_exit` tells whether the normal form's own transversal
+dynamics carry the start out of that tube before the horizon.
 """
 
 import math
@@ -23,7 +24,7 @@ from .schema import (
 )
 
 __all__ = ["AgentInfo", "agent_curve", "catch_warnings", "check_start", "fmt_point", "grid_runs",
-           "keyed", "tube"]
+           "keyed", "predicted_exit", "tube", "warn_if_leaving_tube"]
 
 
 T = TypeVar("T")
@@ -209,6 +210,98 @@ def check_start(name: str, key: str, c: Any, report: Any, y0: np.ndarray,
                          "fails at once")
     return dist, radius, reason
 
+
+
+#: Samples of the predicted transversal motion per slowest time constant, and at least
+#: this many per period of the fastest oscillation (a peak between samples moves the
+#: sampled exit by well under a sample; it is then located by bisection).
+_EXIT_SAMPLES_PER_TAU = 200
+#: The prediction looks no further than this many slowest time constants (the distance has
+#: then decayed by e^-40 from its transient) nor past the horizon.
+_EXIT_HORIZON_TAU = 40.0
+
+
+def predicted_exit(agent: Any, radius: float, t_final: float) -> tuple[float, float] | None:
+    """When the normal form's transversal dynamics take the agent out of its tube.
+
+    In the tube, every transversal coordinate of the closed loop follows the linear
+    normal form ``xi_k'' = K2_k xi_k' + K1_k xi_k`` exactly (thesis 5.1; the correctness
+    tests check it to integration accuracy), and the distance to the curve is
+    ``|xi|`` (the ``xi_k`` are the offsets along the normal frame). So from the start's
+    ``(xi, xi')`` the distance is known in closed form until it first reaches the tube's
+    radius, where a run stops.
+
+    Parameters
+    ----------
+    agent : Agent
+        A built agent (its start ``x0``, curve and transversal gains).
+    radius : float
+        The tube's radius (m).
+    t_final : float
+        The run's horizon (s).
+
+    Returns
+    -------
+    (float, float) or None
+        The first time (s) at which ``|xi(t)| = radius``, and ``|xi|`` at the start (m);
+        None when the distance stays below the radius up to ``t_final``, or when the
+        prediction does not apply: a curve with a user implicit function (``xi_1`` is then
+        that function, not a distance) or a unicycle that starts in its singular chart.
+    """
+    from ..control.transversal import linear_response
+
+    if agent.curve.spec.get("implicit") is not None:
+        return None
+    if agent.has_chart and agent._start_chart(agent.x0) != 0:
+        return None
+    co = agent.coordinates(agent.x0, agent.initial_par(agent.x0))
+    gains = agent.transversal.gains
+    xi0 = [co[f"xi{k + 1}"] for k in range(agent.n_channels)]
+    xid0 = [co[f"xi{k + 1}_dot"] for k in range(agent.n_channels)]
+
+    def dist(t: np.ndarray) -> np.ndarray:
+        xi = [linear_response(gains[k, 0], gains[k, 1], xi0[k], xid0[k], t)
+              for k in range(agent.n_channels)]
+        return np.sqrt(np.sum(np.square(xi), axis=0))
+
+    poles = agent.transversal.poles()
+    slow = float(np.min(-poles.real))
+    fast = float(np.max(np.abs(poles)))
+    end = min(float(t_final), _EXIT_HORIZON_TAU / slow)
+    n = int(min(2e6, max(2.0, end * max(slow, fast) * _EXIT_SAMPLES_PER_TAU))) + 1
+    t = np.linspace(0.0, end, n)
+    out = np.flatnonzero(~(dist(t) < radius))
+    if out.size == 0:
+        return None
+    hi = float(t[out[0]])
+    if out[0] == 0:
+        return 0.0, float(dist(np.zeros(1))[0])
+    lo = float(t[out[0] - 1])
+    for _ in range(60):  # bisection on the closed form: to float64 resolution
+        mid = 0.5 * (lo + hi)
+        if not mid > lo or not mid < hi:
+            break
+        if dist(np.array([mid]))[0] < radius:
+            lo = mid
+        else:
+            hi = mid
+    return hi, float(dist(np.zeros(1))[0])
+
+
+def warn_if_leaving_tube(agent: Any, radius: float, t_final: float, key: str,
+                         warns: list[str]) -> None:
+    """Warn, under ``key``, when :func:`predicted_exit` finds the start leaving its tube
+    before ``t_final``: the run will stop there (a valid scenario, so not an error)."""
+    found = predicted_exit(agent, radius, t_final)
+    if found is None:
+        return
+    t_exit, d0 = found
+    gains = ", ".join(f"({k1:g}, {k2:g})" for k1, k2 in agent.transversal.gains)
+    chart = " (unless it leaves the regular chart first)" if agent.has_chart else ""
+    warns.append(f"{key}: from its start {d0:.4g} m from the curve, the transversal dynamics "
+                 f"of the normal form (gains {gains}) reach the tube's radius "
+                 f"{radius:.4g} m at t = {t_exit:.4g} s: the run will stop there{chart}; "
+                 "start closer to the curve or moving along it")
 
 
 def catch_warnings(fn: Callable[[], T], warns: list[str]) -> T:
