@@ -311,6 +311,101 @@ def test_keys_the_file_does_not_set_but_can_take_are_still_accepted():
         plan(alone, {"sync.alpha": (0.2, 0.8, 3)})
 
 
+# --------------------------------------------------------------------------- keys of edges
+
+
+def _tree() -> dict:
+    """team-tree's data: [sync] sets alpha = 0.5 and error_gains = [-2, -3], its two edges
+    (vehicle -> arm finite-time, vehicle -> vehicle2 linear) set neither."""
+    from syncpath.scenario import bundled
+
+    return bundled.read("team-tree")
+
+
+def _edges_of(data: dict) -> list:
+    """The edges the schema makes of ``data`` (what the run's graph is built from)."""
+    from syncpath.scenario.schema import validate_scenario
+
+    return list(validate_scenario(data).graph_spec().edges)
+
+
+def test_an_edge_key_the_file_sets_is_varied():
+    from syncpath.scenario.schema import load_scenario
+
+    data = _tree()
+    data["sync"]["edges"][0]["alpha"] = 0.3
+    data["sync"]["edges"][1]["error_gains"] = [-1.0, -4.0]
+    # a Scenario as well as the file's data (its edges are written with "from", not "from_")
+    for source in (data, load_scenario(data)):
+        p = plan(source, ["sync.edges[0].alpha=0.2:0.6:3", "sync.edges.1.error_gains.0=-3:-1:2"])
+        assert p["keys"] == ["sync.edges.0.alpha", "sync.edges.1.error_gains.0"]
+        out = apply(p["data"], p["base"], {"sync.edges.0.alpha": 0.4,
+                                           "sync.edges.1.error_gains.0": -2.5})
+        assert out["sync"]["edges"][0]["alpha"] == 0.4
+        assert out["sync"]["edges"][1]["error_gains"] == [-2.5, -4.0]
+        e0, e1 = _edges_of(out)
+        assert (e0.alpha, e1.error_gains) == (0.4, (-2.5, -4.0))
+
+
+def test_an_edge_key_the_file_does_not_set_takes_syncs_value_and_sets_it_on_that_edge():
+    data = _tree()
+    p = plan(data, ["sync.edges.0.alpha=0.2:0.8:2"])  # was: unknown key 'alpha' in sync.edges.0
+    runs = [apply(p["data"], p["base"], {"sync.edges.0.alpha": a}) for a, in p["points"]]
+    assert [r["sync"]["edges"][0]["alpha"] for r in runs] == [0.2, 0.8]
+    assert all("alpha" not in r["sync"]["edges"][1] and r["sync"]["alpha"] == 0.5 for r in runs)
+    # the run uses it: edge 0's alpha follows the sweep, edge 1 keeps [sync]'s
+    assert [[e.alpha for e in _edges_of(r)] for r in runs] == [[0.2, 0.5], [0.8, 0.5]]
+    # a list the edge does not set is [sync]'s; an optional number of a leaderless ring
+    p = plan(data, ["sync.edges.1.error_gains.0=-3:-1:2"])
+    out = apply(p["data"], p["base"], {"sync.edges.1.error_gains.0": -1.0})
+    assert [e.error_gains for e in _edges_of(out)] == [(-2.0, -3.0), (-1.0, -3.0)]
+    p = plan("team-ring", ["sync.edges.2.offset=0:1:2"])
+    out = apply(p["data"], p["base"], {"sync.edges.2.offset": 1.0})  # a whole lap round
+    assert [e.offset for e in _edges_of(out)] == [0.0, 0.0, 1.0]
+
+
+def test_apply_of_an_edge_key_changes_that_edge_only():
+    data = _tree()
+    p = plan(data, ["sync.edges.0.error_gains.1=-4:-1:2"])
+    out = apply(p["data"], p["base"], {"sync.edges.0.error_gains.1": -1.5})
+    want = _tree()
+    want["sync"]["edges"][0]["error_gains"] = [-2.0, -1.5]  # k_e1 of [sync], k_e2 varied
+    assert out == want
+    assert data == _tree()  # not modified
+
+
+@pytest.mark.parametrize(("scenario", "key", "expected"), [
+    ("team-tree", "sync.edges.2.alpha",
+     "error: --vary sync.edges.2.alpha: index 2 is out of range: sync.edges has 2 edges "
+     "(indexes 0..1: 0 vehicle -> arm, 1 vehicle -> vehicle2)"),
+    ("team-tree", "sync.edges.first.alpha",
+     "error: --vary sync.edges.first.alpha: sync.edges is a list of 2 edges: expected an "
+     "index 0..1 after it, got 'first'"),
+    ("team-tree", "sync.edges.1.communication",
+     'error: --vary sync.edges.1.communication: sync.edges.1.communication is "full", not a '
+     "number"),
+    ("team-tree", "sync.edges.0.from",
+     'error: --vary sync.edges.0.from: sync.edges.0.from is "vehicle", not a number'),
+    ("network-tree", "sync.edges.0.constraint",
+     "error: --vary sync.edges.0.constraint: sync.edges.0.constraint is not a number (it is "
+     'unset and takes an expression in s, L1, L2, e.g. "L2/L1*s")'),
+    ("team-tree", "sync.edges.0.alfa",
+     "error: --vary sync.edges.0.alfa: unknown key 'alfa' in sync.edges.0; did you mean "
+     '"alpha"? (keys there: from, to, constraint, controller, error_gains, alpha, gains, '
+     "offset, communication, network)"),
+    ("team-tree", "sync.edges.0.offset",
+     "error: --vary sync.edges.0.offset: sync.edges.0.offset cannot be varied in this "
+     "scenario: setting it, even to its current value 0.0, makes the scenario invalid "
+     "(sync.edges[0].offset: has no effect in a leader tree"),
+])
+def test_invalid_edge_keys_exit_2_with_one_error_line(scenario, key, expected, capsys,
+                                                      tmp_path):
+    out = tmp_path / "out"
+    assert main(["sweep", scenario, "--vary", f"{key}=0.2:0.5:3", "--out", str(out)]) == 2
+    assert _one_error(capsys).startswith(expected)
+    assert not out.exists()
+
+
 def test_random_takes_no_n_per_key():
     with pytest.raises(SpecError, match=r"expected KEY=START:STOP with --random .* got "
                                         r"sync\.alpha=0\.2:0\.8:4; drop the ':4'"):

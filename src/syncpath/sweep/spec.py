@@ -4,10 +4,12 @@ A KEY is a dotted path into the scenario file, e.g. ``agents.vehicle.initial_sta
 ``sync.error_gains.1``, ``agents.arm.plant.m2`` (``initial_state[0]`` is accepted too). It
 addresses the file's own structure where the file sets the value (so ``transversal_gains.0``
 of an arm written ``[K1, K2]`` sets K1 of both channels, as the file does) and the schema's
-defaults where it does not (``sync.alpha`` of a file without it). Every key must end at a
-number (or at an optional number that is unset, such as ``sync.rate``); every problem is a
-:class:`~syncpath.errors.SpecError` naming the ``--vary`` option and the key, with what
-exists there and a did-you-mean.
+defaults where it does not (``sync.alpha`` of a file without it). ``sync.edges.K.FIELD``
+is FIELD of edge K (the K-th ``[[sync.edges]]`` table); a law key the edge does not set has
+[sync]'s value, as in the run (``sync.edges.0.alpha`` of an edge without ``alpha``), and is
+set on that edge only. Every key must end at a number (or at an optional number that is
+unset, such as ``sync.rate``); every problem is a :class:`~syncpath.errors.SpecError`
+naming the ``--vary`` option and the key, with what exists there and a did-you-mean.
 
 :func:`apply` makes the scenario of one run: a copy of the file's data with the run's
 values set. The copy is validated by the normal schema on the worker, so an invalid
@@ -277,7 +279,7 @@ def scenario_data(source: Any) -> dict[str, Any]:
 
     load_scenario(source)  # every problem of the base scenario is reported as usual
     if isinstance(source, Scenario):
-        return _plain(source.model_dump(exclude_unset=True))
+        return _plain(source.model_dump(exclude_unset=True, by_alias=True))  # "from"
     if isinstance(source, Mapping):
         return copy.deepcopy(_plain(dict(source)))
     path = Path(source)
@@ -291,6 +293,28 @@ def scenario_data(source: Any) -> dict[str, Any]:
 def _model_field(model: Any, name: str) -> Any:
     fields = type(model).model_fields
     return fields.get(name)
+
+
+def _field_names(model: Any) -> dict[str, str]:
+    """The keys of a table as the file spells them (aliases) -> the model's field names."""
+    return {(info.alias or name): name for name, info in type(model).model_fields.items()}
+
+
+def _tables_noun(tables: Sequence[Any]) -> str:
+    """What a list of tables holds, in the plural (``edges`` or ``tables``)."""
+    from ..scenario.schema.sync import EdgeTable
+
+    return "edges" if isinstance(tables[0], EdgeTable) else "tables"
+
+
+def _tables_listed(tables: Sequence[Any]) -> str:
+    """The tables of a list in brief, for an error message (``0 a -> b, 1 b -> c``)."""
+    from ..scenario.schema import show
+    from ..scenario.schema.sync import EdgeTable
+
+    if isinstance(tables[0], EdgeTable):
+        return ", ".join(f"{k} {e.from_} -> {e.to}" for k, e in enumerate(tables))
+    return show(_plain([t.model_dump(exclude_unset=True, by_alias=True) for t in tables]))
 
 
 def _numeric_annotation(ann: Any) -> bool:
@@ -365,6 +389,7 @@ def check_settable(data: Mapping[str, Any], base: Mapping[str, Any], key: str,
     from ..scenario.schema import show, validate_scenario
 
     parts = key.split(".")
+    base = _edge_defaults(base, [key])
     value = _lookup(base, parts)  # None: an unset optional number, set explicitly unset
     if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
         value = _MISSING
@@ -392,6 +417,7 @@ def _check_path(scenario: Any, data: Mapping[str, Any], key: str, where: str) ->
     from pydantic import BaseModel
 
     from ..scenario.schema import did_you_mean, show
+    from ..scenario.schema.sync import EDGE_LAW_KEYS, EdgeTable
 
     parts = key.split(".")
     raw: Any = data
@@ -402,17 +428,20 @@ def _check_path(scenario: Any, data: Mapping[str, Any], key: str, where: str) ->
         here = ".".join(done) or "the scenario"
         last = i == len(parts) - 1
         if isinstance(model, BaseModel):
-            fields = list(type(model).model_fields)
-            if part not in fields:
+            names = _field_names(model)  # the file's spelling ("from", not "from_")
+            fields = list(names)
+            if part not in names:
                 raise SpecError(f"unknown key {part!r} in {here}{did_you_mean(part, fields)} "
                                 f"(keys there: {', '.join(fields)})", f"{where} {key}")
-            nxt_model = getattr(model, part)
+            nxt_model = getattr(model, names[part])
+            if nxt_model is None and isinstance(model, EdgeTable) and part in EDGE_LAW_KEYS:
+                # an edge without the key takes [sync]'s (a default of [sync] included)
+                nxt_model = getattr(scenario.sync, part)
             if nxt_model is None and last:
-                ann = _model_field(model, part).annotation
-                if not _numeric_annotation(ann):
+                info = _model_field(model, names[part])
+                if not _numeric_annotation(info.annotation):
                     raise SpecError(f"{key} is not a number (it is unset and takes "
-                                    f"{_model_field(model, part).description})",
-                                    f"{where} {key}")
+                                    f"{info.description})", f"{where} {key}")
                 return
             model = nxt_model
         elif isinstance(model, Mapping):
@@ -440,17 +469,30 @@ def _check_path(scenario: Any, data: Mapping[str, Any], key: str, where: str) ->
                 model = model[part]
         elif isinstance(model, list | tuple):
             seq = raw if isinstance(raw, list | tuple) else model
+            tables = bool(model) and isinstance(model[0], BaseModel)
+            if tables:
+                seq = model  # a list of tables: the schema's, as for any table
             if not seq:
                 raise SpecError(f"{here} is an empty list: it has no index {part!r}",
                                 f"{where} {key}")
+            what = _tables_noun(model) if tables else "values"
             if not re.fullmatch(r"\d+", part):
-                raise SpecError(f"{here} is a list of {len(seq)} values: expected an index "
+                raise SpecError(f"{here} is a list of {len(seq)} {what}: expected an index "
                                 f"0..{len(seq) - 1} after it, got {part!r}", f"{where} {key}")
             k = int(part)
+            if k >= len(seq) and tables:
+                raise SpecError(f"index {k} is out of range: {here} has {len(seq)} {what} "
+                                f"(indexes 0..{len(seq) - 1}: {_tables_listed(model)})",
+                                f"{where} {key}")
             if k >= len(seq):
                 raise SpecError(f"index {k} is out of range: {here} has {len(seq)} values "
                                 f"{show(list(seq))} (indexes 0..{len(seq) - 1})",
                                 f"{where} {key}")
+            if tables:
+                model = model[k]
+                raw = raw[k] if isinstance(raw, list | tuple) and k < len(raw) else _MISSING
+                done.append(part)
+                continue
             if isinstance(raw, list | tuple):
                 # the file's shape wins (e.g. an arm's [K1, K2] for both channels)
                 nxt = raw[k]
@@ -469,10 +511,13 @@ def _check_path(scenario: Any, data: Mapping[str, Any], key: str, where: str) ->
                 f"a list {show(_plain(model))}" if isinstance(model, list | tuple) else
                 show(model))
         hint = ""
-        if isinstance(model, list | tuple):
+        if isinstance(model, list | tuple) and model and isinstance(model[0], BaseModel):
+            what = f"a list of {len(model)} {_tables_noun(model)}"
+            hint = f"; vary a number of one of them, e.g. {key}.0.KEY"
+        elif isinstance(model, list | tuple):
             hint = f"; vary one of its values, e.g. {key}.0"
         elif isinstance(model, BaseModel):
-            hint = f" with keys {', '.join(type(model).model_fields)}"
+            hint = f" with keys {', '.join(_field_names(model))}"
         raise SpecError(f"{key} is {what}, not a number{hint}", f"{where} {key}")
 
 
@@ -486,15 +531,49 @@ def apply(data: Mapping[str, Any], base: Mapping[str, Any], values: Mapping[str,
         The file's data of the base scenario.
     base : mapping
         The validated base scenario as plain data (``model_dump``), which supplies the
-        lists the file does not write (defaults); tables the file does not write are
-        created with only the varied key, so that the run's scenario sets nothing else.
+        lists the file does not write (defaults; for an edge, [sync]'s list where the edge
+        has none); tables the file does not write are created with only the varied key, so
+        that the run's scenario sets nothing else.
     values : mapping of str to float
         Normalized dotted key -> value.
     """
     out = copy.deepcopy(dict(data))
+    base = _edge_defaults(base, values)
     for key, value in values.items():
         _set(out, base, key.split("."), value)
     return out
+
+
+def _edge_defaults(base: Mapping[str, Any], keys: typing.Iterable[str]) -> Mapping[str, Any]:
+    """``base`` with every edge's unset law keys taken from ``[sync]``, as the graph does.
+
+    An edge without ``alpha`` (or ``error_gains``, ``gains``, ...) uses ``[sync]``'s
+    (:func:`~syncpath.scenario.schema.sync.graph_spec`), so that is the value an edge key
+    has where the file does not set it: the value :func:`check_settable` tries, and the
+    list :func:`apply` copies into the edge before setting one of its values. Only the
+    ``[sync]`` table and its edges are copied, and only for a key of an edge.
+
+    Parameters
+    ----------
+    base : mapping
+        The validated base scenario as plain data (``model_dump``).
+    keys : iterable of str
+        The normalized dotted keys to be set.
+
+    Returns
+    -------
+    mapping
+        ``base`` itself when no key is an edge's or there are no edges, else a copy.
+    """
+    from ..scenario.schema.sync import EDGE_LAW_KEYS
+
+    sync = base.get("sync")
+    if (not isinstance(sync, Mapping) or not isinstance(sync.get("edges"), list | tuple)
+            or not any(k.startswith("sync.edges.") for k in keys)):
+        return base
+    edges = [{**e, **{k: sync.get(k) for k in EDGE_LAW_KEYS if e.get(k) is None}}
+             for e in sync["edges"]]
+    return {**base, "sync": {**sync, "edges": edges}}
 
 
 def _set(out: dict[str, Any], base: Any, parts: list[str], value: Any) -> list[str]:
