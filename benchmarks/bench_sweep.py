@@ -51,7 +51,7 @@ def per_run(sample: int, t_final: float, seed: int) -> dict[str, float]:
     from syncpath.scenario.reuse import reuse
     from syncpath.scenario.schema import validate_scenario
     from syncpath.sweep.api import plan
-    from syncpath.sweep.spec import apply
+    from syncpath.sweep.keys import apply
 
     p = plan(base_scenario(t_final), VARY, random=sample, seed=seed)
     datas = [apply(p["data"], p["base"], dict(zip(p["keys"], v, strict=True)))

@@ -21,7 +21,7 @@ from syncpath.sim.batch import batchable, simulate_many
 from syncpath.sim.simulator import SimulationError, new_run, simulate_system
 from syncpath.sweep.api import plan
 from syncpath.sweep.bundled import study
-from syncpath.sweep.spec import apply
+from syncpath.sweep.keys import apply
 
 
 def _same(a, b) -> None:

@@ -24,7 +24,7 @@ from sweep_helpers import SEED, VARY, ellipse_data, free_port, toml_text
 from syncpath.cli import main
 from syncpath.sweep.api import sweep
 from syncpath.sweep.batch import flatten_summary
-from syncpath.sweep.spec import apply
+from syncpath.sweep.keys import apply
 
 N = 200
 VARY_ARGS = [a for v in VARY for a in ("--vary", v)]
@@ -113,11 +113,11 @@ def test_rows_equal_syncpath_run_alone(reference, base_file, tmp_path, capsys):
     """20 runs, each written as a scenario file and run by ``syncpath run``: every summary
     figure is the same float (bit for bit; NaN = no settling time)."""
     from syncpath.scenario.schema import load_scenario
-    from syncpath.sweep.spec import _plain, scenario_data
+    from syncpath.sweep.keys import plain_tables, scenario_data
 
     _, df = reference
     data = scenario_data(base_file)
-    base = _plain(load_scenario(data).model_dump())
+    base = plain_tables(load_scenario(data).model_dump())
     keys = list(df.columns[1:4])
     for i in range(0, N, N // 20):
         row = df.iloc[i]

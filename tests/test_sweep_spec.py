@@ -15,9 +15,10 @@ from syncpath.errors import SpecError
 from syncpath.sweep import bundled as studies
 from syncpath.sweep.api import chunk_size_for, plan
 from syncpath.sweep.batch import Chunk, flatten_summary, run_chunk, structure_key
+from syncpath.sweep.keys import apply
 from syncpath.sweep.results import PartStore, assemble
 from syncpath.sweep.sampling import points
-from syncpath.sweep.spec import apply, parse_vary, vary_ranges
+from syncpath.sweep.spec import parse_vary, vary_ranges
 
 
 def _one_error(capsys) -> str:

@@ -59,8 +59,9 @@ def plan(scenario: Any, vary: Mapping[str, Any] | Sequence[str], *, random: int 
         For an invalid base scenario, key, range, sample count or seed.
     """
     from ..scenario.schema import load_scenario
+    from .keys import check_key, plain_tables, scenario_data
     from .sampling import points
-    from .spec import _plain, check_key, scenario_data, vary_ranges
+    from .spec import vary_ranges
 
     data = scenario_data(scenario)
     sc = load_scenario(data)
@@ -80,7 +81,7 @@ def plan(scenario: Any, vary: Mapping[str, Any] | Sequence[str], *, random: int 
     manifest = {"scenario": data, "ranges": [r.to_json() for r in ranges],
                 "random": random, "seed": seed if random is not None else None,
                 "runs": len(pts), "chunk_size": cs}
-    return {"data": data, "base": _plain(sc.model_dump()), "ranges": ranges, "keys": keys,
+    return {"data": data, "base": plain_tables(sc.model_dump()), "ranges": ranges, "keys": keys,
             "points": pts, "chunk_size": cs, "manifest": manifest, "scenario": sc}
 
 

@@ -52,7 +52,7 @@ class Chunk:
     data : dict
         The base scenario's file data.
     base : dict
-        The validated base scenario as plain data (defaults for :func:`~.spec.apply`).
+        The validated base scenario as plain data (defaults for :func:`~.keys.apply`).
     keys : tuple of str
         The varied keys.
     runs : tuple of (int, tuple of float)
@@ -298,7 +298,7 @@ def run_chunk(chunk: Chunk) -> ChunkResult:
     with ``status = "error"`` and the error line.
     """
     from ..scenario.schema import validate_scenario
-    from .spec import apply
+    from .keys import apply
 
     t0 = time.perf_counter()
     timing = {"validate_s": 0.0, "build_s": 0.0, "simulate_s": 0.0, "structures_new": 0.0,
