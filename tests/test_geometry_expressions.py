@@ -133,3 +133,67 @@ def test_non_closed_expression_curve_is_rejected():
         curve({"type": "expression", "components": ["cos(t)", "sin(t) + 0.1*t"]})
     with pytest.raises(CurveError, match="not closed"):
         curve({"type": "expression", "components": ["cos(t)", "sin(t)"], "period": 3.0})
+
+
+# ---- found by fuzzing: messages that misled
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        # 3e400 parses as inf: once "is not finite (division by zero?)"
+        ("3e400*cos(t)", "W: the constant 3e400 overflows float64 (|x| > 1.8e308)"),
+        ("-3e400", "W: the constant 3e400 overflows float64"),
+        ("1" + "0" * 400 + "*t", "W: the constant 1000000000"),
+        # SymPy folded these into Floats beyond float64, which the tape printed as
+        # "the constant 1.0000000000000000000000000000000000... is not finite"
+        ("1e308*1e308", "W: the constant 1e308*1e308 = 1.00e+616 overflows float64"),
+        ("1e308*1e308*cos(t)",
+         "W: the constant factor 1.00e+616 of '1e308*1e308*cos(t)' overflows float64"),
+        ("t + 1e308 + 1e308", "W: the constant term 2.00e+308 of 't + 1e308 + 1e308' overflows"),
+        ("2*t/1e-308/1e-308", "the constant factor 2.00e+616 of '2*t/1e-308/1e-308' overflows"),
+        # printed as written (not "1e+308 ** 2")
+        ("t*1e308^2", "W: '1e308^2' cannot be evaluated: it overflows float64"),
+        ("exp(1e300) + t", "W: 'exp(1e300)' cannot be evaluated: it overflows float64"),
+        ("log(-1) + t", "W: 'log(-1)' cannot be evaluated: outside the domain of log"),
+    ],
+)
+def test_overflowing_constants_are_named_as_written(text, message):
+    with pytest.raises(ExpressionError) as info:
+        parse_expression(text, ["t"], where="W")
+    assert message in str(info.value)
+    assert "is not finite" not in str(info.value)
+
+
+def test_constants_within_float64_are_accepted():
+    assert float(parse_expression("1e308*1e308/1e308", [])) == pytest.approx(1e308)
+    assert float(parse_expression("1.7e308", [])) == 1.7e308
+
+
+def test_period_mismatch_of_float64_rounding_is_said_as_such():
+    # sin(1e9*t) is 2 pi-periodic, but not in float64: 1e9 * fl(2 pi) misses a multiple of
+    # 2 pi by 1e-6 rad. Once "closed but not smooth at the period" (the value's gap 1e-10
+    # passes the 1e-9 tolerance, the derivatives' gaps do not) or "not closed".
+    for third in ("1e-4*sin(1e9*t)", "sin(1e9*t)"):
+        with pytest.raises(CurveError) as info:
+            curve({"type": "expression", "components": ["cos(t)", "sin(t)", third]})
+        msg = str(info.value)
+        assert "the curve is periodic only up to float64 rounding" in msg, msg
+        assert "components[2] changes at" in msg and "float64 spacings" in msg, msg
+        assert "expected components that are 6.28318530718-periodic in t" in msg, msg
+        assert "not smooth" not in msg and "not closed" not in msg, msg
+
+
+def test_derivative_that_is_not_periodic_is_named():
+    # |sin(t/2)| closes up, but its derivative jumps from -1/2 to 1/2 at t = 0
+    with pytest.raises(CurveError) as info:
+        curve({"type": "expression", "components": ["cos(t)", "sin(t)", "abs(sin(t/2))"]})
+    msg = str(info.value)
+    assert "the curve is closed but not smooth at the period: its derivative of order 1 " \
+           "differs by 0.5 between t = 0 and t + period = 6.28319" in msg, msg
+    assert "float64" not in msg
+    # a slightly wrong frequency is not rounding: 1e6 (1 + 1e-12) misses by 6e-6 rad
+    with pytest.raises(CurveError, match=r"the curve is not closed: .* expected components "
+                                         r"that are 6\.28318530718-periodic in t"):
+        curve({"type": "expression",
+               "components": ["cos(t)", "sin(t)", "1e-3*sin(1e6*(1 + 1e-12)*t)"]})

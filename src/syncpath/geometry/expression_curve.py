@@ -28,6 +28,12 @@ __all__ = ["ExpressionCurve"]
 
 _T = sp.Symbol("t", real=True)
 
+#: sigma, sigma', sigma'' must repeat after a period to this fraction of their size.
+PERIOD_TOLERANCE = 1e-9
+#: A mismatch at the period no larger than what moving t by this many float64 spacings
+#: does is float64 rounding (a frequency too high), not a curve that fails to close.
+ROUNDING_SHIFTS = 64
+
 
 class ExpressionCurve(Curve):
     """Curve given by one expression per coordinate in the parameter ``t``.
@@ -153,23 +159,57 @@ class ExpressionCurve(Curve):
         return 0.5 * (a + b)
 
     def _check_periodic(self) -> None:
-        lam = np.linspace(0.0, self.period, 7)[:-1]
-        d0 = self.derivatives(lam, 2)
-        d1 = self.derivatives(lam + self.period, 2)
-        scale = 1.0 + np.max(np.abs(d0), axis=(1, 2))
-        gap = np.max(np.abs(d1 - d0), axis=(1, 2)) / scale
-        if gap[0] > 1e-9:
+        """sigma, sigma' and sigma'' at t + period must equal those at t, to 1e-9 of their
+        size on the curve. A mismatch that a shift of t by a few float64 roundings explains
+        (sin(1e9*t): 1e9 * fl(2 pi) is not a multiple of 2 pi to float64 precision) is said
+        as such, not as a curve that fails to close."""
+        P = self.period
+        lam = np.linspace(0.0, P, 7)[:-1]
+        d0 = self.derivatives(lam, 3)  # (order, sample, component)
+        d1 = self.derivatives(lam + P, 3)
+        diff = np.abs(d1[:3] - d0[:3])
+        gap = np.max(diff, axis=(1, 2)) / (1.0 + np.max(np.abs(d0[:3]), axis=(1, 2)))
+        bad = gap > PERIOD_TOLERANCE
+        if not bad.any():
+            return
+        k = int(np.argmax(bad))
+        i, c = np.unravel_index(int(np.argmax(diff[k])), diff[k].shape)
+        t0, t1 = float(lam[i]), float(lam[i] + P)
+        what = "sigma" if k == 0 else f"its derivative of order {k}"
+        # float64 rounding, if moving t by a few float64 spacings changes components[c] as
+        # much as the gap (by its next derivative there: a kink at t has no effect on it,
+        # and a sampled maximum of a fast oscillation would alias)
+        u = float(np.spacing(t1))
+        steps = ROUNDING_SHIFTS * u
+        rate = max(abs(float(d0[k + 1, i, c])), abs(float(d1[k + 1, i, c])))
+        wobble = rate * steps
+        name = f"components[{c}]" if k == 0 else f"the derivative of order {k} of components[{c}]"
+        if wobble >= diff[k, i, c]:
+            raise CurveError(
+                f"the curve is periodic only up to float64 rounding: {what} differs by "
+                f"{diff[k, i, c]:.3g} between t = {t0:.6g} and t + period = {t1:.6g} (relative "
+                f"{gap[k]:.2g}, tolerance {PERIOD_TOLERANCE:g}), but {name} changes at "
+                f"{rate:.3g} per unit of t there, so moving t by {ROUNDING_SHIFTS} float64 "
+                f"spacings ({steps:.2g}) already changes it by about {wobble:.3g}: it "
+                "oscillates too fast for float64 to repeat after the period; expected "
+                f"components that are {P:.12g}-periodic in t to {PERIOD_TOLERANCE:g} in "
+                "float64, with frequencies below about 1e+05 per unit of t",
+                self.where)
+        if k == 0:
             raise CurveError(
                 f"the curve is not closed: sigma(t + period) != sigma(t) (gap "
-                f"{np.max(np.abs(d1[0] - d0[0])):.3g} m with period = {self.period:.12g})",
+                f"{np.max(diff[0, i]):.3g} m at t = {t0:.6g} with period = {P:.12g}); expected "
+                f"components that are {P:.12g}-periodic in t",
                 self.where,
             )
-        if np.max(gap) > 1e-9:
-            raise CurveError(
-                "the curve is closed but not smooth at the period: its derivatives are not "
-                f"{self.period:.12g}-periodic",
-                self.where,
-            )
+        raise CurveError(
+            f"the curve is closed but not smooth at the period: {what} differs by "
+            f"{np.max(diff[k, i]):.3g} between t = {t0:.6g} and t + period = {t1:.6g} (relative "
+            f"{gap[k]:.2g}, tolerance {PERIOD_TOLERANCE:g}), so it is not {P:.12g}-periodic; "
+            f"expected components whose derivatives up to order 2 are {P:.12g}-periodic in t "
+            "too (no corner where the curve closes)",
+            self.where,
+        )
 
 
 def _derivs_source(exprs: list[sp.Expr], kmax: int) -> str:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import ast
 import math
+import sys
 from collections.abc import Iterable, Mapping
 
 import sympy as sp
@@ -55,6 +56,10 @@ _FLOAT_FUNCTIONS = {
 
 MAX_LENGTH = 10_000
 
+#: The largest finite float64; a constant beyond it cannot be computed with.
+_FLOAT_MAX = sys.float_info.max
+_OVERFLOW = "overflows float64 (|x| > 1.8e308)"
+
 _BINOPS = {
     ast.Add: lambda a, b: a + b,
     ast.Sub: lambda a, b: a - b,
@@ -73,11 +78,33 @@ def _quote(text: str, limit: int = 80) -> str:
     return repr(text) if len(text) <= limit else repr(text[: limit - 3] + "...")
 
 
+def _cut(text: str, limit: int = 60) -> str:
+    """``text`` cut after ``limit`` characters, for messages."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _describe(node: ast.AST) -> str:
     try:
         return _quote(ast.unparse(node))
     except Exception:  # pragma: no cover - unparse handles every parsed node
         return type(node).__name__
+
+
+def _overflows(x: sp.Expr) -> bool:
+    """True for a number beyond the float64 range (SymPy keeps any exponent: 1e308*1e308
+    is the Float 1e616, which the tape would turn into inf)."""
+    try:
+        return not math.isfinite(float(x))
+    except (OverflowError, TypeError, ValueError):
+        return True
+
+
+def _big(x: sp.Expr) -> str:
+    """A number beyond float64 for messages (``1.00e+616``)."""
+    try:
+        return str(sp.Float(x, 3))
+    except (TypeError, ValueError):  # pragma: no cover - the language has real numbers only
+        return sp.sstr(x)[:40]
 
 
 def parse_expression(
@@ -134,9 +161,9 @@ def parse_expression(
     for name, value in (constants or {}).items():
         syms[name] = sp.Float(float(value))
 
-    source = text.replace("^", "**")
+    source = text.replace("^", "**").strip()
     try:
-        tree = ast.parse(source.strip(), mode="eval")
+        tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
         col = f" at column {exc.offset}" if exc.offset else ""
         raise ExpressionError(f"{where}: cannot parse {_quote(text)}{col}: {exc.msg}") from None
@@ -146,12 +173,37 @@ def parse_expression(
     def _fold(name: str, arg: sp.Expr, node: ast.AST) -> sp.Expr:
         try:
             value = _FLOAT_FUNCTIONS[name](float(arg))
-        except (OverflowError, ValueError, TypeError, ZeroDivisionError):
-            raise ExpressionError(f"{where}: {_describe(node)} cannot be evaluated (overflow, "
-                                  "or outside the domain of the function)") from None
+        except OverflowError:
+            raise ExpressionError(f"{where}: {_quote(written(node))} cannot be evaluated: it "
+                                  f"{_OVERFLOW}") from None
+        except (ValueError, TypeError, ZeroDivisionError):
+            raise ExpressionError(f"{where}: {_quote(written(node))} cannot be evaluated: "
+                                  f"outside the domain of {name}") from None
         if not math.isfinite(value):
-            raise ExpressionError(f"{where}: {_describe(node)} is not a finite real number")
+            raise ExpressionError(f"{where}: {_quote(written(node))} is not a finite real number")
         return sp.Float(value)
+
+    def written(node: ast.AST) -> str:
+        """The text of ``node`` as the user wrote it (``^`` for powers, as written)."""
+        seg = ast.get_source_segment(source, node)
+        if seg is None:  # pragma: no cover - every parsed node has a position
+            return ast.unparse(node)
+        return seg.replace("**", "^") if "**" not in text else seg
+
+    def finite_numbers(expr: sp.Expr, node: ast.AST) -> sp.Expr:
+        """``expr`` of a sum or product ``node``, unless its constant part is beyond
+        float64 (SymPy folds 1e308*1e308 into the Float 1e616)."""
+        if expr.is_number:
+            if _overflows(expr):
+                raise ExpressionError(f"{where}: the constant {_cut(written(node))} = "
+                                      f"{_big(expr)} {_OVERFLOW}")
+            return expr
+        for a in expr.args if isinstance(expr, sp.Add | sp.Mul) else ():
+            if a.is_number and _overflows(a):
+                what = "term" if isinstance(expr, sp.Add) else "factor"
+                raise ExpressionError(f"{where}: the constant {what} {_big(a)} of "
+                                      f"{_quote(written(node), 60)} {_OVERFLOW}")
+        return expr
 
     def build(node: ast.AST) -> sp.Expr:
         if isinstance(node, ast.Constant):
@@ -160,6 +212,8 @@ def parse_expression(
                 raise ExpressionError(
                     f"{where}: only numbers are allowed as constants, got {_describe(node)}"
                 )
+            if abs(value) > _FLOAT_MAX:  # 3e400 parses as inf, 10...0 as a huge int
+                raise ExpressionError(f"{where}: the constant {_cut(written(node))} {_OVERFLOW}")
             return sp.Integer(value) if isinstance(value, int) else sp.Float(repr(value))
         if isinstance(node, ast.Name):
             if node.id in syms:
@@ -179,20 +233,22 @@ def parse_expression(
             # a chain a + b - c + ...: one n-ary sum (SymPy builds a chain of binary sums in
             # quadratic time) and no recursion along the chain
             terms = []
+            chain = node
             while isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub):
                 right = build(node.right)
                 terms.append(-right if isinstance(node.op, ast.Sub) else right)
                 node = node.left
             terms.append(build(node))
-            return sp.Add(*reversed(terms))
+            return finite_numbers(sp.Add(*reversed(terms)), chain)
         if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult | ast.Div):
             factors = []
+            chain = node
             while isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult | ast.Div):
                 right = build(node.right)
                 factors.append(sp.Pow(right, -1) if isinstance(node.op, ast.Div) else right)
                 node = node.left
             factors.append(build(node))
-            return sp.Mul(*reversed(factors))
+            return finite_numbers(sp.Mul(*reversed(factors)), chain)
         if isinstance(node, ast.BinOp):
             op = _BINOPS.get(type(node.op))
             if op is None:
@@ -203,12 +259,15 @@ def parse_expression(
                 # as 9^9^9 would otherwise take SymPy unbounded time and memory
                 try:
                     value = float(left) ** float(right)
-                except (OverflowError, ZeroDivisionError, TypeError):
-                    raise ExpressionError(
-                        f"{where}: {_describe(node)} cannot be evaluated (overflow or 0^negative)"
-                    ) from None
+                except OverflowError:
+                    raise ExpressionError(f"{where}: {_quote(written(node))} cannot be "
+                                          f"evaluated: it {_OVERFLOW}") from None
+                except (ZeroDivisionError, TypeError):
+                    raise ExpressionError(f"{where}: {_quote(written(node))} cannot be "
+                                          "evaluated: 0 to a negative power") from None
                 if isinstance(value, complex) or not math.isfinite(value):
-                    raise ExpressionError(f"{where}: {_describe(node)} is not a finite real number")
+                    raise ExpressionError(
+                        f"{where}: {_quote(written(node))} is not a finite real number")
                 return sp.Float(value)
             return op(left, right)
         if isinstance(node, ast.UnaryOp):
