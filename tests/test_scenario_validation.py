@@ -331,6 +331,24 @@ CASES = [
     Case("network-delay-too-many-messages", "network.delay",
          "messages in flight on a link at 1000 Hz; at most 1e+06",
          lambda d: d.update(network={"delay": 1e6, "timeout": 2e6})),
+    # ---- found by fuzzing: misleading messages
+    Case("curve-constant-overflows", "agents.arm.curve.components[0]",
+         "the constant 3e400 overflows float64 (|x| > 1.8e308)",
+         _set(ARM, curve={"type": "expression",
+                          "components": ["3e400*cos(t)", "0.4*sin(t)", "0.2*cos(t)+0.07"]})),
+    Case("curve-constant-product-overflows", "agents.arm.curve.components[0]",
+         "the constant factor 1.00e+616 of '1e308*1e308*cos(t)' overflows float64",
+         _set(ARM, curve={"type": "expression",
+                          "components": ["1e308*1e308*cos(t)", "0.4*sin(t)", "0.2*cos(t)+0.07"]})),
+    Case("constraint-constant-overflows", "sync.constraint",
+         "the constant 1e308*1e308 = 1.00e+616 overflows float64",
+         _set(SYNC, constraint="s + 1e308*1e308")),
+    Case("constraint-overflows-on-domain", "sync.constraint",
+         "'1e308*s' overflows float64 at s = 1.79813 in [0, L1] = [0, 2.90653]: f(s) is not "
+         "finite", _set(SYNC, constraint="1e308*s")),
+    Case("constraint-overflows-with-lengths", "sync.constraint",
+         "'L1*1e308*s' overflows float64 with L1 = 2.90653, L2 = 2.66367: it has the constant "
+         "2.907e+308", _set(SYNC, constraint="L1*1e308*s")),
 ]
 
 assert len({c.id for c in CASES}) == len(CASES)
@@ -395,6 +413,19 @@ def test_check_rejects_the_same_input(case, tmp_path, capsys, no_simulation):
     assert rc == 2, captured.err
     _check_stderr(case, captured.err)
     assert "ok:" not in captured.out
+
+
+@pytest.mark.parametrize("case_id", ["curve-constant-overflows", "curve-constant-product-overflows",
+                                     "constraint-constant-overflows",
+                                     "constraint-overflows-on-domain",
+                                     "constraint-overflows-with-lengths"])
+def test_expression_errors_name_their_key_once(case_id, tmp_path, capsys, no_simulation):
+    # once "error: sync: sync.constraint: the constant 1.0000000000000000000... is not finite"
+    case = next(c for c in CASES if c.id == case_id)
+    assert main(["check", str(_scenario_file(case, tmp_path))]) == 2
+    line = _check_stderr(case, capsys.readouterr().err)
+    assert line.startswith(f"error: {case.key}: ") and line.count(case.key) == 1, line
+    assert "not continuous" not in line and "is not finite in floating point" not in line, line
 
 
 def test_at_least_thirty_distinct_invalid_scenarios():

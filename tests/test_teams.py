@@ -253,3 +253,59 @@ def test_phase_maps_are_checked():
         with pytest.raises(syncpath.SpecError, match=words) as info:
             syncpath.simulate(data)
         assert str(info.value).startswith("agents.v1.phase")
+
+
+# ---- found by fuzzing: misleading messages
+
+KEY_ONCE = [
+    # (case of BAD_GRAPHS, the message's start after the key)
+    ("self-loop", "the edge v1 -> v1 joins 'v1' to itself; expected two different agents"),
+    ("same-pair", "the edge a1 -> v1: 'a1' and 'v1' are already joined by sync.edges[0] "
+                  "(v1-a1); expected one edge per pair of agents"),
+    ("not-connected", "the edge v2 -> a2: the graph is not connected"),
+    ("tree-cycle", "the edge v2 -> v1 closes a cycle; a leader topology needs a tree"),
+    ("offsets-disagree", "the edge v2 -> v1: the phase offsets disagree around a cycle"),
+    ("from-follower-fprime-zero", "on the edge v1 -> a1, the follower 'v1' is the edge's "
+                                  "`from`, so it divides by f'(s)"),
+    ("none-from-follower", "on the edge v1 -> a1, with communication \"none\" the follower "
+                           "holds its speed"),
+]
+
+
+@pytest.mark.parametrize(("case", "start"), KEY_ONCE, ids=[c[0] for c in KEY_ONCE])
+def test_graph_errors_name_the_edge_once(tmp_path, capsys, case, start):
+    # once "error: sync.edges[2]: sync.edges[2] (v2-v1): closes a cycle; ..."
+    _, sync, key, _ = next(c for c in BAD_GRAPHS if c[0] == case)
+    data = scenario({"v1": VEHICLE, "a1": ARM, "v2": VEHICLE2, "a2": ARM2}, sync)
+    path = tmp_path / "s.toml"
+    path.write_text(to_toml(data))
+    assert main(["check", str(path)]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert len(err) == 1 and err[0].startswith(f"error: {key}: {start}"), err
+    edge = key[:key.index("]") + 1]  # sync.edges[2]
+    assert err[0].count(edge) == 1, err[0]
+
+
+def test_constraint_overflow_of_an_edge_is_named(tmp_path, capsys):
+    # once "'1e308*s' is not continuous on [0, L1]"
+    sync = _bad(edges=[{"from": "v1", "to": "a1", "constraint": "1e308*s"},
+                       {"from": "v1", "to": "v2"}])
+    path = tmp_path / "s.toml"
+    path.write_text(to_toml(scenario({"v1": VEHICLE, "a1": ARM, "v2": VEHICLE2}, sync)))
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("error: sync.edges[0].constraint: '1e308*s' overflows float64 at s = "
+                          "1.79813 in [0, L1] = [0, 2.90653]: f(s) is not finite"), err
+
+
+def test_communication_of_a_leaderless_edge_has_no_effect(tmp_path, capsys):
+    # the phase coupling reads no `communication`: warn, as for the other unused keys
+    sync = {"type": "position", "topology": "leaderless",
+            "edges": [{"from": "v1", "to": "v2", "communication": "full"},
+                      {"from": "v2", "to": "v3", "communication": "none"}]}
+    path = tmp_path / "s.toml"
+    path.write_text(to_toml(scenario({"v1": VEHICLE, "v2": VEHICLE2, "v3": VEHICLE3}, sync)))
+    assert main(["check", str(path)]) == 0
+    warns = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("warning:")]
+    assert warns == [f'warning: sync.edges[{k}].communication: has no effect with type = '
+                     '"position" and topology = "leaderless"' for k in (0, 1)], warns

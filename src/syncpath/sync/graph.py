@@ -9,8 +9,10 @@ the tables of :mod:`.tables` that :func:`~syncpath.sync.laws.node_input` reads.
 from __future__ import annotations
 
 import math
+import sys
 import warnings as _warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -22,11 +24,14 @@ from .topology import (
     DEFAULT_PHASE,
     GraphSpec,
     check_topology,
-    edge_label,
     spanning_order,
 )
 
 __all__ = ["SyncGraph"]
+
+#: Finite values this close to the float64 range next to non-finite ones mean an overflow
+#: (a pole leaves moderate values beside it on the grid).
+_NEAR_OVERFLOW = 1e-8 * sys.float_info.max
 
 _LAWS = {"linear": 0, "finite-time": 1}
 _COMM = {"full": tb.COMM_FULL, "input": tb.COMM_INPUT, "none": tb.COMM_NONE}
@@ -176,12 +181,14 @@ class SyncGraph:
 
     def _constraint(self, e, lengths: Mapping[str, float]) -> Constraint:
         key = f"{e.key}.constraint"
+        L1, L2 = float(lengths[e.frm]), float(lengths[e.to])
         if self._make_constraint is not None:
-            return self._make_constraint(e.constraint, float(lengths[e.frm]),
-                                         float(lengths[e.to]), key, self.warnings)
-        with _warnings.catch_warnings(record=True) as caught:
+            with _explained(e.constraint, L1, L2, key):
+                return self._make_constraint(e.constraint, L1, L2, key, self.warnings)
+        with _warnings.catch_warnings(record=True) as caught, \
+                _explained(e.constraint, L1, L2, key):
             _warnings.simplefilter("always")
-            con = Constraint(e.constraint, float(lengths[e.frm]), float(lengths[e.to]), key=key)
+            con = Constraint(e.constraint, L1, L2, key=key)
         for w in caught:
             msg = " ".join(str(w.message).split())
             if msg not in self.warnings:
@@ -192,7 +199,8 @@ class SyncGraph:
         """The follower must be able to enforce its edge with what it receives."""
         assert con is not None
         pair = e.key == "sync"  # the one-edge form [sync] agents = [a, b]: name its keys
-        label = "" if pair else f"{edge_label(e)}: "
+        # the error's key names the edge (sync.edges[1].communication): say which agents
+        label = "" if pair else f"on the edge {e.frm} -> {e.to}, "
         if e.communication == "none":
             if follower != e.to:
                 if pair:
@@ -231,7 +239,8 @@ class SyncGraph:
 
     def _phase_map(self, name: str, text: str, length: float) -> Constraint:
         key = f"agents.{name}.phase"
-        with _warnings.catch_warnings(record=True):
+        with _warnings.catch_warnings(record=True), \
+                _explained(text, float(length), 1.0, key, ("s", "L")):
             _warnings.simplefilter("always")
             pm = Constraint(text, float(length), 1.0, key=key, variables=("s", "L"))
         if not pm.is_circle_map or pm.winding == 0:
@@ -273,3 +282,84 @@ class SyncGraph:
             elif b == i:
                 out.append(a)
         return out
+
+
+# --------------------------------------------------------------------------- messages
+
+
+@contextmanager
+def _explained(text: str, L1: float, L2: float, key: str,
+               variables: tuple[str, ...] = ("s", "L1", "L2")) -> Iterator[None]:
+    """Errors of a constraint (or phase map) named once by ``key``, and an overflow said
+    as one: the constraint's own check calls ``1e308*s`` "not continuous" when its values
+    leave float64 on [0, L1]."""
+    try:
+        yield
+    except SpecError as exc:
+        message = _overflow(text, L1, L2, variables)
+        if message is not None:
+            raise SpecError(message, key) from None
+        body = str(exc)
+        if exc.key is None and body.startswith(f"{key}: "):  # the tape's errors (key in text)
+            raise SpecError(body[len(key) + 2:], key) from None
+        raise
+
+
+def _overflow(text: str, L1: float, L2: float, variables: tuple[str, ...]) -> str | None:
+    """Why the constraint ``text`` overflows float64 on [0, L1], or None if it does not."""
+    import sympy as sp
+
+    from ..geometry.expression_limits import N_CONSTRAINT_CHECK
+    from ..geometry.expressions import parse_expression
+    from ..geometry.tape import build_tape
+    from ..geometry.tape_interpreter import tape_values
+
+    names = list(variables)
+    lengths = dict(zip(names[1:], (L1, L2), strict=False))
+    with_lengths = ", ".join(f"{n} = {v:.6g}" for n, v in lengths.items())
+    domain = f"[0, {names[1]}] = [0, {L1:.6g}]"
+    s = sp.Symbol("s", real=True)
+    try:
+        expr = parse_expression(text, names, symbols={"s": s})
+        expr = expr.subs({sp.Symbol(n, real=True): v for n, v in lengths.items()})
+        for a in sorted(expr.atoms(sp.Number), key=abs, reverse=True):
+            try:
+                big = not math.isfinite(float(a))
+            except (OverflowError, TypeError, ValueError):
+                big = True
+            if big:
+                return (f"{text!r} overflows float64 with {with_lengths}: it has the constant "
+                        f"{sp.Float(a, 4)!s} (|x| > 1.8e308); expected f(s), f'(s) and f''(s) "
+                        f"finite on {domain}")
+        tape = build_tape([expr], [s])
+    except SpecError:
+        return None
+    grid = np.linspace(0.0, L1, N_CONSTRAINT_CHECK)
+    with np.errstate(all="ignore"):
+        vals = tape_values(tape, grid, 2)[0]  # (3, n): f, f', f''
+    finite = np.isfinite(vals)
+    if finite.all():
+        return None  # a pole between the grid points, found by interval arithmetic
+    i = int(np.argmax(~finite.all(axis=0)))
+    k = int(np.argmax(~finite[:, i]))
+    # the exact value there (SymPy's floats have no exponent limit): a real number means
+    # that f^(k) is defined at s but float64 cannot hold it or an intermediate result;
+    # a pole or a restricted domain (log(s) at 0) gives zoo, oo, nan or a complex number
+    try:
+        exact = (sp.diff(expr, s, k) if k else expr).evalf(20, subs={s: sp.Float(grid[i])})
+        real = bool(exact.is_real and exact.is_finite and exact.is_number)
+    except Exception:  # a failed evaluation only means "not known"
+        real = False
+    near = vals[k, max(i - 1, 0):i + 2]
+    if not real and not (np.abs(near[np.isfinite(near)]) >= _NEAR_OVERFLOW).any():
+        return None  # "not continuous" is right
+    what = ("f(s)", "f'(s)", "f''(s)")[k]
+    if real and abs(exact) <= sys.float_info.max:
+        why = f"its value is {float(exact):.6g}, but an intermediate result exceeds 1.8e308"
+    elif real:
+        why = f"|{what}| = {sp.Float(abs(exact), 4)!s}, above the largest float64 1.797e+308"
+    else:
+        why = "|x| > 1.8e308"
+    return (f"{text!r} overflows float64 at s = {grid[i]:.6g} in {domain}: {what} is not "
+            f"finite ({why}); expected f(s), f'(s) and f''(s) finite on {domain} (smaller "
+            "coefficients)")

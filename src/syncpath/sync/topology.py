@@ -158,6 +158,11 @@ def edge_label(e: EdgeSpec) -> str:
     return f"{e.key} ({e.name})"
 
 
+def _pair(e: EdgeSpec) -> str:
+    """``vehicle -> arm``: the agents of an edge, for messages whose key is the edge's."""
+    return f"{e.frm} -> {e.to}"
+
+
 def spanning_order(root: str, edges: Sequence[EdgeSpec]) -> list[tuple[str, EdgeSpec | None]]:
     """Breadth-first order of a tree from ``root``: ``(agent, edge to its parent)``."""
     adj: dict[str, list[EdgeSpec]] = {}
@@ -208,15 +213,16 @@ def check_topology(spec: GraphSpec, agents: Sequence[str]) -> None:
     for e in spec.edges:
         for end, name in (("from", e.frm), ("to", e.to)):
             if name not in known:
-                raise SpecError(f"{edge_label(e)}: unknown agent {name!r} as {end} (agents: "
-                                f"{', '.join(known)})", f"{e.key}.{end}")
+                raise SpecError(f"unknown agent {name!r} as {end} of the edge {_pair(e)} "
+                                f"(agents: {', '.join(known)})", f"{e.key}.{end}")
         if e.frm == e.to:
-            raise SpecError(f"{edge_label(e)}: an edge joins two different agents, got "
-                            f"{e.frm!r} twice", e.key)
+            raise SpecError(f"the edge {_pair(e)} joins {e.frm!r} to itself; expected two "
+                            f"different agents as from and to, got {e.frm!r} twice", e.key)
         pair = frozenset((e.frm, e.to))
         if pair in pairs:
-            raise SpecError(f"{edge_label(e)}: {e.frm!r} and {e.to!r} are already joined by "
-                            f"{edge_label(pairs[pair])}", e.key)
+            raise SpecError(f"the edge {_pair(e)}: {e.frm!r} and {e.to!r} are already joined "
+                            f"by {edge_label(pairs[pair])}; expected one edge per pair of "
+                            "agents", e.key)
         pairs[pair] = e
     names: dict[str, EdgeSpec] = {}
     for e in spec.edges:  # "a-b" -> "c" and "a" -> "b-c" would share their output columns
@@ -233,8 +239,9 @@ def check_topology(spec: GraphSpec, agents: Sequence[str]) -> None:
         lone = [e for e in spec.edges if e.frm not in reached]
         side_a = ", ".join(sorted(reached))
         side_b = ", ".join(sorted(set(members) - reached))
-        raise SpecError(f"{edge_label(lone[0])}: the graph is not connected ({side_a} and "
-                        f"{side_b} are not joined)", lone[0].key)
+        raise SpecError(f"the edge {_pair(lone[0])}: the graph is not connected ({side_a} "
+                        f"and {side_b} are not joined); expected the edges to join all their "
+                        "agents", lone[0].key)
     if spec.topology == "leader":
         if spec.leader is None:
             raise SpecError("missing required key; expected the root of the leader tree (an "
@@ -244,8 +251,8 @@ def check_topology(spec: GraphSpec, agents: Sequence[str]) -> None:
                             f"{spec.leader!r}", "sync.leader")
         if len(spec.edges) != len(members) - 1:
             extra = _cycle_edge(spec.edges)
-            raise SpecError(f"{edge_label(extra)}: closes a cycle; a leader topology needs a "
-                            "tree (each follower has one parent)", extra.key)
+            raise SpecError(f"the edge {_pair(extra)} closes a cycle; a leader topology needs "
+                            "a tree (each follower has one parent)", extra.key)
     elif spec.kind == "position":
         _check_offsets(spec)
 
@@ -327,7 +334,7 @@ def _check_offsets(spec: GraphSpec) -> None:
         if rf == rt:
             gap = pt - pf - e.offset
             if abs(gap - round(gap)) > 1e-9:
-                raise SpecError(f"{edge_label(e)}: the phase offsets disagree around a cycle "
+                raise SpecError(f"the edge {_pair(e)}: the phase offsets disagree around a cycle "
                                 f"(around it they leave {math.remainder(gap, 1.0):.6g} cycles "
                                 "instead of a whole number); no configuration satisfies every "
                                 "edge", f"{e.key}.offset")

@@ -181,7 +181,7 @@ class Scenario(_Table):
         for k, e in enumerate(s.edges or ()):
             for end, n in (("from", e.from_), ("to", e.to)):
                 if n not in self.agents:
-                    raise _err(f"sync.edges[{k}] ({e.from_}-{e.to}): unknown agent {show(n)}"
+                    raise _err(f"the edge {e.from_} -> {e.to} names the unknown agent {show(n)}"
                                f"{did_you_mean(n, names)} (agents: {', '.join(names)})",
                                f"sync.edges[{k}].{end}")
         spec = self.graph_spec()

@@ -203,12 +203,14 @@ class SyncSpec(_Table):
                        "agents are)", f"{key}.offset")
 
     def ignored_keys(self) -> list[str]:
-        """Keys set in the file that the chosen form and type do not use."""
+        """Keys set in the file that the chosen form and type do not use (below ``sync``:
+        ``"communication"``, ``"edges[1].communication"``)."""
         if self.type == "none":
             return [k for k in self.model_fields_set if k != "type"]
         graph = self.edges is not None
         used = {"type", "agents", "rate", "topology", "leader", "edges", "pacer_speed",
                 "pacer_gain"}
+        leaderless = False
         if self.type == "position":
             leaderless = graph and self.topology == "leaderless"
             used |= {"phase_rate", "offset", "error_gains"} if leaderless else {
@@ -216,7 +218,11 @@ class SyncSpec(_Table):
                 "communication"}
         else:
             used |= {"gains"}
-        return [k for k in type(self).model_fields if k in self.model_fields_set and k not in used]
+        out = [k for k in type(self).model_fields if k in self.model_fields_set and k not in used]
+        if leaderless:  # the phase coupling has one law and needs no partner's input
+            out += [f"edges[{k}].communication" for k, e in enumerate(self.edges or ())
+                    if e.communication is not None]
+        return out
 
     @property
     def effective_rate(self) -> float | None:
