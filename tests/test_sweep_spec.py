@@ -475,6 +475,27 @@ def test_a_server_that_waits_for_a_request_is_not_taken_for_a_scheduler():
         probe_scheduler(f"tcp://127.0.0.1:{port}", timeout=0.5)
 
 
+@pytest.mark.parametrize(("reply", "words"), [
+    ((1 << 40).to_bytes(8, "little"), "its first message announces 1099511627776 bytes"),
+    ((8).to_bytes(8, "little") + b"\xff" * 7, "sent only part of a 8-byte first message"),
+])
+def test_a_server_that_sends_garbage_and_holds_on_is_refused_in_time(reply, words):
+    """A server that sends bytes that are not a Dask handshake and then keeps the
+    connection open: Dask's client read them as the length of a frame and waited as long
+    as the server held on (a sweep hung). The probe reads the first message, bounded in
+    size and time."""
+    import time
+
+    from syncpath.sweep.runner import probe_scheduler
+
+    port = _server(reply)
+    t0 = time.monotonic()
+    with pytest.raises(SpecError, match="is not a Dask scheduler") as info:
+        probe_scheduler(f"tcp://127.0.0.1:{port}", timeout=0.5)
+    assert words in str(info.value)
+    assert time.monotonic() - t0 < 1.9  # the server holds on for 2 s
+
+
 def test_a_server_of_another_protocol_is_one_error_line(capsys, tmp_path):
     port = _server(b"SSH-2.0-OpenSSH_8.9\r\n" + b"\xff" * 64)
     rc = main(["sweep", "default", "--vary", "sync.alpha=0.1:0.9:2", "--out",

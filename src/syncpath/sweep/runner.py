@@ -26,8 +26,8 @@ from typing import Any, TextIO
 from ..errors import SpecError
 from .batch import Chunk, ChunkResult
 
-__all__ = ["CONNECT_TIMEOUT", "MAX_LOCAL_WORKERS", "Progress", "check_address", "client", "execute",
-           "probe_scheduler"]
+__all__ = ["CONNECT_TIMEOUT", "MAX_HANDSHAKE_BYTES", "MAX_LOCAL_WORKERS", "Progress",
+           "check_address", "client", "execute", "probe_scheduler"]
 
 #: Seconds to wait for an external scheduler before giving up.
 CONNECT_TIMEOUT = 5.0
@@ -67,36 +67,74 @@ def check_address(address: str) -> str:
     return f"tcp://{m['host']}:{port}"
 
 
-def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
-    """Check that something speaking first answers at ``address`` (``tcp://HOST:PORT``).
+#: Largest first message accepted from a scheduler (bytes). Dask's handshake, the first
+#: message a scheduler sends, is a small dict (compression, pickle protocol, versions):
+#: about 100 bytes.
+MAX_HANDSHAKE_BYTES = 1 << 16
 
-    A Dask scheduler sends its handshake as soon as a connection is accepted; a server of
-    another protocol (an HTTP dashboard, say) waits for a request, and Dask's client would
-    then read that server's reply as frames of any length. Refused before the client is
-    made.
+
+def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Check that a Dask scheduler's handshake arrives from ``address`` (``tcp://HOST:PORT``).
+
+    A Dask scheduler sends its handshake as soon as a connection is accepted: Dask's TCP
+    framing, an 8-byte little-endian length followed by that many bytes. A server of
+    another protocol either waits for a request (an HTTP dashboard, say) or sends something
+    else, and Dask's client would then read its bytes as frames of any length, waiting as
+    long as the server holds the connection. So the first message is read here, bounded in
+    size and in time, before the client is made.
 
     Raises
     ------
     SpecError
-        Keyed ``--scheduler``: nothing listens, or the server sends nothing in ``timeout`` s.
+        Keyed ``--scheduler``: nothing listens, the server sends nothing or not a whole
+        first message in ``timeout`` s, or a first message too long for a handshake.
     """
     hostport = address.removeprefix("tcp://")
     host, _, port = hostport.rpartition(":")
+    deadline = time.monotonic() + timeout
+    not_dask = f"the server at {address}"
+
+    def read(sock: socket.socket, n: int) -> bytes:
+        got = b""
+        while len(got) < n:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError
+            sock.settimeout(left)
+            chunk = sock.recv(n - len(got))
+            if not chunk:
+                break
+            got += chunk
+        return got
+
     try:
         with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout) as sock:
-            sock.settimeout(timeout)
-            first = sock.recv(1)
-    except TimeoutError:
-        raise SpecError(f"the server at {address} sent nothing within {timeout:g} s: not a "
-                        "Dask scheduler (is it the dashboard's HTTP port? the scheduler's is "
-                        "8786 by default)", "--scheduler") from None
+            try:
+                prelude = read(sock, 8)
+            except TimeoutError:
+                raise SpecError(f"{not_dask} sent nothing within {timeout:g} s: not a Dask "
+                                "scheduler (is it the dashboard's HTTP port? the scheduler's "
+                                "is 8786 by default)", "--scheduler") from None
+            if len(prelude) < 8:
+                raise SpecError(f"{not_dask} closed the connection: not a Dask scheduler",
+                                "--scheduler")
+            size = int.from_bytes(prelude, "little")
+            if not 0 < size <= MAX_HANDSHAKE_BYTES:
+                raise SpecError(f"{not_dask} is not a Dask scheduler (its first message "
+                                f"announces {size} bytes; a scheduler's handshake has about "
+                                "100)", "--scheduler")
+            try:
+                body = read(sock, size)
+            except TimeoutError:
+                body = None
+            if body is None or len(body) < size:
+                raise SpecError(f"{not_dask} is not a Dask scheduler (it sent only part of a "
+                                f"{size}-byte first message within {timeout:g} s)",
+                                "--scheduler")
     except OSError as exc:
         raise SpecError(f"cannot reach a Dask scheduler at {address} within {timeout:g} s "
                         f"({type(exc).__name__}); start one with `dask scheduler` or check "
                         "the address", "--scheduler") from None
-    if not first:
-        raise SpecError(f"the server at {address} closed the connection: not a Dask "
-                        "scheduler", "--scheduler")
 
 
 def _collect_quietly() -> None:
