@@ -315,7 +315,8 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
     stopped : int, optional
         Why the launcher stopped the nodes itself, when it did: ``status.INTERRUPTED``
         (Ctrl-C, SIGTERM) or ``status.WALL_TIME`` (``simulation.max_wall_time`` spent). It
-        replaces the nodes' own statuses, which then only say that they were stopped.
+        replaces the nodes' own statuses, which then only say that they were stopped (unless
+        every node reached the horizon all the same).
     """
     run = p.run
     system = run.system
@@ -355,8 +356,8 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
                 row[lay.extras + EXTRAS * i + 2] = ctl[n].arrays["fallback"][r]
     status, who = st.OK, ""
     failed = _first_failure(results)
-    if stopped is not None:
-        status, who = stopped, ""
+    if stopped is not None and (failed is not None or rows < run.n_out):
+        status, who = stopped, ""  # (a launch that reached its horizon meanwhile is whole)
     elif failed is not None:
         status, who = failed.status, f"{failed.agent}, {failed.role} node: {failed.message}"
     elif rows < run.n_out:
