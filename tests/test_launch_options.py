@@ -58,7 +58,7 @@ def test_inproc_launch_stops_at_max_wall_time(tmp_path):
     """``simulation.max_wall_time`` bounds an in-process launch as it bounds a run (it was
     ignored): the nodes stop, the result holds the rows up to then and says why, and the
     stop line names the horizon (it named the stop time twice)."""
-    path = _scenario(tmp_path, 600.0, "max_wall_time = 2.0")
+    path = _scenario(tmp_path, 600.0, "max_wall_time = 2.0")  # from every node's first tick
     p = prepare(str(path))
     t0 = time.monotonic()
     with pytest.raises(SimulationError) as info:
@@ -75,19 +75,30 @@ def test_inproc_launch_stops_at_max_wall_time(tmp_path):
 
 def test_inproc_launch_interrupted_keeps_its_rows(tmp_path):
     """Ctrl-C during an in-process launch stops its node threads (they ran on), and the
-    launch returns what they recorded, marked interrupted (exit 130 on the command line)."""
+    launch returns what they recorded, marked interrupted (exit 130 on the command line).
+    The interrupt comes 0.5 s after every node has done its first tick."""
+    from syncpath.launch.launcher import _launch_inproc
+    from syncpath.launch.session import assemble
+
     path = _scenario(tmp_path, 600.0)
     p = prepare(str(path))
-    timer = threading.Timer(3.0, _thread.interrupt_main)
-    timer.start()
+    timers: list[threading.Timer] = []
+
+    def soon() -> None:
+        timers.append(threading.Timer(0.5, _thread.interrupt_main))
+        timers[0].start()
+
     try:
-        with pytest.raises(SimulationError) as info:
-            launch(str(path), prepared=p)
+        results, stopped = _launch_inproc(p, bytes(32), None, 30.0, "lockstep",
+                                          on_started=soon)
     finally:
-        timer.cancel()
-    res = info.value.result
-    assert res is not None and res.status == st.INTERRUPTED
-    assert "interrupted" in str(info.value)
+        for t in timers:
+            t.cancel()
+    assert timers and stopped == st.INTERRUPTED
+    assert {r.status for r in results} == {st.INTERRUPTED}
+    res = assemble(p, results, 1.0, transport="inproc", clock="lockstep", stopped=stopped)
+    assert res.status == st.INTERRUPTED and "interrupted" in res.message
+    assert "(of 600 s)" in res.message
     assert 0.0 < res.t[-1] < 600.0
     assert not any(th.name.endswith(("-plant", "-controller")) and th.is_alive()
                    for th in threading.enumerate())

@@ -112,6 +112,8 @@ class ControllerNode:
         clock's start gate): peers may still be importing and loading their kernels.
     stop : threading.Event, optional
         Set by an in-process launch to stop this node (it ends as on SIGINT).
+    started : threading.Event, optional
+        Set by this node once its first tick is done.
     """
 
     role = "controller"
@@ -120,10 +122,12 @@ class ControllerNode:
                  key: bytes, *, peer_timeout: float = 30.0, extra_readers: int = 0,
                  wall: bool = False, start_time: float | None = None,
                  journal: Any = None, gate: Any = None, rt_priority: int = 0,
-                 start_timeout: float = 60.0, stop: Any = None) -> None:
+                 start_timeout: float = 60.0, stop: Any = None,
+                 started: Any = None) -> None:
         self.plan = plan
         self.start_timeout = float(start_timeout)
         self.stop = stop
+        self.started = started
         self.wall = bool(wall)
         if start_time is not None and not self.wall:
             raise ValueError("a start time is for a wall-clock launch")
@@ -495,6 +499,8 @@ class ControllerNode:
                     if gcs is not None:  # the command has gone: the slack of the tick
                         gcs.collect()
                 self.ticks = k + 1
+                if self.started is not None and not self.started.is_set():
+                    self.started.set()  # its first tick is done
         except NodeStoppedError as exc:
             res.status, res.message = st.NODE_STOPPED, str(exc)
         except KeyboardInterrupt:

@@ -26,7 +26,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -65,7 +65,7 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
              peer_timeout: float = 30.0, extra_readers: int = 0, clock: str = "lockstep",
              gate: Any = None, start_time: float | None = None,
              journal: Any = None, rt_priority: int = 0, start_timeout: float = 60.0,
-             stop: Any = None) -> NodeResult:
+             stop: Any = None, started: Any = None) -> NodeResult:
     """Run one node of a prepared launch to its end and return its result (the keywords
     are those of :class:`~.controller_node.ControllerNode` and
     :class:`~.plant_node.PlantNode`)."""
@@ -78,7 +78,8 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
     if role == "plant":
         node: Any = PlantNode(p.run, p.plan, name, transport, peer_timeout=peer_timeout,
                               extra_readers=extra_readers, wall=clock == "wall", gate=gate,
-                              rt_priority=rt_priority, start_timeout=start_timeout, stop=stop)
+                              rt_priority=rt_priority, start_timeout=start_timeout, stop=stop,
+                              started=started)
     else:
         if key is None and p.plan.agents[name].readers_of_tangential:
             raise SpecError("a controller in a synchronization graph signs its messages: "
@@ -87,7 +88,7 @@ def run_node(p: Prepared, role: str, name: str, transport: Any, key: bytes | Non
                               peer_timeout=peer_timeout, extra_readers=extra_readers,
                               wall=clock == "wall", start_time=start_time, journal=journal,
                               gate=gate, rt_priority=rt_priority, start_timeout=start_timeout,
-                              stop=stop)
+                              stop=stop, started=started)
     return node.run()
 
 
@@ -105,10 +106,14 @@ def _recorder(path: str | os.PathLike[str] | None, transport: Any, p: Prepared) 
 
 def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
                    clock: str, rt_priority: int = 0,
-                   start_timeout: float = 60.0) -> tuple[list[NodeResult], int | None]:
+                   start_timeout: float = 60.0,
+                   on_started: Callable[[], None] | None = None
+                   ) -> tuple[list[NodeResult], int | None]:
     """The nodes as threads of this process; returns their results and why the launch
     stopped them (None: it did not; ``INTERRUPTED`` on Ctrl-C, ``WALL_TIME`` when
-    ``simulation.max_wall_time`` was spent)."""
+    ``simulation.max_wall_time`` was spent, counted from the moment every node has done
+    its first tick, as a run's budget excludes its build). ``on_started`` is called then.
+    """
     from ..runtime.transport import InprocBus
     from .schedule import ThreadGate
 
@@ -119,12 +124,17 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
     # the start gate waits for every node: controllers warm up and freeze their heaps too
     gate = ThreadGate(2 * len(p.plan.agents)) if clock == "wall" else None
 
+    stop = threading.Event()
+    started = {(role, name): threading.Event()
+               for name in p.plan.agents for role in ("plant", "controller")}
+
     def work(role: str, name: str) -> None:
         try:
             results[(role, name)] = run_node(p, role, name, bus, key, peer_timeout=peer_timeout,
                                              extra_readers=extra, clock=clock, gate=gate,
                                              rt_priority=rt_priority,
-                                             start_timeout=start_timeout, stop=stop)
+                                             start_timeout=start_timeout, stop=stop,
+                                             started=started[(role, name)])
         except Exception as exc:  # a node's own failure: reported as its result
             results[(role, name)] = NodeResult(role, name, st.NODE_STOPPED,
                                                f"{type(exc).__name__}: {exc}")
@@ -132,9 +142,9 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
     threads = [threading.Thread(target=work, args=(role, name), daemon=True,
                                 name=f"{name}-{role}")
                for name in p.plan.agents for role in ("plant", "controller")]
-    stop = threading.Event()
     stopped = None
-    deadline = time.monotonic() + float(p.build.scenario.simulation.max_wall_time)
+    budget = float(p.build.scenario.simulation.max_wall_time)
+    deadline = None
     try:
         for th in threads:
             th.start()
@@ -144,7 +154,11 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
                     rec.poll()
                 for th in threads:
                     th.join(timeout=0.01)
-                if stopped is None and time.monotonic() > deadline:
+                if deadline is None and all(ev.is_set() for ev in started.values()):
+                    deadline = time.monotonic() + budget
+                    if on_started is not None:
+                        on_started()
+                if stopped is None and deadline is not None and time.monotonic() > deadline:
                     stopped = st.WALL_TIME
                     stop.set()
         except KeyboardInterrupt:  # the nodes stop at their next tick or wait slice

@@ -91,6 +91,8 @@ class PlantNode:
         gate).
     stop : threading.Event, optional
         Set by an in-process launch to stop this node (it ends as on SIGINT).
+    started : threading.Event, optional
+        Set by this node once its first tick is done.
     """
 
     role = "plant"
@@ -98,10 +100,11 @@ class PlantNode:
     def __init__(self, run: Any, plan: LaunchPlan, name: str, transport: Transport, *,
                  peer_timeout: float = 30.0, extra_readers: int = 0, wall: bool = False,
                  gate: Any = None, rt_priority: int = 0, start_timeout: float = 60.0,
-                 stop: Any = None) -> None:
+                 stop: Any = None, started: Any = None) -> None:
         self.plan = plan
         self.start_timeout = float(start_timeout)
         self.stop = stop
+        self.started = started
         self.wall = bool(wall)
         self.gate = gate
         self.inproc = isinstance(transport, InprocBus)
@@ -296,6 +299,8 @@ class PlantNode:
                     res.message = f"the plant of {self.ap.name} stopped at t = {t:.6g} s: {why}"
                     break
                 self.ticks = k + 1
+                if self.started is not None and not self.started.is_set():
+                    self.started.set()  # its first tick is done
                 if gcs is not None:  # the tick's state is out, its integration done
                     gcs.collect()
         except NodeStoppedError as exc:
