@@ -20,9 +20,20 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, FancyArrowPatch
 
-from .figures import DPI, FIGSIZE, _title
+from .figures import (
+    DPI,
+    FIGSIZE,
+    PALETTE,
+    _legend_outside,
+    _mark_stop,
+    _time_axis,
+    _title,
+    agent_colors,
+    log_abs,
+)
 
 __all__ = [
+    "edge_colors",
     "edge_errors_figure",
     "graph_figure",
     "graph_layout",
@@ -56,6 +67,33 @@ def _tree_parents(spec: Any) -> dict[str, tuple[str, Any]]:
     for a, e in spanning_order(spec.leader, spec.edges)[1:]:
         out[a] = (e.frm if e.to == a else e.to, e)
     return out
+
+
+def edge_colors(result: Any, graph: Any) -> dict[str, str]:
+    """The colour of every edge of the graph, the same in every figure of a run.
+
+    In a leader tree an edge takes the colour of the child that enforces it (its agent's
+    colour, :func:`~.figures.agent_colors`); in a leaderless graph edge k takes the
+    colour after the agents' (``PALETTE[(n_agents + k) % 10]``), so that, up to ten lines,
+    no edge is drawn in an agent's colour.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    graph : the run's synchronization graph
+
+    Returns
+    -------
+    dict of str to str
+        ``edge name -> colour``.
+    """
+    spec = graph.spec
+    agents = agent_colors(result)
+    if spec.topology == "leader" and spec.leader is not None:
+        child = {e.name: c for c, (_, e) in _tree_parents(spec).items()}
+        return {e.name: agents.get(child.get(e.name, ""), PALETTE[(len(agents) + k) % 10])
+                for k, e in enumerate(spec.edges)}
+    return {e.name: PALETTE[(len(agents) + k) % 10] for k, e in enumerate(spec.edges)}
 
 
 def graph_layout(spec: Any, names: list[str]) -> dict[str, tuple[float, float]]:
@@ -92,7 +130,7 @@ def graph_layout(spec: Any, names: list[str]) -> dict[str, tuple[float, float]]:
             else:
                 x = column[0]
                 column[0] -= SPACING
-            pos[node] = (1.6 * SPACING * depth, x)
+            pos[node] = (1.9 * SPACING * depth, x)
             return x
 
         place(spec.leader, 0)
@@ -123,9 +161,11 @@ def _edge_text(spec: Any, e: Any) -> str:
 def graph_figure(result: Any) -> Figure | None:
     """The synchronization graph: agents as nodes, edges with their constraint and law.
 
-    Nodes are labelled with the agent's name and model. In a leader tree the arrows go
-    from parent to child (the child enforces the edge) and the root is drawn with a double
-    ring; leaderless graphs are drawn undirected. Returns None without a graph.
+    Nodes are filled with the agent's colour (the colour of its lines in every other
+    figure) and labelled, under the node, with the agent's name and model. In a leader
+    tree the arrows go from parent to child (the child enforces the edge) and the root is
+    drawn with a double ring; leaderless graphs are drawn undirected. The figure's height
+    follows the layout's proportions (no empty bands). Returns None without a graph.
     """
     graph = _graph(result)
     if graph is None or not getattr(graph, "edge_names", None):
@@ -136,11 +176,18 @@ def graph_figure(result: Any) -> Figure | None:
     models = _models(result)
     leader = spec.topology == "leader" and spec.leader is not None
     parents = _tree_parents(spec) if leader else {}
-    fig = Figure(figsize=FIGSIZE, dpi=DPI)
+    xs = np.array([p[0] for p in pos.values()])
+    ys = np.array([p[1] for p in pos.values()])
+    pad = 1.2
+    lims = (xs.min() - pad, xs.max() + pad), (ys.min() - pad - 0.3, ys.max() + pad)
+    aspect = (lims[1][1] - lims[1][0]) / (lims[0][1] - lims[0][0])
+    height = float(np.clip(0.9 * FIGSIZE[0] * aspect + 0.9, 3.2, 7.0))
+    fig = Figure(figsize=(FIGSIZE[0], height), dpi=DPI)
     ax = fig.add_subplot()
     ax.set_aspect("equal")
     ax.axis("off")
     r = NODE_RADIUS
+    colors = agent_colors(result)
     for e in spec.edges:
         a, b = e.frm, e.to
         directed = False
@@ -164,23 +211,24 @@ def graph_figure(result: Any) -> Figure | None:
             cy = float(np.mean([p[1] for p in pos.values()]))
             mx, my = cx + 1.25 * (mx - cx), cy + 1.25 * (my - cy)
         ax.text(mx, my, f"{e.name}\n{_edge_text(spec, e)}", ha="center", va="center",
-                fontsize="x-small", zorder=3,
+                fontsize=7.5, zorder=3,
                 bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.7", "alpha": 0.9})
     for k, a in enumerate(names):
         x, y = pos[a]
-        color = f"C{k % 10}"
+        color = colors.get(a, PALETTE[k % 10])
         ax.add_patch(Circle((x, y), r, fc=color, ec="k", lw=1.2, alpha=0.85, zorder=2,
                             gid=f"node:{a}"))
+        ring = 1.0
         if leader and a == spec.leader:
-            ax.add_patch(Circle((x, y), r * 1.25, fill=False, ec="k", lw=1.2, zorder=2,
+            ring = 1.25
+            ax.add_patch(Circle((x, y), r * ring, fill=False, ec="k", lw=1.2, zorder=2,
                                 gid="root"))
-        ax.text(x, y, f"{a}\n({models.get(a, '')})", ha="center", va="center",
-                fontsize="x-small", zorder=4)
-    xs = np.array([p[0] for p in pos.values()])
-    ys = np.array([p[1] for p in pos.values()])
-    pad = 1.2
-    ax.set_xlim(xs.min() - pad, xs.max() + pad)
-    ax.set_ylim(ys.min() - pad, ys.max() + pad)
+        # under the node, not in it: a name and a model do not fit in a node
+        ax.text(x, y - r * ring - 0.06, f"{a}\n({models.get(a, '')})", ha="center", va="top",
+                fontsize="small", zorder=4,
+                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8})
+    ax.set_xlim(*lims[0])
+    ax.set_ylim(*lims[1])
     if leader:
         what = (f"leader tree ({spec.kind}), arrows parent -> child\n"
                 f"root {spec.leader} (double ring) paces at {spec.pacer_speed:g} m/s")
@@ -201,34 +249,30 @@ def _e1_unit(spec: Any) -> str:
 
 
 def _draw_edge_errors(ax: Any, result: Any, graph: Any) -> list[str]:
-    """|e1| per edge on a log axis; returns the edges that are identically 0."""
+    """|e1| per edge on a log axis (:func:`~.figures.log_abs`: exact zeros on a marked
+    floor), in the edges' colours (:func:`edge_colors`); returns the edges that are
+    identically 0 (named on the panel)."""
     spec = graph.spec
-    t = result.t
-    zero = []
-    drawn = False
-    for k, e in enumerate(spec.edges):
-        y = np.abs(np.asarray(result[f"sync.{e.name}.e1"], dtype=float))
-        pos = y > 0
+    colors = edge_colors(result, graph)
+    series = []
+    for e in spec.edges:
         label = f"|e1| {e.name}"
         if spec.kind == "position" and spec.topology == "leader":
             label += f" ({e.controller})"
-        if not pos.any():
-            zero.append(e.name)
-            continue
-        ax.plot(t, np.where(pos, y, np.nan), lw=1.1, color=f"C{k % 10}", label=label,
-                gid=f"edge:{e.name}")
-        drawn = True
-    if drawn:
-        ax.set_yscale("log")
-        ax.legend(loc="best", fontsize="small", ncol=1 if len(spec.edges) < 6 else 2)
+        series.append((e.name, result[f"sync.{e.name}.e1"],
+                       {"lw": 1.1, "color": colors[e.name], "label": label,
+                        "gid": f"edge:{e.name}"}))
+    zero = log_abs(ax, result.t, series)
+    if ax.get_lines():
+        _legend_outside(ax, ncol=1 if len(spec.edges) < 8 else 2)
     if zero:
         ax.text(0.99, 0.98, "identically 0: " + ", ".join(zero), transform=ax.transAxes,
                 ha="right", va="top", fontsize="small")
     what = {"velocity": "speed difference", "position": "position error"}[spec.kind]
     if spec.kind == "position" and spec.topology == "leaderless":
         what = "phase difference"
-    ax.set_ylabel(f"|e1|, {what} ({_e1_unit(spec)})")
-    ax.grid(True, which="both", alpha=0.3)
+    ax.set_ylabel(f"|e1|, {what}\n({_e1_unit(spec)})")
+    ax.grid(True, which="major", alpha=0.3)
     return zero
 
 
@@ -244,8 +288,9 @@ def edge_errors_figure(result: Any) -> Figure | None:
     fig = Figure(figsize=FIGSIZE, dpi=DPI)
     ax = fig.add_subplot()
     _draw_edge_errors(ax, result, graph)
-    ax.set_xlabel("t (s)")
-    ax.set_title(_title(result, "per-edge synchronization errors"))
+    _time_axis(ax, result)
+    ax.set_title(_title(result, "per-edge synchronization errors |e1| (log scale)"))
+    _mark_stop(fig, result, [ax])
     fig.tight_layout()
     return fig
 
@@ -294,10 +339,10 @@ def network_figure(result: Any) -> Figure | None:
     ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True,
                                  gridspec_kw={"height_ratios": [3, 2, 0.5 + 0.35 * len(names)]})
     _draw_edge_errors(ax1, result, graph)
-    order = {n: k for k, n in enumerate(graph.names)}
+    colors = agent_colors(result)
     union = np.zeros(t.size, dtype=bool)
     for row, n in enumerate(names):
-        color = f"C{order.get(n, row) % 10}"
+        color = colors.get(n, PALETTE[row % 10])
         ax2.plot(t, result[f"{n}.msg_age"], lw=1.0, color=color, label=n, gid=f"age:{n}")
         flag = np.asarray(result.signals.get(f"{n}.fallback", np.zeros(t.size)), dtype=float)
         union |= flag > 0
@@ -312,18 +357,21 @@ def network_figure(result: Any) -> Figure | None:
         ax2.axhline(timeout, color="k", ls=":", lw=0.8, label=f"timeout {timeout:g} s")
     ax2.set_ylabel("message age (s)")
     ax2.grid(True, alpha=0.3)
-    ax2.legend(loc="best", fontsize="small", ncol=min(4, len(names) + 1))
-    ax3.set_yticks(range(len(names)), labels=names)
-    ax3.set_ylim(-0.6, len(names) - 0.4)
-    ax3.invert_yaxis()
-    ax3.set_ylabel("fallback")
-    ax3.set_xlabel("t (s)")
-    ax3.grid(True, axis="x", alpha=0.3)
+    _legend_outside(ax2)
     total = {n: (result.summary.get("agents", {}).get(n, {}) or {}).get("fallback_time")
              for n in names}
+    ticks = [f"{n}\n({total[n]:.3g} s)" if isinstance(total[n], int | float) else n
+             for n in names]
+    ax3.set_yticks(range(len(names)), labels=ticks, fontsize="small")
+    ax3.set_ylim(-0.6, len(names) - 0.4)
+    ax3.invert_yaxis()
+    ax3.set_ylabel("fallback\n(total time)")
+    _time_axis(ax3, result)
+    ax3.grid(True, axis="x", alpha=0.3)
     if all(v == 0 for v in total.values()):
         ax3.text(0.5, 0.5, "no fallback", transform=ax3.transAxes, ha="center", va="center",
                  fontsize="small")
     ax1.set_title(_title(result, "per-edge errors, message age and fallback (shaded)"))
+    _mark_stop(fig, result, [ax1, ax2, ax3])
     fig.tight_layout()
     return fig
