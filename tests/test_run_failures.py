@@ -135,3 +135,4 @@ def test_interrupted_run_writes_its_outputs_and_exits_130(tmp_path):
         "interrupted (the outputs hold the run up to then)"), err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and 0 < summary["t_final"] < 1e6
+    assert summary["t_horizon"] == 1e6

@@ -581,6 +581,7 @@ def result_of_run(run: _Run, status: int, who: str, wall: float,
     if status != st.OK:
         summary["status"] = "failed"
         summary["error"] = message
+        summary["t_horizon"] = float(t_final)  # t_final is where the trajectory ends
     for g in run.groups:
         net = getattr(g, "net", None)
         if net is None:
