@@ -204,3 +204,39 @@ def test_scenario_on_mujoco_sampled_equals_the_builtin_plant_sampled():
         out.append(syncpath.simulate(d))
     for k in ("ur5.q1", "ur5.q2", "ur5.dq3", "ur5.dist"):
         np.testing.assert_allclose(out[0].signals[k], out[1].signals[k], rtol=0, atol=1e-9)
+
+
+def test_divergence_is_reported_not_reset_silently(tmp_path, monkeypatch, capfd):
+    # MuJoCo used to reset a diverged state to the origin and go on (printing a WARNING
+    # and writing MUJOCO_LOG.TXT into the current folder): the run continued from a made-up
+    # state. Now the plant is marked unstable, its state reads NaN, nothing is printed.
+    monkeypatch.chdir(tmp_path)
+    arm = load_urdf(DATA / "arm4.urdf", "tool", ["q1", "q2", "q3", "q4"])
+    plant = MujocoPlant(arm)
+    x0 = np.array([0.3, 0.8, -1.2, 0.4, 0.0, 0.0, 0.0, 0.0])
+    plant.reset(x0)
+    assert plant.unstable is None
+    plant.advance(np.full(4, 1e14), 0.0, 0.05)
+    assert plant.unstable is not None and "unstable" in plant.unstable
+    assert np.all(np.isnan(plant.state()))
+    assert np.all(np.isnan(plant.acceleration(x0, np.zeros(4))))
+    out = capfd.readouterr()
+    assert out.out == "" and out.err == ""
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    plant.reset(x0)  # a reset starts afresh
+    assert plant.unstable is None
+    np.testing.assert_array_equal(plant.state(), x0)
+
+
+def test_unphysical_inertia_is_explained(tmp_path):
+    # principal moments violating A + B >= C: MuJoCo's message named 'balanceinertia', an
+    # option the scenario cannot set; now it names the link and what to change
+    text = (DATA / "arm4.urdf").read_text().replace(
+        'ixx="0.005" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.01"',
+        'ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"')
+    path = tmp_path / "tri.urdf"
+    path.write_text(text)
+    arm = load_urdf(path, "tool", ["q1", "q2", "q3", "q4"])
+    with pytest.raises(ValueError, match="link 'link1' violate the triangle inequality") as e:
+        MujocoPlant(arm)
+    assert "balanceinertia" not in str(e.value)

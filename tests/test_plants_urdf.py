@@ -173,3 +173,97 @@ def test_robot_data_missing_gives_a_clear_error(monkeypatch, tmp_path):
     monkeypatch.setattr(mod, "_robot_data_roots", lambda: [tmp_path])
     with pytest.raises(UrdfError, match=r"syncpath\[robots\]"):
         mod.find_robot("ur5")
+
+
+# --------------------------------------------------------------------------- malformed URDFs
+# Each of these used to pass silently with a wrong model (urdfdom drops an <inertial> it
+# cannot parse, Pinocchio accepts negative masses and inertias), print urdfdom's C++ errors
+# on stderr with an uninformative message, or crash the process (a kinematic loop).
+
+_LINK2_MASS = '<mass value="0.5"/>'
+_Q4 = '<joint name="q4" type="continuous">'
+
+
+@pytest.mark.parametrize(("edit", "words"), [
+    ((_LINK2_MASS, '<mass value="nan"/>'), 'link \'link2\': <mass value="nan"> is not a finite'),
+    ((_LINK2_MASS, '<mass value="heavy"/>'), "is not a finite number"),
+    ((_LINK2_MASS, '<mass value="-0.5"/>'), "negative mass"),
+    (('ixx="0.005"', 'ixx="-0.005"'), "not positive semi-definite"),
+    (('<origin xyz="0.335 0 0" rpy="0 0 0"/>\n    <axis', '<origin xyz="0.335 inf 0"/>\n    <axis'),
+     "is not 3 finite numbers"),
+    (('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>'), "zero axis"),
+    ((_Q4, '<joint name="q4" type="revolut">'), 'unknown type \'revolut\''),
+    ((_Q4, '<joint name="q3" type="continuous">'), "joint 'q3' is defined twice"),
+    (('<parent link="link3"/>', '<parent link="link33"/>'), 'did you mean "link3"'),
+    (("</robot>", '<link name="orphan"/></robot>'), "2 root links"),
+    (("</robot>", '<joint name="loop" type="fixed"><parent link="tool"/>'
+                  '<child link="link2"/></joint></robot>'), "child of two joints"),
+    ((_Q4, '<joint name="q4" type="revolute"><limit lower="1" upper="-1" effort="1" '
+           'velocity="1"/>'), "lower limit 1 above its upper limit -1"),
+    (('<robot name="arm4">', '<robot name="arm4" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+                             '<xacro:property name="l" value="1"/>'), "xacro"),
+])
+def test_malformed_urdf_is_rejected_before_pinocchio(tmp_path, edit, words):
+    # run in a subprocess: a kinematic loop crashed Pinocchio's parser (segfault)
+    import subprocess
+    import sys
+
+    text = _arm4_text()
+    assert edit[0] in text
+    path = tmp_path / "bad.urdf"
+    path.write_text(text.replace(edit[0], edit[1], 1))
+    code = ("import sys\nfrom syncpath.plants.urdf import UrdfError, load_urdf\n"
+            f"try:\n    load_urdf({str(path)!r}, 'tool', ['q1', 'q2', 'q3', 'q4'])\n"
+            "except UrdfError as e:\n    print(e.field + '|' + e.detail)\n"
+            "else:\n    print('accepted')\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    field, _, detail = proc.stdout.strip().partition("|")
+    assert field == "urdf" and words in detail, proc.stdout
+    assert proc.stderr == ""  # nothing of urdfdom's C++ error output
+
+
+def test_urdfdom_errors_are_captured_into_the_message(tmp_path, capfd):
+    # a revolute joint without <limit>: urdfdom refuses it on stderr; the message says why
+    text = _arm4_text().replace(_Q4, '<joint name="q4" type="revolute">')
+    path = tmp_path / "nolimit.urdf"
+    path.write_text(text)
+    with pytest.raises(UrdfError, match="does not specify limits") as info:
+        load_urdf(path, "tool", ["q1", "q2", "q3", "q4"])
+    assert info.value.field == "urdf"
+    out = capfd.readouterr()
+    assert "Error" not in out.err and "Error" not in out.out
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ("", "is empty"),
+    ('<robot name="r"><link name="base"/></robot>', "has no movable joint"),
+])
+def test_empty_and_jointless_urdfs(tmp_path, text, words):
+    path = tmp_path / "r.urdf"
+    path.write_text(text)
+    with pytest.raises(UrdfError, match=words) as info:
+        load_urdf(path, "base", ["q1", "q2", "q3"])
+    assert info.value.field == "urdf"
+
+
+def test_mass_matrix_defect_names_the_joint_that_moves_no_mass(tmp_path):
+    # the tool and the last link massless: q4 moves nothing, M is singular everywhere
+    text = _arm4_text()
+    text = text.replace('<mass value="0.3"/>', '<mass value="0"/>').replace(
+        '<mass value="0.1"/>', '<mass value="0"/>').replace(
+        'iyy="0.0028056250000000003" iyz="0" izz="0.0028056250000000003"',
+        'iyy="0" iyz="0" izz="0"')
+    path = tmp_path / "massless.urdf"
+    path.write_text(text)
+    arm = load_urdf(path, "tool", ["q1", "q2", "q3", "q4"])
+    assert arm.mass_matrix_defect([0.1, 0.2, 0.3, 0.4]) == ["q4"]
+    assert load_urdf(ARM4_URDF, "tool", ["q1", "q2", "q3", "q4"]).mass_matrix_defect(
+        [0.1, 0.2, 0.3, 0.4]) is None
+
+
+def test_locked_joints_keep_their_limits():
+    arm = load_urdf(DATA / "rpcr.urdf", "tip", ["yaw", "slide", "turn", "wrist"],
+                    {"fold": 0.4})
+    assert arm.locked_limits == {"fold": (-1.0, 1.0)}

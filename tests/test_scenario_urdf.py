@@ -245,3 +245,93 @@ def test_initial_position_by_inverse_kinematics(monkeypatch):
     np.testing.assert_allclose(q0, Arm4().inverse_kinematics(np.array(target), 0.0, "up"),
                                rtol=0, atol=1e-8)
     assert b.agents["arm"].start_distance < 1e-9
+
+
+@pytest.mark.parametrize(("change", "key", "words"), [
+    # was "2 joints need -1 of them held at set points"
+    ({"joints": ["q1", "q2"], "extra_joint_setpoints": {}, "initial_joints": [0.0, 0.5]},
+     "agents.arm.joints", "needs at least 3 actuated joints, got 2"),
+    # was reported as extra_joint_setpoints.q4 "not one of the actuated joints"
+    ({"joints": ["q1", "q2", "q2", "q3"]}, "agents.arm.joints[2]", "listed twice"),
+    ({"extra_joint_setpoints": {}}, "agents.arm.extra_joint_setpoints",
+     "e.g. extra_joint_setpoints = {q4 = 0.0}"),
+])
+def test_joint_count_errors_say_what_is_expected(tmp_path, capsys, change, key, words):
+    code, err = _check(tmp_path, capsys, {**GOOD, **change})
+    assert code == 2
+    assert len(err) == 1 and err[0].startswith(f"error: {key}: "), err
+    assert words in err[0], err
+
+
+def test_massless_joint_is_named_not_a_singular_normal_form(tmp_path, capsys):
+    # the last link and the tool massless: M(q) is singular; this used to be reported as
+    # "the normal form is singular along the curve (condition number inf)"
+    text = (DATA / "arm4.urdf").read_text()
+    text = text.replace('<mass value="0.3"/>', '<mass value="0"/>').replace(
+        '<mass value="0.1"/>', '<mass value="0"/>').replace(
+        'iyy="0.0028056250000000003" iyz="0" izz="0.0028056250000000003"',
+        'iyy="0" iyz="0" izz="0"')
+    (tmp_path / "massless.urdf").write_text(text)
+    path = _scenario(tmp_path, {**GOOD, "urdf": "massless.urdf"})
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: agents.arm.urdf: "), err
+    assert "joint q4 moves no mass or inertia" in err[0], err
+
+
+@pytest.mark.parametrize(("edit", "words"), [
+    (('<mass value="0.5"/>', '<mass value="nan"/>'), "not a finite number"),
+    (('<mass value="0.5"/>', '<mass value="-0.5"/>'), "negative mass"),
+])
+def test_bad_inertial_values_exit_2_with_one_line(tmp_path, capfd, edit, words):
+    # a NaN mass used to be dropped by urdfdom (printing its C++ errors) and the run went on
+    # with a massless link; a negative one was accepted
+    text = (DATA / "arm4.urdf").read_text().replace(*edit, 1)
+    (tmp_path / "bad.urdf").write_text(text)
+    path = _scenario(tmp_path, {**GOOD, "urdf": "bad.urdf"})
+    assert main(["check", str(path)]) == 2
+    err = capfd.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: agents.arm.urdf: ") and words in err[0]
+
+
+def test_values_outside_the_joint_limits_are_warned(tmp_path, capsys):
+    # q1 and q4 revolute with limits: q1 = pi/2 + 4 pi is the same pose but outside them, a
+    # set point in degrees is outside too; both used to pass without a word
+    text = (DATA / "arm4.urdf").read_text()
+    for j in ("q1", "q4"):
+        text = text.replace(f'<joint name="{j}" type="continuous">',
+                            f'<joint name="{j}" type="revolute"><limit lower="-3" upper="3" '
+                            'effort="10" velocity="2"/>')
+    (tmp_path / "lim.urdf").write_text(text)
+    q0 = list(GOOD["initial_joints"])
+    q0[0] += 4 * np.pi
+    path = _scenario(tmp_path, {**GOOD, "urdf": "lim.urdf", "initial_joints": q0,
+                                "extra_joint_setpoints": {"q4": 0.0}})
+    assert main(["check", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert ("warning: agents.arm.initial_joints: q1 = 14.14 rad (limits [-3, 3]) outside the "
+            "URDF's joint limits") in err
+    assert "angles are in radians" in err
+    path = _scenario(tmp_path, {**GOOD, "urdf": "lim.urdf",
+                                "extra_joint_setpoints": {"q4": 5.0}})
+    main(["check", str(path)])
+    err = capsys.readouterr().err
+    assert "warning: agents.arm.extra_joint_setpoints.q4: q4 = 5 rad (limits [-3, 3])" in err
+
+
+def test_an_edited_urdf_is_read_again(tmp_path, monkeypatch):
+    # the per-process cache of arms was keyed by the path only: after editing the URDF a
+    # second build in the same process silently used the old model
+    import os
+
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "arm4.urdf"
+    text = (DATA / "arm4.urdf").read_text()
+    path.write_text(text)
+    data = {"name": "d", "simulation": {"t_final": 1.0}, "agents": {"arm": dict(GOOD)}}
+    m1 = build(data).system.agents[0].plant.params_array.copy()
+    path.write_text(text.replace('<mass value="0.3"/>', '<mass value="0.35"/>'))
+    st = path.stat()
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))  # a coarse clock aside
+    m2 = build(data).system.agents[0].plant.params_array
+    assert not np.array_equal(m1, m2)

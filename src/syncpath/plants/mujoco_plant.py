@@ -37,9 +37,11 @@ comparisons (:func:`run_continuous`).
 
 from __future__ import annotations
 
+import contextlib
 import math
+import re
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -50,6 +52,9 @@ __all__ = ["MAX_STEP", "MujocoPlant", "run_continuous", "run_zoh"]
 MAX_STEP = 1e-3
 #: Radius of the payload sphere (m).
 PAYLOAD_RADIUS = 0.01
+#: MuJoCo's warnings that mean the simulation diverged (mjtWarning values: a singular
+#: inertia matrix, bad qpos, qvel, qacc).
+_DIVERGENCE = (0, 3, 4, 5)
 
 
 def _rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
@@ -170,6 +175,26 @@ def prepare_urdf(arm: Any, payload: float = 0.0) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def _explain_mujoco_error(text: str) -> str:
+    """MuJoCo's compiler error in one line, naming the link and what to change."""
+    msg = " ".join(text.split())
+    msg = msg.removeprefix("Error:").strip()
+    m = re.search(r"Element name '([^']*)', id \d+", msg)
+    link = m.group(1) if m else None
+    if m:
+        msg = (msg[: m.start()].rstrip(" ;,") + msg[m.end():]).strip()
+    where = f" (link {link!r})" if link else ""
+    if "A + B >= C" in msg:
+        return (f"the principal moments of inertia of link {link!r} violate the triangle "
+                "inequality A + B >= C (no rigid body has them), which MuJoCo refuses; "
+                "correct its <inertia> in the URDF (the built-in engine accepts it)")
+    if "mjMINVAL" in msg or "mass and inertia" in msg:
+        return (f"{msg}{where}: MuJoCo needs a positive mass and inertia on every body a "
+                "joint moves; give that link an <inertial>")
+    msg = msg.replace("; use 'balanceinertia' to fix", "")
+    return f"{msg}{where}"
+
+
 class MujocoPlant:
     """The arm of a UrdfArm simulated by MuJoCo (see the module docstring).
 
@@ -200,7 +225,10 @@ class MujocoPlant:
 
         self.arm = arm
         self.n = arm.n_dof
-        self.model = mujoco.MjModel.from_xml_string(prepare_urdf(arm, payload))
+        try:
+            self.model = mujoco.MjModel.from_xml_string(prepare_urdf(arm, payload))
+        except ValueError as exc:
+            raise ValueError(_explain_mujoco_error(str(exc))) from None
         m = self.model
         self._qadr = np.empty(self.n, dtype=int)
         self._vadr = np.empty(self.n, dtype=int)
@@ -223,9 +251,15 @@ class MujocoPlant:
                             "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                             "Euler": mujoco.mjtIntegrator.mjINT_EULER}[integrator]
         m.opt.timestep = MAX_STEP if timestep is None else float(timestep)
+        # a diverging state must not be reset to the origin silently (MuJoCo's default):
+        # it is reported (unstable) and the state becomes NaN for the driver to stop
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         self.integrator = integrator
         self.data = mujoco.MjData(m)
         self._mj = mujoco
+        #: Why the simulation became unstable (MuJoCo's warning), or None.
+        self.unstable: str | None = None
+        self._warned: list[str] = []
 
     @property
     def dt(self) -> float:
@@ -236,17 +270,46 @@ class MujocoPlant:
     def dt(self, value: float) -> None:
         self.model.opt.timestep = float(value)
 
+    @contextlib.contextmanager
+    def _engine(self) -> Iterator[None]:
+        """Run MuJoCo with its warnings collected (not printed, no MUJOCO_LOG.TXT written).
+
+        A warning about bad positions, velocities or accelerations (the simulation diverged)
+        marks the plant :attr:`unstable`; the state then reads NaN.
+        """
+        mj = self._mj
+        before = [int(self.data.warning[w].number) for w in _DIVERGENCE]
+        previous = mj.get_mju_user_warning()
+        mj.set_mju_user_warning(self._warned.append)
+        try:
+            yield
+        finally:
+            mj.set_mju_user_warning(previous)
+        after = [int(self.data.warning[w].number) for w in _DIVERGENCE]
+        if self.unstable is None and after != before:
+            text = " ".join(" ".join(self._warned[-1:]).split()) or "bad values"
+            text = text.split(" Time = ")[0]
+            self.unstable = (f"MuJoCo reports the simulation unstable ({text.rstrip('.')}); "
+                             "a smaller plant timestep, integrator = \"implicitfast\", or "
+                             "the controller's feedback cannot hold this plant")
+
     def reset(self, x0: Any) -> None:
         """Set the state ``(q, dq)`` (2N,), time 0."""
         x0 = np.asarray(x0, dtype=float)
+        self.unstable = None
+        self._warned.clear()
         self._mj.mj_resetData(self.model, self.data)
         self.data.qpos[self._qadr] = x0[: self.n]
         self.data.qvel[self._vadr] = x0[self.n :]
-        self._mj.mj_forward(self.model, self.data)
+        with self._engine():
+            self._mj.mj_forward(self.model, self.data)
 
     def state(self) -> np.ndarray:
-        """``(q, dq)`` (2N,) in the order of the arm's joints."""
-        return np.concatenate([self.data.qpos[self._qadr], self.data.qvel[self._vadr]])
+        """``(q, dq)`` (2N,) in the order of the arm's joints; NaN once :attr:`unstable`."""
+        x = np.concatenate([self.data.qpos[self._qadr], self.data.qvel[self._vadr]])
+        if self.unstable is not None or not np.all(np.isfinite(x)):
+            x[:] = np.nan
+        return x
 
     def advance(self, u: Any, t0: float, t1: float) -> None:
         """Integrate from ``t0`` to ``t1`` (s) under the constant input ``u`` (N,).
@@ -261,13 +324,16 @@ class MujocoPlant:
         self.data.qfrc_applied[self._vadr] = np.asarray(u, dtype=float)
         dt = self.dt
         n = math.floor(span / dt + 1e-9)
-        if n > 0:
-            self._mj.mj_step(self.model, self.data, nstep=n)
-        rest = span - n * dt
-        if rest > 1e-12 * dt:
-            self.model.opt.timestep = rest
-            self._mj.mj_step(self.model, self.data)
-            self.model.opt.timestep = dt
+        with self._engine():
+            if n > 0:
+                self._mj.mj_step(self.model, self.data, nstep=n)
+            rest = span - n * dt
+            if rest > 1e-12 * dt:
+                self.model.opt.timestep = rest
+                try:
+                    self._mj.mj_step(self.model, self.data)
+                finally:
+                    self.model.opt.timestep = dt
 
     def acceleration(self, x: Any, u: Any) -> np.ndarray:
         """MuJoCo's forward dynamics: ``qdd`` (N,) at the state ``x`` (2N,) under ``u``."""
@@ -277,8 +343,12 @@ class MujocoPlant:
         d.qvel[self._vadr] = x[self.n :]
         d.qfrc_applied[:] = 0.0
         d.qfrc_applied[self._vadr] = np.asarray(u, dtype=float)
-        self._mj.mj_forward(self.model, d)
-        return d.qacc[self._vadr].copy()
+        with self._engine():
+            self._mj.mj_forward(self.model, d)
+        qdd = d.qacc[self._vadr].copy()
+        if self.unstable is not None:
+            qdd[:] = np.nan
+        return qdd
 
 
 def _record(agent: Any, x: np.ndarray, par: np.ndarray) -> tuple[float, float]:

@@ -24,9 +24,7 @@ from __future__ import annotations
 import math
 import os
 import sys
-import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,27 +34,11 @@ from . import rigid_body as rb
 from .el_kernels import _Kernels
 from .euler_lagrange import EulerLagrangeSystem
 from .rigid_body_layout import BLOCK, HEADER, LAYOUT_VERSION
+from .urdf_xml import JointInfo, UrdfError, captured_stderr, read_xml, suggest, urdfdom_errors
 
 __all__ = ["ROBOTS", "UrdfArm", "UrdfError", "find_robot", "load_urdf"]
 
 FloatArray = np.ndarray
-
-
-class UrdfError(ValueError):
-    """A URDF or its use does not fit; ``field`` names the setting concerned.
-
-    Parameters
-    ----------
-    field : str
-        The setting ("urdf", "joints[2]", "end_effector", "locked_joints.x", ...).
-    detail : str
-        What is wrong and what was expected.
-    """
-
-    def __init__(self, field: str, detail: str) -> None:
-        self.field = field
-        self.detail = detail
-        super().__init__(f"{field}: {detail}")
 
 
 #: Robots of example-robot-data by name: (path under its ``robots`` folder, default end
@@ -124,50 +106,6 @@ def find_robot(name: str) -> Path:
                     "\"path/to/robot.urdf\")")
 
 
-# --------------------------------------------------------------------------- reading
-
-
-@dataclass(frozen=True)
-class _JointInfo:
-    name: str
-    kind: str  # "revolute", "continuous", "prismatic", "fixed", "floating", "planar", ...
-    mimic: str | None
-
-
-def _read_xml(path: Path) -> dict[str, _JointInfo]:
-    try:
-        text = path.read_bytes()
-    except FileNotFoundError:
-        raise UrdfError("urdf", f"file not found: {path}") from None
-    except IsADirectoryError:
-        raise UrdfError("urdf", f"{path} is a directory, expected a URDF file") from None
-    except OSError as exc:
-        raise UrdfError("urdf", f"cannot read {path}: {exc.strerror or exc}") from None
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise UrdfError("urdf", f"{path} is not valid XML: {exc}") from None
-    if root.tag != "robot":
-        raise UrdfError("urdf", f"{path} is not a URDF (root element <{root.tag}>, expected "
-                        "<robot>)")
-    joints: dict[str, _JointInfo] = {}
-    for j in root.iter("joint"):
-        name = j.get("name")
-        if name is None or j.get("type") is None:
-            continue  # <joint> references inside transmissions etc.
-        mimic = j.find("mimic")
-        joints[name] = _JointInfo(name, j.get("type", ""),
-                                  None if mimic is None else mimic.get("joint", "?"))
-    return joints
-
-
-def _suggest(word: str, options: Sequence[str]) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
-    return f'; did you mean "{close[0]}"?' if close else ""
-
-
 def _joint_axis(model: Any, j: int) -> tuple[str, FloatArray]:
     """('revolute' | 'prismatic', unit axis in the joint frame) from the motion subspace."""
     import pinocchio as pin
@@ -217,6 +155,8 @@ class UrdfArm(EulerLagrangeSystem):
     urdf : Path
     locked_joints : dict of str to float
         Joints held at fixed values (merged rigidly into their parent body).
+    locked_limits : dict of str to (float, float)
+        The URDF's position limits of the locked joints (infinite for continuous joints).
     payload : float
         Point mass added at the end effector (kg).
     damping : ndarray, shape (N,)
@@ -235,6 +175,7 @@ class UrdfArm(EulerLagrangeSystem):
         self.upper = np.asarray(upper, dtype=float)
         self.end_effector = end_effector
         self.locked_joints = dict(locked_joints)
+        self.locked_limits: dict[str, tuple[float, float]] = {}
         self.payload = float(payload)
         self.damping = np.asarray(damping, dtype=float)
         self._pin_model = pin_model
@@ -278,6 +219,23 @@ class UrdfArm(EulerLagrangeSystem):
     def jacobian(self, q: Any) -> FloatArray:
         """Position Jacobian ``dy/dq`` (3, N) at ``q`` (N,)."""
         return self.task_jacobian(q)
+
+    def mass_matrix_defect(self, q: Any) -> list[str] | None:
+        """None if ``M(q)`` is positive definite, else the joints that move no inertia there.
+
+        The normal form needs ``M^-1``. A joint whose subtree has no inertia about its axis
+        (no mass along a prismatic one) has a zero diagonal entry of ``M``: those joints are
+        listed (the list is empty when ``M`` is singular otherwise, or not finite).
+        """
+        M = self.mass_matrix(np.asarray(q, dtype=float))
+        d = np.diag(M)
+        scale = float(np.max(np.abs(d))) if np.all(np.isfinite(M)) else math.nan
+        if scale > 0.0:
+            eig = np.linalg.eigvalsh(0.5 * (M + M.T))
+            if eig[0] > 1e-12 * scale:
+                return None
+        return [n for n, v in zip(self.joint_names, d, strict=True)
+                if not abs(v) > 1e-12 * scale]
 
     def within_limits(self, q: Any, tol: float = 1e-9) -> bool:
         """Whether ``q`` (N,) lies within the URDF's position limits."""
@@ -410,12 +368,23 @@ def load_urdf(
     import pinocchio as pin
 
     path = Path(urdf)
-    xml = _read_xml(path)
-    try:
-        full = pin.buildModelFromUrdf(str(path))
-    except Exception as exc:  # Pinocchio raises several types for bad files
-        msg = " ".join(str(exc).split()) or type(exc).__name__
-        raise UrdfError("urdf", f"Pinocchio cannot read {path}: {msg}") from None
+    xml = read_xml(path)
+    failure = ""
+    with captured_stderr() as printed:
+        try:
+            full = pin.buildModelFromUrdf(str(path))
+        except Exception as exc:  # Pinocchio raises several types for bad files
+            full = None
+            failure = " ".join(str(exc).split()) or type(exc).__name__
+    # urdfdom reports on stderr, and drops what it cannot parse (an <inertial> with a bad
+    # number becomes a massless link): any report is an error
+    reports = urdfdom_errors("".join(printed))
+    if full is None or reports:
+        msg = "; ".join(reports) if reports else failure
+        raise UrdfError("urdf", f"Pinocchio cannot read {path}: {msg}")
+    if full.njoints <= 1:
+        raise UrdfError("urdf", f"{path.name} has no movable joint (revolute, continuous or "
+                        "prismatic); an arm needs at least 3")
     movable = [full.names[j] for j in range(1, full.njoints)]
     locked = dict(locked_joints or {})
     joints = list(joints)
@@ -424,7 +393,7 @@ def load_urdf(
     for j in range(1, full.njoints):
         jm = full.joints[j]
         if jm.nv != 1:
-            kind = xml.get(full.names[j], _JointInfo("", "multi-DOF", None)).kind
+            kind = xml.get(full.names[j], JointInfo("", "multi-DOF", None)).kind
             raise UrdfError("urdf", f"joint {full.names[j]!r} is a {kind} joint with {jm.nv} "
                             "degrees of freedom; syncpath supports fixed-base arms with "
                             "revolute, continuous and prismatic joints")
@@ -439,7 +408,7 @@ def load_urdf(
         if info is not None and info.kind == "fixed":
             raise UrdfError(field, f"{name!r} is a fixed joint of {path.name}; expected a "
                             f"movable joint ({', '.join(movable)})")
-        raise UrdfError(field, f"unknown joint {name!r}{_suggest(name, movable)} (movable "
+        raise UrdfError(field, f"unknown joint {name!r}{suggest(name, movable)} (movable "
                         f"joints of {path.name}: {', '.join(movable)})")
 
     seen: set[str] = set()
@@ -473,14 +442,18 @@ def load_urdf(
     # lock: Pinocchio merges the held bodies into their parents
     qref = pin.neutral(full).copy()
     lock_ids = []
+    locked_limits: dict[str, tuple[float, float]] = {}
     for name, value in locked.items():
         j = full.getJointId(name)
         lock_ids.append(j)
         k = full.idx_qs[j]
         if full.joints[j].nq == 2:
             qref[k], qref[k + 1] = math.cos(value), math.sin(value)
+            locked_limits[name] = (-math.inf, math.inf)
         else:
             qref[k] = float(value)
+            locked_limits[name] = (float(full.lowerPositionLimit[k]),
+                                   float(full.upperPositionLimit[k]))
     model = pin.buildReducedModel(full, lock_ids, qref) if lock_ids else full
     N = model.njoints - 1
     index = {name: i for i, name in enumerate(joints)}
@@ -488,7 +461,7 @@ def load_urdf(
     if not model.existFrame(end_effector):
         frames = [f.name for f in model.frames if f.name != "universe"]
         raise UrdfError("end_effector", f"unknown frame {end_effector!r}"
-                        f"{_suggest(end_effector, frames)} (frames of {path.name} include "
+                        f"{suggest(end_effector, frames)} (frames of {path.name} include "
                         f"{', '.join(frames[-6:])})")
     fid = model.getFrameId(end_effector)
     frame = model.frames[fid]
@@ -544,4 +517,5 @@ def load_urdf(
                   payload=payload, damping=dvec)
     # parameter names follow the bodies' order, not the state order
     arm.param_names = tuple(_param_names(body_joints))
+    arm.locked_limits = locked_limits
     return arm

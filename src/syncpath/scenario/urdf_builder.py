@@ -14,6 +14,7 @@ Checks, before anything is simulated (all errors name the key):
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,12 +35,17 @@ _ARMS: dict[tuple, Any] = {}
 
 
 def load_arm(spec: UrdfSpec, base: str, **variant: Any) -> Any:
-    """The UrdfArm of a spec (cached per process); errors as ScenarioError naming the key."""
+    """The UrdfArm of a spec (cached per process and file version); errors name the key."""
     from ..plants.urdf import UrdfError, find_robot, load_urdf
 
     try:
         path = find_robot(spec.robot) if spec.robot is not None else spec.urdf
-        key = (str(path), spec.end_effector, tuple(spec.joints or ()),
+        try:  # an edited file is read again (same path, new contents)
+            st = Path(path).stat()
+            stamp: tuple = (st.st_mtime_ns, st.st_size)
+        except OSError:
+            stamp = ()
+        key = (str(path), stamp, spec.end_effector, tuple(spec.joints or ()),
                tuple(sorted((spec.locked_joints or {}).items())),
                tuple(sorted(variant.items())))
         if key not in _ARMS:
@@ -52,6 +58,58 @@ def load_arm(spec: UrdfSpec, base: str, **variant: Any) -> Any:
 
 def _fmt_setpoints(names: list[str], values: np.ndarray) -> str:
     return "{" + ", ".join(f"{n} = {v:.3f}" for n, v in zip(names, values, strict=True)) + "}"
+
+
+def _check_mass_matrix(arm: Any, q0: np.ndarray, base: str, qkey: str) -> None:
+    """M(q) must be positive definite: at the start, and then at a generic configuration."""
+    bad = arm.mass_matrix_defect(q0)
+    if bad is None:
+        return
+    generic = q0 + 0.3 + 0.1 * np.arange(arm.n_dof)
+    still = arm.mass_matrix_defect(generic)
+    who = (f" (joint{'s' * (len(bad) > 1)} {', '.join(bad)} move{'s' * (len(bad) == 1)} no "
+           "mass or inertia)") if bad else ""
+    if still is not None:
+        raise ScenarioError(
+            f"the mass matrix of {arm.urdf.name} is singular{who}; a fully actuated arm needs "
+            "M(q) positive definite: give the links moved by every joint a mass and an "
+            "inertia", f"{base}.urdf")
+    raise ScenarioError(
+        f"the mass matrix is singular at the initial configuration {fmt_point(q0)}{who}; "
+        "start elsewhere (the normal form needs M(q) positive definite)", qkey)
+
+
+def _warn_limits(arm: Any, spec: UrdfSpec, q0: np.ndarray, base: str, qkey: str,
+                 warns: list[str]) -> None:
+    """Warn for joint values outside the URDF's limits (the controller's model has none)."""
+    kinds = dict(zip(arm.joint_names, arm.joint_kinds, strict=True))
+    limits = {n: (float(lo), float(hi))
+              for n, lo, hi in zip(arm.joint_names, arm.lower, arm.upper, strict=True)}
+    limits.update(getattr(arm, "locked_limits", {}))
+
+    def outside(items: list[tuple[str, float]]) -> str:
+        out, degrees = [], False
+        for n, v in items:
+            lo, hi = limits.get(n, (-np.inf, np.inf))
+            if lo - 1e-9 <= v <= hi + 1e-9:
+                continue
+            unit = "m" if kinds.get(n) == "prismatic" else "rad"
+            degrees |= unit == "rad" and abs(v) > 2.0 * np.pi
+            out.append(f"{n} = {v:.4g} {unit} (limits [{lo:.4g}, {hi:.4g}])")
+        if not out:
+            return ""
+        return (", ".join(out) + " outside the URDF's joint limits (the controller's model "
+                "has no limits" + ("; angles are in radians" if degrees else "") + ")")
+
+    msg = outside(list(zip(arm.joint_names, q0.tolist(), strict=True)))
+    if msg:
+        warns.append(f"{qkey}: {msg}")
+    for table, values in (("extra_joint_setpoints", spec.extra_joint_setpoints),
+                          ("locked_joints", arm.locked_joints)):
+        for n, v in values.items():
+            msg = outside([(n, float(v))])
+            if msg:
+                warns.append(f"{base}.{table}.{n}: {msg}")
 
 
 def build_urdf(name: str, spec: UrdfSpec, warns: list[str]) -> tuple[Any, AgentInfo]:
@@ -84,6 +142,8 @@ def build_urdf(name: str, spec: UrdfSpec, warns: list[str]) -> tuple[Any, AgentI
                 f"initial_joints with extra_joint_setpoints = "
                 f"{_fmt_setpoints(extra_names, setpoints)} (out of reach, or try another "
                 "initial_joints as the starting guess)", qkey)
+    _check_mass_matrix(arm, q0, base, qkey)
+    _warn_limits(arm, spec, q0, base, qkey, warns)
     y0 = arm.forward_kinematics(q0)
     # the start: not singular, inside the tube
     tol = 1e-3 * ws.arm_scale(arm)

@@ -56,6 +56,9 @@ def _names(v: Any) -> tuple[str, ...]:
     for i, x in enumerate(v):
         if not isinstance(x, str) or not x:
             raise _err(f"expected a joint name (a string), got {show(x)}", f"[{i}]")
+        if x in v[:i]:
+            raise _err(f"joint {show(x)} is listed twice (also joints[{list(v).index(x)}]); "
+                       "expected each actuated joint once", f"[{i}]")
     return tuple(v)
 
 
@@ -211,6 +214,10 @@ class UrdfSpec(_Table):
             raise _err("missing required key; expected the actuated joints, in order",
                        "joints")
         n = len(self.joints)
+        if n < 3:
+            raise _err(f"the output is a position in R^3, so the arm needs at least 3 actuated "
+                       f"joints, got {n} ({', '.join(self.joints)}); list at least 3 in joints",
+                       "joints")
         for name in self.extra_joint_setpoints:
             if name not in self.joints:
                 raise _err(f"{show(name)} is not one of the actuated joints"
@@ -222,8 +229,10 @@ class UrdfSpec(_Table):
             raise _err(f"the output is a position in R^3, so {n} joints need {need} of them "
                        f"held at set points (extra_joint_setpoints), got "
                        f"{len(self.extra_joint_setpoints)}"
-                       + (" (an arm needs at least 3 joints)" if n < 3 else ""),
-                       "extra_joint_setpoints" if n >= 3 else "joints")
+                       + ("" if self.extra_joint_setpoints or need <= 0 else
+                          ", e.g. extra_joint_setpoints = {"
+                          + ", ".join(f"{j} = 0.0" for j in self.joints[3:]) + "}"),
+                       "extra_joint_setpoints")
         if len(self.initial_joints) != n:
             raise _err(f"expected {n} numbers, one per joint of joints (rad, or m), got "
                        f"{len(self.initial_joints)}", "initial_joints")
