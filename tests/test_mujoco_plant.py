@@ -240,3 +240,52 @@ def test_unphysical_inertia_is_explained(tmp_path):
     with pytest.raises(ValueError, match="link 'link1' violate the triangle inequality") as e:
         MujocoPlant(arm)
     assert "balanceinertia" not in str(e.value)
+
+
+def _arm4_on_mujoco(tmp_path, plant: dict, **simulation) -> dict:
+    """The thesis's arm from tests/data/arm4.urdf on MuJoCo, 2 s (a scenario dict)."""
+    return {
+        "name": "mujoco-arm4",
+        "simulation": {"t_final": 2.0, "output_dt": 0.01, **simulation},
+        "agents": {"arm": {
+            "model": "urdf", "urdf": str(DATA / "arm4.urdf"), "end_effector": "tool",
+            "joints": ["q1", "q2", "q3", "q4"], "extra_joint_setpoints": {"q4": 0.0},
+            "initial_joints": [1.5708, 2.2383, -2.6176, 0.0],
+            "curve": {"type": "expression",
+                      "components": ["0.4*cos(t)", "0.4*sin(t)", "0.2*cos(t)+0.07"]},
+            "plant": {"engine": "mujoco", **plant}}},
+    }
+
+
+@pytest.mark.parametrize(("plant", "simulation", "words"), [
+    ({}, {"output_dt": 0.0025}, "0.0025 s must be a multiple of the MuJoCo step 0.001 s"),
+    ({"timestep": 0.0007}, {}, "0.01 s must be a multiple of the MuJoCo step 0.0007 s"),
+])
+def test_output_step_must_be_a_multiple_of_the_engine_step(tmp_path, plant, simulation,
+                                                            words):
+    """Without control_rate the stepped driver ticks at MuJoCo's step: an output step (or
+    a synchronization period) that is not a multiple of it passed check and failed the run
+    with an internal error (exit 1)."""
+    from syncpath.scenario.schema import ScenarioError
+
+    with pytest.raises(ScenarioError) as info:
+        build(_arm4_on_mujoco(tmp_path, plant, **simulation))
+    assert info.value.key == "simulation.output_dt"
+    assert words in str(info.value) and "agents.arm.plant.timestep" in str(info.value)
+
+
+def test_sampled_run_on_a_diverging_engine_stops(tmp_path):
+    """With control_rate, a closed loop that MuJoCo cannot follow (a 0.2 kg payload the
+    controller does not know, RK4 at 1 ms) diverges: the run stops when the end effector
+    leaves its tube, as on the built-in plant (it ran on to the horizon on NaN states and
+    exited 0)."""
+    import syncpath
+    from syncpath.sim import status as st
+    from syncpath.sim.result import SimulationError
+
+    with pytest.raises(SimulationError) as info:
+        syncpath.simulate(_arm4_on_mujoco(tmp_path, {"payload": 0.2}, control_rate=1000.0))
+    res = info.value.result
+    assert res.status in (st.LEFT_TUBE, st.NON_FINITE)
+    assert 0.0 < res.t[-1] < 2.0
+    assert np.all(np.isfinite(res.signals["arm.q1"][:-1]))

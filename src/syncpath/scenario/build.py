@@ -149,6 +149,7 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
                      f"{sim.output_dt:g} s; the run ends at about {end:g} s"
                      + (" (a multiple of the sampling period)" if rates else ""))
     graph = _graph(scenario, agents, warns)
+    _check_engine_steps(scenario, agents)
     network = scenario.network_spec()
     if network is not None and any(getattr(a, "external_plant", None) is not None
                                    for a in agents):
@@ -172,6 +173,31 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
                     tubes=[infos[a.name].tube_radius for a in agents], warnings=warns,
                     network=network)
     return Build(scenario, system, warns, infos)
+
+
+def _check_engine_steps(scenario: Scenario, agents: list[Any]) -> None:
+    """Without ``control_rate``, a run with an external plant (MuJoCo) ticks at the
+    shortest engine step (the law at every RK4 stage of it): the output step and the
+    synchronization period must then be multiples of that step (the run refused them with
+    an internal error, or ran the law at the wrong rate)."""
+    sim = scenario.simulation
+    steps = [(a.name, float(a.external_plant.dt)) for a in agents
+             if getattr(a, "external_plant", None) is not None]
+    if not steps or sim.control_rate is not None:
+        return
+    name, step = min(steps, key=lambda e: e[1])
+    engine = (f"the MuJoCo step {step:g} s of agents.{name} (agents.{name}.plant.timestep; "
+              "without simulation.control_rate the law runs at every step of the engine)")
+    _, rate = sampling_rates(scenario)
+    periods = [("simulation.output_dt", "", sim.output_dt)]
+    if rate is not None:
+        periods.append(("sync.rate", "the synchronization period 1/sync.rate = ", 1.0 / rate))
+    for key, what, period in periods:
+        n = round(period / step)
+        if n < 1 or abs(n * step - period) > 1e-9 * period:
+            raise ScenarioError(f"{what}{period:g} s must be a multiple of {engine}; "
+                                "set simulation.control_rate to hold the torques instead",
+                                key)
 
 
 def build_system(source: Any) -> Any:

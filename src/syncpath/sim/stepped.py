@@ -35,6 +35,7 @@ from ..sync.messages import TangentialMessage
 from ..sync.node import SyncNode
 from . import status as st
 from .integrate import STATUS, integrate, new_stats
+from .loops import first_out_of_tube
 from .recording import EXTRAS
 from .systems import held_record, solo_record
 
@@ -70,7 +71,11 @@ class _Robot:
             self.u = self.ctl.step(t0, self.x)
             if self.external is not None:
                 self.external.advance(self.u, t0, t1)
-                self.x = np.array(self.external.state(), dtype=float)
+                x = np.array(self.external.state(), dtype=float)
+                if not np.all(np.isfinite(x)):  # the engine diverged (it says why)
+                    self.stats[STATUS] = st.NON_FINITE
+                    return
+                self.x = x
             else:
                 self.h, _, _ = integrate(self.Sh, t0, t1, self.x, self.u.copy(), rtol, atol,
                                          self.h, self.stats, _NONE_T, _NONE_OUT, _NONE_OUT, 0)
@@ -129,7 +134,13 @@ def simulate_stepped(run: Any) -> tuple[int, str, float]:
             if graph is not None and per_sync and (k % per_sync == 0 or k == run.n_ticks):
                 _sample(graph, nodes, order, robots, index, k, t, fallback)
             if k % run.per_out == 0:
-                _record(run, robots, k // run.per_out, fallback)
+                r_out = k // run.per_out
+                _record(run, robots, r_out, fallback)
+                if first_out_of_tube(run.rec, r_out, r_out + 1, run.dist_cols, run.tubes) >= 0:
+                    status = st.LEFT_TUBE  # as the compiled loops: the row is the last one
+                    who = ", ".join(a.name for j, a in enumerate(run.agents)
+                                    if not run.rec[r_out, run.dist_cols[j]] < run.tubes[j])
+                    break
             if k == run.n_ticks:
                 break
             for r in robots:
