@@ -309,3 +309,17 @@ def test_communication_of_a_leaderless_edge_has_no_effect(tmp_path, capsys):
     warns = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("warning:")]
     assert warns == [f'warning: sync.edges[{k}].communication: has no effect with type = '
                      '"position" and topology = "leaderless"' for k in (0, 1)], warns
+
+
+def test_law_keys_of_a_leaderless_edge_have_no_effect(tmp_path, capsys):
+    # nor do an edge's controller and alpha: the phase coupling is one law (they were
+    # accepted without a word)
+    sync = {"type": "position", "topology": "leaderless",
+            "edges": [{"from": "v1", "to": "v2", "controller": "finite-time", "alpha": 0.5},
+                      {"from": "v2", "to": "v3"}]}
+    path = tmp_path / "s.toml"
+    path.write_text(to_toml(scenario({"v1": VEHICLE, "v2": VEHICLE2, "v3": VEHICLE3}, sync)))
+    assert main(["check", str(path)]) == 0
+    warns = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("warning:")]
+    assert warns == [f'warning: sync.edges[0].{k}: has no effect with type = "position" and '
+                     'topology = "leaderless"' for k in ("controller", "alpha")], warns

@@ -220,8 +220,9 @@ class SyncSpec(_Table):
             used |= {"gains"}
         out = [k for k in type(self).model_fields if k in self.model_fields_set and k not in used]
         if leaderless:  # the phase coupling has one law and needs no partner's input
-            out += [f"edges[{k}].communication" for k, e in enumerate(self.edges or ())
-                    if e.communication is not None]
+            out += [f"edges[{k}].{name}" for k, e in enumerate(self.edges or ())
+                    for name in ("controller", "alpha", "communication")
+                    if getattr(e, name) is not None]
         return out
 
     @property
