@@ -278,3 +278,17 @@ def test_a_stopped_run_says_so_on_every_figure(one, team):
                 assert len(stops) == 1 and stops[0].get_xdata()[0] == t_stop, name
     for name, fig in _all_figures(one).items():
         assert not fig.get_suptitle(), name
+
+
+def test_a_prismatic_joint_input_is_a_force_in_newtons():
+    """A URDF arm's inputs are generalized forces: N m for a revolute or continuous joint,
+    N for a prismatic one (every joint input was labelled N m)."""
+    from types import SimpleNamespace
+
+    from syncpath.plots.figures import _input_panels
+
+    arm = SimpleNamespace(name="arm", model="urdf", state_names=("q1", "q2", "q3", "q4"),
+                          input_names=("tau1", "tau2", "tau3", "tau4"),
+                          plant=SimpleNamespace(joint_kinds=("continuous", "revolute",
+                                                             "revolute", "prismatic")))
+    assert _input_panels(arm) == [("N m", ["tau1", "tau2", "tau3"]), ("N", ["tau4"])]

@@ -424,16 +424,21 @@ def chart_figure(result: Any, name: str) -> Figure:
     return fig
 
 
-#: Units of the inputs of a unicycle; every other input is a joint torque (N m).
+#: Units of the inputs of a unicycle; every other input is a joint's generalized force: a
+#: torque (N m), or a force (N) for a prismatic joint.
 INPUT_UNITS = {"u1": "m/s$^2$", "u2": "rad/s"}
 
 
 def _input_panels(agent: Any) -> list[tuple[str, list[str]]]:
     """``(unit, input names)`` per panel of an agent: one panel per unit."""
     out: dict[str, list[str]] = {}
-    for n in agent.input_names:
-        unicycle = _is_unicycle(agent) and n in INPUT_UNITS
-        out.setdefault(INPUT_UNITS[n] if unicycle else "N m", []).append(n)
+    kinds = getattr(getattr(agent, "plant", None), "joint_kinds", None) or ()
+    for i, n in enumerate(agent.input_names):
+        if _is_unicycle(agent) and n in INPUT_UNITS:
+            unit = INPUT_UNITS[n]
+        else:
+            unit = "N" if i < len(kinds) and kinds[i] == "prismatic" else "N m"
+        out.setdefault(unit, []).append(n)
     return list(out.items())
 
 
