@@ -275,3 +275,15 @@ def test_no_tube_exit_is_predicted_for_the_bundled_scenarios():
         if any(a.get("model") == "urdf" for a in d["agents"].values()):
             continue  # their robots come from example-robot-data (tests/test_scenario_urdf.py)
         assert not [w for w in build(d).warnings if "tube's radius" in w], name
+
+
+@pytest.mark.parametrize("k1", [-1e-12, -1e-24, -1e-300])
+def test_tube_exit_prediction_with_a_pole_near_zero(k1):
+    """A gain K1 so small that a closed-loop pole rounds to 0: the prediction looks up to
+    the horizon (it divided by the pole's decay rate: ZeroDivisionError, found by the
+    scenario fuzzer)."""
+    d = bundled.read("default")
+    d["simulation"].update(t_final=5.0)
+    d["agents"]["arm"]["transversal_gains"] = [k1, -1.0]
+    b = build(d)
+    assert not [w for w in b.warnings if "tube's radius" in w]

@@ -267,7 +267,8 @@ def predicted_exit(agent: Any, radius: float, t_final: float) -> tuple[float, fl
     poles = agent.transversal.poles()
     slow = float(np.min(-poles.real))
     fast = float(np.max(np.abs(poles)))
-    end = min(float(t_final), _EXIT_HORIZON_TAU / slow)
+    # a pole that rounds to 0 (K1 = -1e-24) decays on no time scale float64 resolves
+    end = float(t_final) if not slow > 0.0 else min(float(t_final), _EXIT_HORIZON_TAU / slow)
     n = int(min(2e6, max(2.0, end * max(slow, fast) * _EXIT_SAMPLES_PER_TAU))) + 1
     t = np.linspace(0.0, end, n)
     out = np.flatnonzero(~(dist(t) < radius))
