@@ -258,6 +258,8 @@ def predicted_exit(agent: Any, radius: float, t_final: float) -> tuple[float, fl
     gains = agent.transversal.gains
     xi0 = [co[f"xi{k + 1}"] for k in range(agent.n_channels)]
     xid0 = [co[f"xi{k + 1}_dot"] for k in range(agent.n_channels)]
+    if not np.all(np.isfinite([*xi0, *xid0])):
+        return None  # the law is singular at the start: the run says so at t = 0
 
     def dist(t: np.ndarray) -> np.ndarray:
         xi = [linear_response(gains[k, 0], gains[k, 1], xi0[k], xid0[k], t)
