@@ -287,3 +287,22 @@ def test_tube_exit_prediction_with_a_pole_near_zero(k1):
     d["agents"]["arm"]["transversal_gains"] = [k1, -1.0]
     b = build(d)
     assert not [w for w in b.warnings if "tube's radius" in w]
+
+
+def test_tube_exit_of_a_drift_with_poles_near_zero_is_predicted():
+    """With gains near 0 the transversal motion is a drift at the start's speed, which the
+    prediction samples only a few times over the horizon (its step follows the poles):
+    the bisection between the last sample inside and the first outside still finds the
+    instant at which the run stops."""
+    import re
+
+    d = bundled.read("default")
+    d["simulation"].update(t_final=100.0, output_dt=0.01)
+    del d["agents"]["vehicle"], d["sync"]
+    d["agents"]["arm"].update(transversal_gains=[-1e-300, -1e-300],
+                              initial_joint_rates=[0.0, 0.05, 0.0, 0.0])
+    warns = [w for w in build(d).warnings if "tube's radius" in w]
+    assert len(warns) == 1, warns
+    t_exit = float(re.search(r"at t = ([0-9.e+-]+) s", warns[0]).group(1))
+    t_stop = _stop_time(d)
+    assert t_exit * (1 - 5e-4) <= t_stop < t_exit * (1 + 5e-4) + 0.01
