@@ -200,3 +200,30 @@ def test_node_result_never_replaces_a_file(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--result" in err and "exists" in err
     assert mine.read_bytes() == b"mine"
+
+
+def test_inproc_node_failure_stops_the_others_and_names_itself(tmp_path, monkeypatch):
+    """When a node of an in-process launch fails on its own, the others stop at once (they
+    waited for it up to --peer-timeout) and the launch names that failure, not the
+    launcher's budget that ran out meanwhile (it said "reached simulation.max_wall_time")."""
+    from syncpath.launch import plant_node
+    from syncpath.sim.integrate import STATUS
+
+    path = _scenario(tmp_path, 600.0, "max_wall_time = 2.0")
+    p = prepare(str(path))
+    advance = plant_node.PlantNode._advance
+
+    def failing(self, t0, t1):
+        advance(self, t0, t1)
+        if self.ap.name == "arm" and t0 >= 0.5:
+            self.stats[STATUS] = st.NON_FINITE
+
+    monkeypatch.setattr(plant_node.PlantNode, "_advance", failing)
+    t0 = time.monotonic()
+    with pytest.raises(SimulationError) as info:
+        launch(str(path), prepared=p, peer_timeout=30.0)
+    assert time.monotonic() - t0 < 25.0  # not the 30 s peer timeout
+    res = info.value.result
+    assert res.status == st.NON_FINITE, str(info.value)
+    assert "arm, plant node" in str(info.value)
+    assert abs(res.t[-1] - 0.5) < 0.02

@@ -306,3 +306,16 @@ def test_tube_exit_of_a_drift_with_poles_near_zero_is_predicted():
     t_exit = float(re.search(r"at t = ([0-9.e+-]+) s", warns[0]).group(1))
     t_stop = _stop_time(d)
     assert t_exit * (1 - 5e-4) <= t_stop < t_exit * (1 + 5e-4) + 0.01
+
+
+def test_tube_exit_under_a_sampled_law_is_said_as_a_prediction():
+    """With control_rate the held law only approximates the continuous normal form, and a
+    start at the margin may stay inside: the warning says "about" and "likely", not that the
+    run will stop there."""
+    d = bundled.read("default")
+    d["simulation"].update(t_final=5.0, output_dt=0.01, control_rate=100.0)
+    del d["agents"]["arm"], d["sync"]
+    d["agents"]["vehicle"]["initial_state"] = [0.74, 0.0, 0.0, 0.3]
+    warns = [w for w in build(d).warnings if "tube's radius" in w]
+    assert len(warns) == 1 and "at about t = 0.03419 s under continuous control" in warns[0]
+    assert "will stop there" not in warns[0]

@@ -138,6 +138,8 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
         except Exception as exc:  # a node's own failure: reported as its result
             results[(role, name)] = NodeResult(role, name, st.NODE_STOPPED,
                                                f"{type(exc).__name__}: {exc}")
+        if results[(role, name)].status != st.OK:
+            stop.set()  # the others stop at once (over DDS the launcher sends them SIGINT)
 
     threads = [threading.Thread(target=work, args=(role, name), daemon=True,
                                 name=f"{name}-{role}")
@@ -146,15 +148,16 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
     budget = float(p.build.scenario.simulation.max_wall_time)
     deadline = None
     try:
-        for th in threads:
-            th.start()
         try:
+            for th in threads:
+                th.start()
             while any(th.is_alive() for th in threads):
                 if rec is not None:
                     rec.poll()
                 for th in threads:
                     th.join(timeout=0.01)
-                if deadline is None and all(ev.is_set() for ev in started.values()):
+                if deadline is None and all(ev.is_set() or not th.is_alive() for ev, th
+                                            in zip(started.values(), threads, strict=True)):
                     deadline = time.monotonic() + budget
                     if on_started is not None:
                         on_started()
@@ -281,7 +284,9 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
     load_kernels(p)  # compiled once here, loaded by every node process
     domain = free_domain_id() if domain_id is None else domain_id
     tag = random_tag() if dds_tag is None else dds_tag
-    budget = float(p.build.scenario.simulation.max_wall_time) + _START_BUDGET
+    # the nodes' start (imports, kernels, matching within start_timeout) is not the run's
+    budget = (float(p.build.scenario.simulation.max_wall_time)
+              + max(_START_BUDGET, start_timeout + _STOP_GRACE))
     with tempfile.TemporaryDirectory(prefix="syncpath-launch-") as tmp:
         workdir = Path(tmp)
         if key_file is None:

@@ -356,8 +356,11 @@ def assemble(p: Prepared, results: list[NodeResult], wall: float, *,
                 row[lay.extras + EXTRAS * i + 2] = ctl[n].arrays["fallback"][r]
     status, who = st.OK, ""
     failed = _first_failure(results)
-    if stopped is not None and (failed is not None or rows < run.n_out):
-        status, who = stopped, ""  # (a launch that reached its horizon meanwhile is whole)
+    own = failed is not None and failed.status not in (st.NODE_STOPPED, st.INTERRUPTED)
+    if stopped is not None and not own and (failed is not None or rows < run.n_out):
+        # the launcher's reason, unless a node failed on its own first (that explains the
+        # stop); a launch that reached its horizon meanwhile is whole
+        status, who = stopped, ""
     elif failed is not None:
         status, who = failed.status, f"{failed.agent}, {failed.role} node: {failed.message}"
     elif rows < run.n_out:

@@ -136,8 +136,10 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
     infos: dict[str, AgentInfo] = {}
     for name, spec in scenario.agents.items():
         agent, info = BUILDERS[spec.model](name, spec, warns)
+        sampled = (scenario.simulation.control_rate is not None
+                   or getattr(agent, "external_plant", None) is not None)
         warn_if_leaving_tube(agent, info.tube_radius, scenario.simulation.t_final,
-                             f"agents.{name}", warns)
+                             f"agents.{name}", warns, sampled=sampled)
         agents.append(agent)
         infos[name] = info
     sim = scenario.simulation

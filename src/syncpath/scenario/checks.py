@@ -219,6 +219,9 @@ _EXIT_SAMPLES_PER_TAU = 200
 #: The prediction looks no further than this many slowest time constants (the distance has
 #: then decayed by e^-40 from its transient) nor past the horizon.
 _EXIT_HORIZON_TAU = 40.0
+#: At most this many samples: with poles decades apart over a long horizon the window is
+#: cut short instead of sampled too coarsely to see the fast oscillation.
+_EXIT_MAX_SAMPLES = 200_000
 
 
 def predicted_exit(agent: Any, radius: float, t_final: float) -> tuple[float, float] | None:
@@ -244,7 +247,9 @@ def predicted_exit(agent: Any, radius: float, t_final: float) -> tuple[float, fl
     -------
     (float, float) or None
         The first time (s) at which ``|xi(t)| = radius``, and ``|xi|`` at the start (m);
-        None when the distance stays below the radius up to ``t_final``, or when the
+        None when the distance stays below the radius up to ``t_final`` (or, with poles
+        decades apart, within the window of 200,000 samples at 200 per fastest time
+        constant that is examined), or when the
         prediction does not apply: a curve with a user implicit function (``xi_1`` is then
         that function, not a distance) or a unicycle that starts in its singular chart.
     """
@@ -271,11 +276,14 @@ def predicted_exit(agent: Any, radius: float, t_final: float) -> tuple[float, fl
     fast = float(np.max(np.abs(poles)))
     # a pole that rounds to 0 (K1 = -1e-24) decays on no time scale float64 resolves
     end = float(t_final) if not slow > 0.0 else min(float(t_final), _EXIT_HORIZON_TAU / slow)
-    n = int(min(2e6, max(2.0, end * max(slow, fast) * _EXIT_SAMPLES_PER_TAU))) + 1
+    rate = max(slow, fast) * _EXIT_SAMPLES_PER_TAU  # samples per second
+    covered = end if end * rate <= _EXIT_MAX_SAMPLES else _EXIT_MAX_SAMPLES / rate
+    n = int(max(2.0, covered * rate)) + 1
+    end = covered
     t = np.linspace(0.0, end, n)
     out = np.flatnonzero(~(dist(t) < radius))
     if out.size == 0:
-        return None
+        return None  # (beyond a capped window nothing is claimed either way)
     hi = float(t[out[0]])
     if out[0] == 0:
         return 0.0, float(dist(np.zeros(1))[0])
@@ -292,19 +300,28 @@ def predicted_exit(agent: Any, radius: float, t_final: float) -> tuple[float, fl
 
 
 def warn_if_leaving_tube(agent: Any, radius: float, t_final: float, key: str,
-                         warns: list[str]) -> None:
+                         warns: list[str], *, sampled: bool = False) -> None:
     """Warn, under ``key``, when :func:`predicted_exit` finds the start leaving its tube
-    before ``t_final``: the run will stop there (a valid scenario, so not an error)."""
+    before ``t_final``: the run will stop there (a valid scenario, so not an error).
+
+    ``sampled``: the law is held between samples (``control_rate``) or the plant is an
+    external engine, so the closed loop only approximates the continuous normal form; the
+    warning then says that the exit is predicted, and about when.
+    """
     found = predicted_exit(agent, radius, t_final)
     if found is None:
         return
     t_exit, d0 = found
     gains = ", ".join(f"({k1:g}, {k2:g})" for k1, k2 in agent.transversal.gains)
     chart = " (unless it leaves the regular chart first)" if agent.has_chart else ""
+    if sampled:
+        when = (f"at about t = {t_exit:.4g} s under continuous control: a run with a held "
+                f"(sampled) law or an external plant is likely to stop near then{chart}")
+    else:
+        when = f"at t = {t_exit:.4g} s: the run will stop there{chart}"
     warns.append(f"{key}: from its start {d0:.4g} m from the curve, the transversal dynamics "
                  f"of the normal form (gains {gains}) reach the tube's radius "
-                 f"{radius:.4g} m at t = {t_exit:.4g} s: the run will stop there{chart}; "
-                 "start closer to the curve or moving along it")
+                 f"{radius:.4g} m {when}; start closer to the curve or moving along it")
 
 
 def catch_warnings(fn: Callable[[], T], warns: list[str]) -> T:
