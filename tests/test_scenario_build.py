@@ -319,3 +319,19 @@ def test_tube_exit_under_a_sampled_law_is_said_as_a_prediction():
     warns = [w for w in build(d).warnings if "tube's radius" in w]
     assert len(warns) == 1 and "at about t = 0.03419 s under continuous control" in warns[0]
     assert "will stop there" not in warns[0]
+
+
+def test_a_singular_chart_start_across_the_curve_is_refused():
+    """At speed 0.005 m/s (inside the 0.01 m/s band) the start is in the singular chart,
+    whose law divides by cos(theta_tilde): heading straight away from the ellipse
+    (theta_tilde = -pi/2) it passed check and stopped at t = 0 with a non-finite closed
+    loop (exit 1). Heading along the curve, the same start is fine."""
+    d = bundled.read("default")
+    del d["agents"]["arm"], d["sync"]
+    d["agents"]["vehicle"]["initial_state"] = [0.7, 0.0, 0.0, 0.005]
+    with pytest.raises(ScenarioError) as info:
+        build(d)
+    assert info.value.key == "agents.vehicle.initial_state"
+    assert "singular chart" in str(info.value) and "cos(theta_tilde) = 0" in str(info.value)
+    d["agents"]["vehicle"]["initial_state"] = [0.7, 0.0, 1.5707963, 0.005]
+    build(d)

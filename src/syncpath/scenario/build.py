@@ -136,6 +136,7 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
     infos: dict[str, AgentInfo] = {}
     for name, spec in scenario.agents.items():
         agent, info = BUILDERS[spec.model](name, spec, warns)
+        _check_law_at_start(agent, name, spec)
         sampled = (scenario.simulation.control_rate is not None
                    or getattr(agent, "external_plant", None) is not None)
         warn_if_leaving_tube(agent, info.tube_radius, scenario.simulation.t_final,
@@ -175,6 +176,25 @@ def _build(scenario: Scenario, warns: list[str]) -> Build:
                     tubes=[infos[a.name].tube_radius for a in agents], warnings=warns,
                     network=network)
     return Build(scenario, system, warns, infos)
+
+
+def _check_law_at_start(agent: Any, name: str, spec: Any) -> None:
+    """The law must give a finite input at the start (else the run stops at t = 0 with a
+    non-finite closed loop): a unicycle in its singular chart heading across the curve
+    divides by cos(theta_tilde) = 0."""
+    u, _, _, info = agent.control(agent.x0, agent.initial_par(agent.x0))
+    if np.all(np.isfinite(u)):
+        return
+    key = f"agents.{name}." + ("initial_state" if isinstance(spec, UnicycleSpec)
+                               else "initial_joints")
+    why = "the control law gives a non-finite input at the start"
+    if agent.has_chart and agent._start_chart(agent.x0) == 1:
+        why += (f": the start is in the singular chart (|x4| = {abs(agent.x0[3]):g} m/s <= "
+                f"singular_band = {agent.singular.band:g} m/s) heading across the curve "
+                f"(heading error theta_tilde = {info[2]:.6g} rad), where the chart's law "
+                "divides by cos(theta_tilde) = 0; start heading along the curve, or faster "
+                "than the band")
+    raise ScenarioError(why, key)
 
 
 def _check_engine_steps(scenario: Scenario, agents: list[Any]) -> None:
