@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import signal
+import threading
 from typing import Any
 
 from ..errors import SpecError
@@ -254,8 +256,14 @@ def cmd_node(args: argparse.Namespace, role: str, error: Any) -> int:
                        extra_readers=extra, clock=args.clock, gate=gate,
                        start_time=start_time, journal=getattr(args, "journal", None),
                        rt_priority=opts["rt_priority"])
-    if args.result:
-        write_result(res, args.result)
+        # the loop has ended: a SIGINT now (the launcher stopping its nodes) must not cost
+        # the result, written before the transport closes
+        main = threading.current_thread() is threading.main_thread()
+        before = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        if args.result:
+            write_result(res, args.result)
+    if before is not None:
+        signal.signal(signal.SIGINT, before)
     if res.status != st.OK:
         error(res.message)
         return 130 if res.status == st.INTERRUPTED else 1
