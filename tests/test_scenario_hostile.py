@@ -9,7 +9,6 @@ unnamed key. Through the command line in-process (``main([...])``): the exit sta
 from __future__ import annotations
 
 import copy
-import json
 import math
 
 import numpy as np
@@ -146,16 +145,17 @@ def test_non_spd_mass_matrix_gives_nan_inside_compiled_code():
 def test_start_at_zero_speed_perpendicular_to_the_curve_is_handled(capfd, tmp_path):
     # a start at (0.7, 0) heading 0 (along the normal of the ellipse) at speed 0 raised
     # ZeroDivisionError inside compiled code: at zero speed the singular chart is in use,
-    # whose tangential control divides by D[0, 0] = 0. `check` accepts the start (it is in
-    # the tube) and says so; the run stops at once with exit 1, its reason and its outputs
+    # whose tangential control divides by D[0, 0] = 0. Later the run stopped at once
+    # (exit 1); the law's input at the start is now checked, so `check` and `run` refuse
+    # it (exit 2, one error line that says why) and nothing is written
     data = _vehicle(initial_state=[0.7, 0.0, 0.0, 0.0])
-    code, out, errors = _cli(capfd, tmp_path, data, "check")
-    assert code == 0 and "starts in the singular chart" in out, errors
-    code, out, errors = _cli(capfd, tmp_path, data, "run")
-    assert code == 1 and "t = 0 s" in errors[0], errors
-    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert summary["status"] == "failed"
-    assert (tmp_path / "out" / "trajectory.csv").exists()
+    for command in ("check", "run"):
+        code, _, errors = _cli(capfd, tmp_path, data, command)
+        assert code == 2 and len(errors) == 1, errors
+        assert errors[0].startswith("error: agents.vehicle.initial_state: the control law "
+                                    "gives a non-finite input at the start"), errors
+        assert "singular chart" in errors[0] and "cos(theta_tilde) = 0" in errors[0]
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("table, key", [("simulation", "simulation.t_fnal"),
