@@ -294,3 +294,81 @@ def test_jet_eta_is_wrapped_into_the_half_open_interval():
     c = curve(ELLIPSE)
     j = c.jet([0.7, 0.0], [0.0, 0.1], lam=-5e-324)
     assert 0.0 <= j.eta < c.length
+
+
+# --------------------------------------------------------------------------- circles
+
+
+def _newton_ellipse_projection(rec, y, lam0):
+    """The safeguarded Newton of the ellipse (what a circle took before its closed form)."""
+    from syncpath.geometry.projection import refine_into
+
+    lam, d2, m = refine_into(rec, np.asarray(y, dtype=float), lam0, lam0, lam0, np.empty((3, 2)))
+    return lam, np.sqrt(d2), m
+
+
+def test_circle_projection_in_closed_form_matches_newton():
+    """The radial closed form agrees with Newton's iteration on the same record to
+    rounding: the parameter to 1e-14 rad and the distance to 1e-15 m (both ~10 ulps of
+    their magnitude), from points inside and outside the circle."""
+    c = curve(CIRCLE)
+    rng = np.random.default_rng(5)
+    Y, lam_true, _, _ = tube_points(c, 400, 0.9, rng)
+    lam, dist = c.closest_parameter(Y)
+    assert np.all((lam >= 0.0) & (lam < c.period))
+    for y, lam_g, d_g, lt in zip(Y, lam, dist, lam_true, strict=True):
+        lam_n, d_n, m = _newton_ellipse_projection(c.record, y, lt)
+        assert m > 0.0
+        assert circ_diff(lam_g, lam_n, c.period) <= 1e-14
+        assert abs(d_g - d_n) <= 1e-15
+
+
+def test_circle_tracking_unwraps_to_the_hints_turn_and_gives_up_beyond_its_window():
+    c = curve(CIRCLE)
+    cx, cy = CIRCLE["center"]
+    R = CIRCLE["radius"]
+    for turns in (-3, 0, 2, 40):
+        for lam in (0.1, 3.1, 6.2):
+            y = np.array([cx + 1.1 * R * np.cos(lam), cy + 1.1 * R * np.sin(lam)])
+            hint = lam + 2 * np.pi * turns + 0.05
+            got, d = c.track(y, hint)
+            assert abs(got - (lam + 2 * np.pi * turns)) <= 1e-12
+            assert abs(d - 0.1 * R) <= 1e-15
+    y = np.array([cx + R, cy])  # lam = 0, a quarter turn from the hint: outside the window
+    with pytest.raises(CurveError, match="lost the curve"):
+        c.track(y, 0.5 * np.pi)
+
+
+def test_circle_centre_has_a_projection_and_derivatives_need_a_direction():
+    """At the centre every point is closest: the global projection still answers (the
+    ellipse's Newton, from its closed-form start), and the radial derivatives decline."""
+    from syncpath.geometry.derivatives import circle_derivs_at_closest
+
+    c = curve(CIRCLE)
+    centre = np.array(CIRCLE["center"], dtype=float)
+    lam, d = c.closest_parameter(centre)
+    assert 0.0 <= lam < c.period and abs(d - CIRCLE["radius"]) <= 1e-15
+    out = np.full((4, 2), 7.0)
+    assert not circle_derivs_at_closest(c.record, centre, out)
+    assert np.all(out == 7.0)
+
+
+def test_circle_derivatives_from_the_radial_direction_equal_those_of_the_parameter():
+    from syncpath.geometry.derivatives import circle_derivs_at_closest
+
+    c = curve(CIRCLE)
+    rng = np.random.default_rng(9)
+    Y, _, _, _ = tube_points(c, 100, 0.9, rng)
+    out = np.empty((4, 2))
+    for y in Y:
+        lam, _ = c.closest_parameter(y)
+        assert circle_derivs_at_closest(c.record, y, out)
+        ref = c.derivatives(np.array([lam]), 3)[:, 0, :]
+        assert np.max(np.abs(out - ref)) <= 4e-16 * (1.0 + CIRCLE["radius"])
+
+
+def test_circle_arc_length_is_radius_times_parameter():
+    c = curve(CIRCLE)
+    lam = np.array([-7.0, 0.0, 1.0, 2 * np.pi, 40.0])
+    assert np.allclose(c.arc_length(lam), CIRCLE["radius"] * lam, rtol=0, atol=1e-15)
+    assert abs(c.length - 2 * np.pi * CIRCLE["radius"]) <= 1e-14

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .curve_record import _cum, _dspd, _spd
+from .curve_record import _cum, _dspd, _prm, _spd
 from .derivatives import _dot, derivs
 
 # Gauss-Legendre nodes/weights on [0, 1] used to build the arc-length table.
@@ -56,7 +56,11 @@ def arc_length_table(period, length, cum, spd, dspd, lam):
 
 @njit(cache=True, inline="always")
 def arc_length(C, lam):
-    """Arc length p(lam) (m), unwrapped."""
+    """Arc length p(lam) (m), unwrapped (a circle's, R lam, in closed form)."""
+    if C[0] == 0:
+        prm = _prm(C)
+        if prm[0] == prm[1]:
+            return prm[0] * lam
     return arc_length_table(C[3], C[4], _cum(C), _spd(C), _dspd(C), lam)
 
 

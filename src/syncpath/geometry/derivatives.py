@@ -97,6 +97,32 @@ def derivs_raw(kind, fn, prm, breaks, coefs, period, lam, out):
 
 
 @njit(cache=True, inline="always")
+def circle_derivs_at_closest(C, y, out):
+    """Rows 0..3 of ``out`` (4, 2) <- sigma and its first three derivatives at the closest
+    point of y on a circle (an ellipse record with a = b), from the radial unit vector
+    (y - c) / |y - c| instead of the cosine and sine of its parameter (equal to rounding).
+    Returns False, leaving ``out`` alone, at the centre (no closest point)."""
+    prm = _prm(C)
+    dx = y[0] - prm[2]
+    dy = y[1] - prm[3]
+    rho = math.sqrt(dx * dx + dy * dy)
+    if not rho > 0.0:
+        return False
+    R = prm[0]
+    c = dx / rho
+    s = dy / rho
+    out[0, 0] = R * c + prm[2]
+    out[0, 1] = R * s + prm[3]
+    out[1, 0] = -R * s
+    out[1, 1] = R * c
+    out[2, 0] = -R * c
+    out[2, 1] = -R * s
+    out[3, 0] = R * s
+    out[3, 1] = -R * c
+    return True
+
+
+@njit(cache=True, inline="always")
 def derivs(C, lam, out):
     """Rows 0..k of ``out`` (k+1, p) <- sigma(lam), ..., sigma^(k)(lam)."""
     derivs_raw(C[0], C[1], _prm(C), _breaks(C), _coefs(C), C[3], lam, out)

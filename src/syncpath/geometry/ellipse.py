@@ -5,6 +5,7 @@ from __future__ import annotations
 import inspect
 import math
 from collections.abc import Sequence
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -90,3 +91,14 @@ class Circle(Ellipse):
             "center": [float(c) for c in center],
         }
         super().__init__(radius, radius, center, spec=spec, where=where)
+
+    @cached_property
+    def _arc_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The arc-length table in closed form, p(lam) = R lam (the kernels use that form
+        itself; the table serves the record's length and any caller of the table)."""
+        m = 16
+        lam = np.arange(m + 1) * (TWO_PI / m)
+        cum = self.radius * lam
+        cum[-1] = self.radius * TWO_PI
+        self.arc_table_error = 0.0
+        return cum, np.full(m + 1, self.radius), np.zeros(m + 1)

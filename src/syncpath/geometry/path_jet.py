@@ -145,10 +145,19 @@ def path_jet(C, y, ydot, lam, z, zd, A, c):
     Returns lam'.
     """
     p = C[2]
-    K = max(3, p + 1)
-    D = local2(K + 1, p)
-    V = local3(3, p, p)
+    D = local2(max(3, p + 1) + 1, p)
     derivs(C, lam, D)
+    return path_jet_from(C, D, y, ydot, lam, z, zd, A, c)
+
+
+@njit(cache=True, inline="always")
+def path_jet_from(C, D, y, ydot, lam, z, zd, A, c):
+    """:func:`path_jet` from the derivatives ``D`` (K + 1, p) of sigma at lam, K =
+    max(3, p + 1) (a caller that needs them too evaluates them once)."""
+    p = C[2]
+    if p == 2:
+        return _planar_path_jet(C, D, y, ydot, lam, z, zd, A, c)
+    V = local3(3, p, p)
     frame_gs_jet(D, p, V)
     r = local1(p)
     for k in range(p):
@@ -180,14 +189,64 @@ def path_jet(C, y, ydot, lam, z, zd, A, c):
         for j in range(p):
             A[k, j] = v0[j] + v1r * D[1, j] / m
         c[k] = v1r * c_lam + ld * ld * (_dot(v2, r) - _dot(v1, D[1])) + 2.0 * ld * _dot(v1, ydot)
+    return ld
+
+
+@njit(cache=True, inline="always")
+def _planar_path_jet(C, D, y, ydot, lam, z, zd, A, c):
+    """:func:`path_jet_from` for p = 2, in scalars: the same formulas, with the frame's
+    Gram-Schmidt jet written out (v1 = sigma' / |sigma'| and its lam-derivatives, v2 =
+    R(pi/2) v1), and the offset row skipped when the implicit function replaces it."""
+    d1x = D[1, 0]
+    d1y = D[1, 1]
+    d2x = D[2, 0]
+    d2y = D[2, 1]
+    rx = y[0] - D[0, 0]
+    ry = y[1] - D[0, 1]
+    yx = ydot[0]
+    yy = ydot[1]
+    s1y = d1x * yx + d1y * yy
+    s2r = d2x * rx + d2y * ry
+    s3r = D[3, 0] * rx + D[3, 1] * ry
+    s2y = d2x * yx + d2y * yy
+    s11 = d1x * d1x + d1y * d1y
+    s12 = d1x * d2x + d1y * d2y
+    m = s11 - s2r
+    ld = s1y / m
+    mdot = 3.0 * s12 * ld - s3r * ld - s2y
+    c_lam = (s2y * ld - ld * mdot) / m
+    n = math.sqrt(s11)
+    n1 = s12 / n
+    z[0] = arc_length(C, lam)
+    zd[0] = n * ld
+    A[0, 0] = n * d1x / m
+    A[0, 1] = n * d1y / m
+    c[0] = n1 * ld * ld + n * c_lam
     if C[18] == 1:
         f = local1(6)
         call_implicit(C[19], y[0], y[1], f.ctypes)
         z[1] = f[0]
-        zd[1] = f[1] * ydot[0] + f[2] * ydot[1]
+        zd[1] = f[1] * yx + f[2] * yy
         A[1, 0] = f[1]
         A[1, 1] = f[2]
-        c[1] = f[3] * ydot[0] * ydot[0] + 2.0 * f[4] * ydot[0] * ydot[1] + f[5] * ydot[1] * ydot[1]
+        c[1] = f[3] * yx * yx + 2.0 * f[4] * yx * yy + f[5] * yy * yy
+        return ld
+    # frame_gs_jet for p = 2: t = sigma'/n and its first two lam-derivatives
+    n2 = (d2x * d2x + d2y * d2y + d1x * D[3, 0] + d1y * D[3, 1] - n1 * n1) / n
+    t0x = d1x / n
+    t0y = d1y / n
+    t1x = (d2x - t0x * n1) / n
+    t1y = (d2y - t0y * n1) / n
+    t2x = (D[3, 0] - 2.0 * t1x * n1 - t0x * n2) / n
+    t2y = (D[3, 1] - 2.0 * t1y * n1 - t0y * n2) / n
+    # the normal jet: v2 = (-t_y, t_x), differentiated
+    v1r = -t1y * rx + t1x * ry
+    z[1] = -t0y * rx + t0x * ry
+    zd[1] = ld * v1r + (-t0y * yx + t0x * yy)
+    A[1, 0] = -t0y + v1r * d1x / m
+    A[1, 1] = t0x + v1r * d1y / m
+    c[1] = (v1r * c_lam + ld * ld * ((-t2y * rx + t2x * ry) - (-t1y * d1x + t1x * d1y))
+            + 2.0 * ld * (-t1y * yx + t1x * yy))
     return ld
 
 

@@ -4,7 +4,8 @@ The global projection (:func:`closest`) refines the best coarse samples of the c
 record (the ellipse: Eberly's closed-form start) by safeguarded Newton; the tracked one
 (:func:`track`) continues the closest point from a previous parameter, so that a
 self-intersecting curve is followed branch by branch; :func:`project` tracks and falls
-back to the global projection.
+back to the global projection. A circle needs neither: its closest point is the radial
+one, in closed form (:func:`circle_closest`).
 """
 
 from __future__ import annotations
@@ -103,6 +104,36 @@ def refine_into(C, y, lo, hi, lam0, D):
     return lam, d2, m
 
 
+@njit(cache=True, inline="always")
+def _is_circle(C):
+    return C[0] == 0 and _prm(C)[0] == _prm(C)[1]
+
+
+@njit(cache=True, inline="always")
+def circle_closest(C, y, lam_ref):
+    """Closest point of a circle (an ellipse record with a = b) in closed form.
+
+    sigma(lam) = c + a (cos lam, sin lam): the closest point of y is the radial one,
+    lam = atan2(y - c), taken within pi of ``lam_ref`` (unwrapped: the tracked branch)
+    or in [0, 2 pi) when ``lam_ref`` is NaN. Returns (lam, distance, rho) with rho = |y - c|;
+    at the centre (rho = 0, every point equally close) the parameter is that of the
+    global projection's convention, 0, and the caller sees rho = 0.
+    """
+    prm = _prm(C)
+    dx = y[0] - prm[2]
+    dy = y[1] - prm[3]
+    rho = math.sqrt(dx * dx + dy * dy)  # no overflow below |y - c| ~ 1e154 m
+    lam = math.atan2(dy, dx)  # (-pi, pi]
+    if math.isnan(lam_ref):
+        if lam < 0.0:
+            lam += 2.0 * math.pi
+        if lam >= 2.0 * math.pi:  # -tiny + 2 pi rounds up
+            lam = 0.0
+    else:
+        lam += 2.0 * math.pi * math.floor((lam_ref - lam) / (2.0 * math.pi) + 0.5)
+    return lam, abs(rho - prm[0]), rho
+
+
 @njit(cache=True)
 def ellipse_guess(prm, y):
     """Parameter of the closest point on an axis-aligned ellipse (global, exact).
@@ -170,6 +201,10 @@ def closest_into(C, y, D, dist):
     """:func:`closest` with scratch buffers D (3, p) and dist (n_coarse,)."""
     period = C[3]
     if C[0] == 0:
+        if _is_circle(C):
+            lam, d, rho = circle_closest(C, y, math.nan)
+            if rho > 0.0:
+                return lam, d
         lam0 = ellipse_guess(_prm(C), y)  # global; the Newton polish takes 1-2 steps
         lam, d2, _m = refine_into(C, y, lam0, lam0, lam0, D)
         return _wrap(lam, period), math.sqrt(d2)
@@ -249,13 +284,16 @@ def closest_arc_many(C, Y, s_out, dist_out):
             dist_out[i] = d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def track(C, y, lam_prev, window):
     """Closest point continued from lam_prev (unwrapped), searched in lam_prev +- window.
 
     Returns (lam, distance, ok); ok is False when no strict local minimum of the distance
     was found in the window.
     """
+    if _is_circle(C):
+        lam, d, rho = circle_closest(C, y, lam_prev)
+        return lam, d, rho > 0.0 and abs(lam - lam_prev) <= window
     lam, d2, m = refine(C, y, lam_prev, lam_prev, lam_prev)
     ok = m > 0.0 and abs(lam - lam_prev) <= window
     if not ok:
