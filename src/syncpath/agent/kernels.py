@@ -231,32 +231,26 @@ def tangential(r, x, par):
 
 @njit(cache=True)
 def record_row(r, x, par, row):
-    """row <- (state, input, z, zd, info, chart) at x (the hint is kept)."""
+    """row <- (state, input, z, zd, info, chart) at x (the hint is kept).
+
+    The law writes its outputs straight into their places in the row.
+    """
     nx = np.int64(r[pk.N_X])
     nu = np.int64(r[pk.N_U])
     nz = np.int64(r[pk.N_Z])
     ni = np.int64(r[pk.N_INFO])
-    u = local1(nu)
-    z = local1(nz)
-    zd = local1(nz)
-    info = local1(ni)
+    for i in range(nx):
+        row[i] = x[i]
+    k = nx
+    u = row[k : k + nu]
+    k += nu
+    z = row[k : k + nz]
+    k += nz
+    zd = row[k : k + nz]
+    k += nz
+    info = row[k : k + ni]
+    k += ni
     hint = par[LAM_HINT]
     control(r, x, par, u, z, zd, info)
     par[LAM_HINT] = hint
-    k = 0
-    for i in range(nx):
-        row[k] = x[i]
-        k += 1
-    for i in range(nu):
-        row[k] = u[i]
-        k += 1
-    for i in range(nz):
-        row[k] = z[i]
-        k += 1
-    for i in range(nz):
-        row[k] = zd[i]
-        k += 1
-    for i in range(ni):
-        row[k] = info[i]
-        k += 1
     row[k] = par[CHART] if r[pk.KIND] == 0.0 else 0.0

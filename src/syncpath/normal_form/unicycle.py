@@ -22,8 +22,9 @@ import numpy as np
 from numba import njit
 
 from ..geometry.curve_base import Curve
-from ..geometry.derivatives import derivs
-from ..geometry.path_jet import path_jet
+from ..geometry.curve_record import _prm
+from ..geometry.derivatives import circle_derivs_at_closest, derivs
+from ..geometry.path_jet import path_jet_from
 from ..geometry.projection import project
 from ..kernel_types import as_fptr, call_p6
 from ..plants.unicycle import Unicycle
@@ -50,7 +51,7 @@ class UnicycleState:
     dist: float
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def linearize(C, P, x, lam_hint, window, z, zd, D, drift, info):
     """Regular-chart normal form and singular-chart variables of unicycle state x.
 
@@ -66,20 +67,22 @@ def linearize(C, P, x, lam_hint, window, z, zd, D, drift, info):
     lam, dist = project(C, y, lam_hint, window)
     A = local2(2, 2)
     c = local1(2)
-    path_jet(C, y, ydot, lam, z, zd, A, c)
+    S = local2(4, 2)  # sigma and its first three lam-derivatives, for the jet and info
+    if not (C[0] == 0 and _prm(C)[0] == _prm(C)[1] and circle_derivs_at_closest(C, y, S)):
+        derivs(C, lam, S)
+    path_jet_from(C, S, y, ydot, lam, z, zd, A, c)
     for i in range(2):
         drift[i] = c[i] + A[i, 0] * a[0] + A[i, 1] * a[1]
         for j in range(2):
             D[i, j] = A[i, 0] * b[0, j] + A[i, 1] * b[1, j]
-    S = local2(3, 2)
-    derivs(C, lam, S)
     n = math.sqrt(S[1, 0] * S[1, 0] + S[1, 1] * S[1, 1])
     tx = S[1, 0] / n
     ty = S[1, 1] / n
-    th = x[2] - math.atan2(S[1, 1], S[1, 0])
+    # theta_tilde = x3 - theta_r wrapped to (-pi, pi]: the angle from the tangent to the
+    # heading e = (cos x3, sin x3), which is the plant jet's b[:, 0]
     info[0] = lam
     info[1] = -ty * (y[0] - S[0, 0]) + tx * (y[1] - S[0, 1])
-    info[2] = math.atan2(math.sin(th), math.cos(th))
+    info[2] = math.atan2(tx * b[1, 0] - ty * b[0, 0], tx * b[0, 0] + ty * b[1, 0])
     info[3] = (S[1, 0] * S[2, 1] - S[1, 1] * S[2, 0]) / (n * n * n)
     info[4] = dist
 
