@@ -23,7 +23,7 @@ from numba import carray, njit
 from ..agent import layout
 from ..agent import records as pk
 from ..agent.kernels import agent_event, agent_on_event, control, record_row, tangential
-from ..kernel_types import as_iptr
+from ..kernel_types import as_fptr, as_iptr
 from ..scratch import local1, local2
 from ..sync import tables as tb
 from ..sync.laws import node_input
@@ -128,23 +128,27 @@ def solo_ticks(S, Sh, x, par, paru, dt, per_out, zoh, rtol, atol, h, stats, rec,
 
 
 @njit(cache=True, inline="always")
-def solo_dense(S, x, par, t, t_end, rtol, atol, h, stats, tout, xout, pout, rec, cols, j):
+def solo_dense(S, x, par, t, t_end, rtol, atol, h, stats, tout, xout, pout, rec, cols, j,
+               rows):
     """One agent from t towards t_end in one sweep, outputs interpolated (row 0 recorded
-    when j = 0; ``xout``, ``pout`` are work arrays, a row per output). Returns (time
-    reached, next step size, next output index)."""
+    when j = 0; ``xout``, ``pout`` are work arrays, a row per output). The rows after row
+    0 are recorded here when ``rows`` is true, else left to the caller (the states and
+    parameter vectors are in ``xout``, ``pout``: :mod:`.rows` records them on all cores).
+    Returns (time reached, next step size, next output index)."""
     if j == 0:
         record_row(agent_of(S), x, par, rec[0, cols[0]:])
         j = 1
     j0 = j
     h, j, t = integrate(S, t, t_end, x, par, rtol, atol, h, stats, tout, xout, pout, j)
-    for r in range(j0, j):
-        record_row(agent_of(S), xout[r], pout[r], rec[r, cols[0]:])
+    if rows:
+        for r in range(j0, j):
+            record_row(agent_of(S), xout[r], pout[r], rec[r, cols[0]:])
     return t, h, j
 
 
 @njit(cache=True)
 def batch_dense(members, n, G, goff, xs, pars, off, t_end, rtol, atol, hs, stats, tout, xout,
-                pout, rec, starts, ts, js):
+                pout, rec, starts, ts, js, rows):
     """One chunk (:data:`CHUNK_STEPS` steps at most) of the dense sweep of every unfinished
     agent of a batch of independent agents.
 
@@ -160,6 +164,11 @@ def batch_dense(members, n, G, goff, xs, pars, off, t_end, rtol, atol, hs, stats
     0``) or its status entry is not OK (a failure, or a stop the driver set).
     """
     addrs = carray(as_iptr(members), (n,))
+    # views without a reference count (the caller keeps the arrays alive): a slice of the
+    # arrays themselves, one per output row, would update their counts atomically
+    xout = carray(as_fptr(xout.ctypes.data), xout.shape)
+    pout = carray(as_fptr(pout.ctypes.data), pout.shape)
+    rec = carray(as_fptr(rec.ctypes.data), rec.shape)
     for a in range(n):
         if (js[a] > 0 and ts[a] >= t_end) or stats[a, STATUS] != st.OK:
             continue
@@ -168,7 +177,7 @@ def batch_dense(members, n, G, goff, xs, pars, off, t_end, rtol, atol, hs, stats
         S = (np.int64(SOLO), addrs[a], goff, np.int64(1), G, goff)
         t, h, j = solo_dense(S, xs[off[a] : off[a + 1]], pars[off[n + 1 + a] : off[n + 2 + a]],
                              ts[a], t_end, rtol, atol, hs[a], stats[a], tout, xout, pout, rec,
-                             starts[a : a + 1], js[a])
+                             starts[a : a + 1], js[a], rows)
         ts[a] = t
         hs[a] = h
         js[a] = j
@@ -360,7 +369,8 @@ def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync,
     ``hs`` and ``stats`` theirs, ``cols`` the first column of each one's rows, and each
     one's time reached and next output index go to ``ages`` and ``fresh``. A lone agent's
     dense sweep (``SOLO_DENSE``) is a batch of one: the same branch, so that the dense
-    sweep's loop is compiled once.
+    sweep's loop is compiled once; it leaves the rows after row 0 to the caller
+    (:mod:`.rows`), where a batch records its rows itself.
     """
     if kind == SOLO_TICKS:
         tick, h = solo_ticks(S, Sh, x, par, paru, dt, per_out, zoh, rtol, atol, h, stats[0],
@@ -377,7 +387,7 @@ def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync,
         return tick, t, h, j
     if kind == BATCH_DENSE or kind == SOLO_DENSE:
         batch_dense(team, n, G, goff, x, par, off, t_end, rtol, atol, hs, stats, tout, xout,
-                    pout, rec, cols, ages, fresh)
+                    pout, rec, cols, ages, fresh, kind == BATCH_DENSE)
         return k0, t, h, j
     t, h, j = continuous_dense(S, x, par, t, t_end, rtol, atol, h, stats[0], tout, xout, pout,
                                rec, cols, j)

@@ -42,7 +42,6 @@ from . import defaults
 from . import status as st
 from .integrate import CHUNK_END, PAUSE, STATUS, new_stats
 from .loops import (
-    BATCH_DENSE,
     CHUNK_STEPS,
     CONTINUOUS_DENSE,
     CONTINUOUS_TICKS,
@@ -54,6 +53,7 @@ from .loops import (
 )
 from .recording import EXTRAS
 from .result import SimulationError, SimulationResult
+from .rows import record_rows_parallel
 from .systems import NO_GRAPH, held_record, solo_record, team_record
 
 __all__ = ["SimulationError", "SimulationResult", "System", "execute", "new_run",
@@ -199,15 +199,20 @@ class _Group:
         self.after_chunk(sim, tick)
 
     def _run_solo_dense(self, sim) -> None:
-        """A chunk of a lone agent's dense sweep: a batch of one (``BATCH_DENSE``, the loop
-        of :mod:`.batch`), so that a run alone and in a batch take the same compiled code."""
+        """A chunk of a lone agent's dense sweep: a batch of one (the loop of :mod:`.batch`),
+        so that a run alone and in a batch take the same compiled code; its rows are
+        recorded after the chunk (:mod:`.rows`)."""
         self.ts[0], self.js[0], self.hs[0] = self.t, self.j, self.h
-        engine(BATCH_DENSE, self.S, self.Sh, self.team, 1, self.G, int(self.S[2]), self.x,
+        engine(SOLO_DENSE, self.S, self.Sh, self.team, 1, self.G, int(self.S[2]), self.x,
                self.par, self.paru, self.off, self.uoff, sim.dt, self.per_sync, sim.per_out,
                sim.zoh, sim.rtol, sim.atol, self.h, self.hs, self.stats, self.t, sim.t_end,
                sim.tout, self.xout, self.pout, sim.rec, self.cols[:1], self.view, self.js,
                self.fall, self.ts, self.NET, self.acc, sim.n_ticks, self.tick, self.tick,
                self.j)
+        # the engine recorded row 0; the rows of the chunk's output instants are the law
+        # at the interpolated states, recorded here on all cores
+        record_rows_parallel(int(self.members_addr[0]), self.xout, self.pout, sim.rec,
+                             int(self.cols[0]), max(self.j, 1), int(self.js[0]))
         self.t, self.h, self.j = float(self.ts[0]), float(self.hs[0]), int(self.js[0])
         self.after_chunk(sim, self.tick)
 
@@ -434,7 +439,9 @@ def _columns(agent: Agent, rec: np.ndarray) -> dict[str, np.ndarray]:
     info0 = zd0 + n_z
     L = agent.length
     eta = rec[:, z0]
-    cols["eta"] = np.where(np.mod(eta, L) >= L, 0.0, np.mod(eta, L))
+    wrapped = np.mod(eta, L)
+    wrapped[wrapped >= L] = 0.0  # -tiny mod L rounds to L
+    cols["eta"] = wrapped
     cols["eta_dot"] = rec[:, zd0]
     for k in range(1, agent.n_channels + 1):
         cols[f"xi{k}"] = rec[:, z0 + k]
