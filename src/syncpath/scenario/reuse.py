@@ -12,23 +12,70 @@ built and checked anew, exactly as :func:`syncpath.scenario.build.build` does al
 Every memoized entry is keyed by the inputs it depends on, so a wrong grouping can only
 cost time, never change a result. The warnings a memoized step produced are kept with it
 and replayed, so that a reused build reports the same warnings as a fresh one.
+
+Outside any ``reuse`` block the builds of one process share a small memo of their own
+(:data:`PROCESS_MEMO_SIZE` entries, least recently used dropped first): a script or a
+notebook that simulates the same curve again and again, with other gains or starts, then
+pays for the curve's set-up once, as a sweep's worker does.
 """
 
 from __future__ import annotations
 
 import contextvars
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Hashable, Iterator
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
 from ..errors import SpecError
 
-__all__ = ["memoized", "reuse"]
+__all__ = ["PROCESS_MEMO_SIZE", "ProcessMemo", "memoized", "reuse"]
+
+#: Entries of the memo the builds of a process share outside any ``reuse`` block.
+PROCESS_MEMO_SIZE = 32
 
 T = TypeVar("T")
 
 _MEMO: contextvars.ContextVar[dict[Hashable, Any] | None] = contextvars.ContextVar(
     "syncpath_build_memo", default=None)
+
+
+class ProcessMemo:
+    """A memo with at most ``size`` entries, the least recently used dropped first (safe
+    for builds in several threads)."""
+
+    def __init__(self, size: int) -> None:
+        self.size = int(size)
+        self._data: OrderedDict[Hashable, Any] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: Hashable) -> Any:
+        """The entry of ``key`` (now the most recently used), or None."""
+        with self._lock:
+            if key not in self._data:
+                return None
+            self._data.move_to_end(key)
+            return self._data[key]
+
+    def __setitem__(self, key: Hashable, value: Any) -> None:
+        with self._lock:
+            self._data[key] = value
+            self._data.move_to_end(key)
+            while len(self._data) > self.size:
+                self._data.popitem(last=False)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def clear(self) -> None:
+        """Forget every entry."""
+        with self._lock:
+            self._data.clear()
+
+
+#: The memo of the builds outside any ``reuse`` block.
+PROCESS_MEMO = ProcessMemo(PROCESS_MEMO_SIZE)
 
 
 @contextmanager
@@ -48,7 +95,8 @@ def reuse(memo: dict[Hashable, Any]) -> Iterator[dict[Hashable, Any]]:
 
 
 def memoized(key: Hashable, make: Callable[[list[str]], T], warns: list[str]) -> T:
-    """``make(warns)``, or its stored result inside :func:`reuse`.
+    """``make(warns)``, or its stored result (of the :func:`reuse` block, or of the
+    process's own memo outside any block).
 
     Parameters
     ----------
@@ -67,9 +115,10 @@ def memoized(key: Hashable, make: Callable[[list[str]], T], warns: list[str]) ->
     """
     memo = _MEMO.get()
     if memo is None:
-        return make(warns)
-    if key in memo:
-        value, added, error = memo[key]
+        memo = PROCESS_MEMO
+    entry = memo.get(key)
+    if entry is not None:
+        value, added, error = entry
         warns.extend(added)
         if error is not None:
             raise error
