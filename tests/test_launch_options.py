@@ -227,3 +227,19 @@ def test_inproc_node_failure_stops_the_others_and_names_itself(tmp_path, monkeyp
     assert res.status == st.NON_FINITE, str(info.value)
     assert "arm, plant node" in str(info.value)
     assert abs(res.t[-1] - 0.5) < 0.02
+
+
+def test_a_peer_gone_after_the_launch_stopped_its_nodes_is_the_launchs_stop():
+    """An in-process launch stops its nodes one after the other: a node that finds its
+    peer gone once the stop is set was stopped by the launch (a race the interrupted
+    launch above lost under load, reporting the second node as a failed peer)."""
+    import threading
+
+    from syncpath.launch.inbox import NodeStoppedError, stopped_result
+
+    exc = NodeStoppedError("the plant of v went away at t = 0.5 s")
+    stop = threading.Event()
+    assert stopped_result(stop, exc) == (st.NODE_STOPPED, str(exc))
+    assert stopped_result(None, exc) == (st.NODE_STOPPED, str(exc))
+    stop.set()
+    assert stopped_result(stop, exc) == (st.INTERRUPTED, "interrupted")

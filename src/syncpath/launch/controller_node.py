@@ -46,7 +46,14 @@ from ..sim import status as st
 from ..sync.messages import TangentialMessage
 from ..sync.node import SyncNode
 from . import robot_io as rio
-from .inbox import Inbox, NodeStoppedError, NodeTimeoutError, raise_if_stopped, wait_matched
+from .inbox import (
+    Inbox,
+    NodeStoppedError,
+    NodeTimeoutError,
+    raise_if_stopped,
+    stopped_result,
+    wait_matched,
+)
 from .journal import RowJournal
 from .node_result import NodeResult
 from .plan import LaunchPlan
@@ -502,7 +509,7 @@ class ControllerNode:
                 if self.started is not None and not self.started.is_set():
                     self.started.set()  # its first tick is done
         except NodeStoppedError as exc:
-            res.status, res.message = st.NODE_STOPPED, str(exc)
+            res.status, res.message = stopped_result(self.stop, exc)
         except KeyboardInterrupt:
             res.status, res.message = st.INTERRUPTED, "interrupted"
         finally:

@@ -15,8 +15,10 @@ from typing import Any
 
 from ..errors import SyncpathError
 from ..runtime.transport import Reader
+from ..sim import status as st
 
-__all__ = ["Inbox", "NodeStoppedError", "NodeTimeoutError", "raise_if_stopped", "wait_matched"]
+__all__ = ["Inbox", "NodeStoppedError", "NodeTimeoutError", "raise_if_stopped", "stopped_result",
+           "wait_matched"]
 
 #: Longest single wait on a reader (s); between two, the node asserts its liveliness.
 _SLICE = 0.05
@@ -31,6 +33,18 @@ class NodeStoppedError(SyncpathError):
 
 class NodeTimeoutError(NodeStoppedError):
     """A message a node waits for did not come within its time bound."""
+
+
+def stopped_result(stop: Any, exc: NodeStoppedError) -> tuple[int, str]:
+    """The (status, message) of a node that could not go on (``exc``).
+
+    Once an in-process launch has set ``stop``, its nodes end one after the other, and a
+    node may find its peer gone before it sees ``stop`` itself: it was stopped by the
+    launch as its peer was (``INTERRUPTED``), not by a peer's failure.
+    """
+    if stop is not None and stop.is_set():
+        return st.INTERRUPTED, "interrupted"
+    return st.NODE_STOPPED, str(exc)
 
 
 def raise_if_stopped(stop: Any) -> None:

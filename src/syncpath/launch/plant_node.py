@@ -32,7 +32,7 @@ from ..sim.integrate import ACCEPTED, BUDGET, REJECTED, STATUS, integrate, new_s
 from ..sim.systems import held_record
 from . import robot_io as rio
 from .brake import Brake
-from .inbox import Inbox, NodeStoppedError, raise_if_stopped, wait_matched
+from .inbox import Inbox, NodeStoppedError, raise_if_stopped, stopped_result, wait_matched
 from .node_result import NodeResult
 from .plan import LaunchPlan
 from .schedule import (
@@ -304,7 +304,7 @@ class PlantNode:
                 if gcs is not None:  # the tick's state is out, its integration done
                     gcs.collect()
         except NodeStoppedError as exc:
-            res.status, res.message = st.NODE_STOPPED, str(exc)
+            res.status, res.message = stopped_result(self.stop, exc)
         except KeyboardInterrupt:
             res.status, res.message = st.INTERRUPTED, "interrupted"
         finally:
