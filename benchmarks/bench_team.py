@@ -116,6 +116,7 @@ def reference_circle(t_final: float, output_dt: float, rtol: float, atol: float)
 def bench_circle(results: dict, repeats: int, t_final: float = T_FINAL) -> None:
     import syncpath
     from syncpath.scenario import bundled
+    from syncpath.sim import rows
 
     src = bundled.read("circle-regular")
     src["simulation"]["output_dt"] = OUTPUT_DT
@@ -125,12 +126,33 @@ def bench_circle(results: dict, repeats: int, t_final: float = T_FINAL) -> None:
     t0 = time.perf_counter()
     syncpath.simulate(src)  # warm-up: kernels compiled or loaded from numba's cache
     first = time.perf_counter() - t0
-    sp_min, sp_med, res = _min_median(lambda: syncpath.simulate(src), repeats)
 
     derive, run = reference_circle(t_final, OUTPUT_DT, rtol, atol)
     d_min, d_med, (rhs, coords) = _min_median(derive, 1)  # tens of seconds: once
     run(rhs, coords)  # warm-up (imports, first calls)
-    r_min, r_med, (t, X, _, sol) = _min_median(lambda: run(rhs, coords), repeats)
+
+    # interleaved, so that both see the same phases of a shared machine: the ratio of
+    # the minima, and the median of the ratios of the pairs
+    def one_thread():
+        saved = rows.row_threads
+        rows.row_threads = lambda: 1
+        try:
+            return syncpath.simulate(src)
+        finally:
+            rows.row_threads = saved
+
+    sp_w, one_w, ref_w = [], [], []
+    res = sol = t = X = None
+    for _ in range(repeats):
+        w, res = _min_median(lambda: syncpath.simulate(src), 1)[::2]
+        sp_w.append(w)
+        one_w.append(_min_median(one_thread, 1)[0])
+        w, (t, X, _, sol) = _min_median(lambda: run(rhs, coords), 1)[::2]
+        ref_w.append(w)
+    sp_min, sp_med = min(sp_w), statistics.median(sp_w)
+    r_min, r_med = min(ref_w), statistics.median(ref_w)
+    pair = statistics.median(r / s for r, s in zip(ref_w, sp_w, strict=True))
+    pair_one = statistics.median(r / s for r, s in zip(ref_w, one_w, strict=True))
 
     # the two compute the same experiment: compare the state at the end
     xs = np.array([res[f"vehicle.x{i}"][-1] for i in range(1, 5)])
@@ -142,8 +164,12 @@ def bench_circle(results: dict, repeats: int, t_final: float = T_FINAL) -> None:
         "samples": int(t.size)}
     results["circle output_dt 0.001: reference sympy derivation + lambdify"] = {
         "s": d_min, "median_s": d_med}
+    results["circle output_dt 0.001: syncpath.simulate, rows on one thread"] = {
+        "s": min(one_w), "median_s": statistics.median(one_w)}
     results["circle output_dt 0.001: ratios"] = {
         "reference/syncpath (integration only)": r_min / sp_min,
+        "median of the interleaved pairs' ratios": pair,
+        "the same, syncpath's rows on one thread": pair_one,
         "reference/syncpath (with sympy derivation)": (r_min + d_min) / sp_min,
         "target": 3.0,
         "final state max |difference|": float(np.max(np.abs(xs - X[:, -1]))),
