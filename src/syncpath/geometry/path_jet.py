@@ -151,6 +151,25 @@ def path_jet(C, y, ydot, lam, z, zd, A, c):
 
 
 @njit(cache=True, inline="always")
+def _eta_row(C, lam, D, s11, s12, s1y, s2y, s2r, s3r, z, zd, A, c):
+    """The tangential row of the jet from the inner products of sigma's derivatives D
+    with r = y - sigma and with y' (``s2r = <sigma'', r>``, ...): fills z[0], zd[0],
+    A[0] and c[0]; returns (m, lam', the lam'' term without y'', |sigma'|, |sigma'|')."""
+    m = s11 - s2r
+    ld = s1y / m
+    mdot = 3.0 * s12 * ld - s3r * ld - s2y
+    c_lam = (s2y * ld - ld * mdot) / m
+    n = math.sqrt(s11)
+    n1 = s12 / n
+    z[0] = arc_length(C, lam)
+    zd[0] = n * ld
+    for k in range(D.shape[1]):
+        A[0, k] = n * D[1, k] / m
+    c[0] = n1 * ld * ld + n * c_lam
+    return m, ld, c_lam, n, n1
+
+
+@njit(cache=True, inline="always")
 def path_jet_from(C, D, y, ydot, lam, z, zd, A, c):
     """:func:`path_jet` from the derivatives ``D`` (K + 1, p) of sigma at lam, K =
     max(3, p + 1) (a caller that needs them too evaluates them once)."""
@@ -168,17 +187,7 @@ def path_jet_from(C, D, y, ydot, lam, z, zd, A, c):
     s2y = _dot(D[2], ydot)
     s11 = _dot(D[1], D[1])
     s12 = _dot(D[1], D[2])
-    m = s11 - s2r
-    ld = s1y / m
-    mdot = 3.0 * s12 * ld - s3r * ld - s2y
-    c_lam = (s2y * ld - ld * mdot) / m
-    n = math.sqrt(s11)
-    n1 = s12 / n
-    z[0] = arc_length(C, lam)
-    zd[0] = n * ld
-    for k in range(p):
-        A[0, k] = n * D[1, k] / m
-    c[0] = n1 * ld * ld + n * c_lam
+    m, ld, c_lam, _, _ = _eta_row(C, lam, D, s11, s12, s1y, s2y, s2r, s3r, z, zd, A, c)
     for k in range(1, p):
         v0 = V[0, k]
         v1 = V[1, k]
@@ -211,17 +220,7 @@ def _planar_path_jet(C, D, y, ydot, lam, z, zd, A, c):
     s2y = d2x * yx + d2y * yy
     s11 = d1x * d1x + d1y * d1y
     s12 = d1x * d2x + d1y * d2y
-    m = s11 - s2r
-    ld = s1y / m
-    mdot = 3.0 * s12 * ld - s3r * ld - s2y
-    c_lam = (s2y * ld - ld * mdot) / m
-    n = math.sqrt(s11)
-    n1 = s12 / n
-    z[0] = arc_length(C, lam)
-    zd[0] = n * ld
-    A[0, 0] = n * d1x / m
-    A[0, 1] = n * d1y / m
-    c[0] = n1 * ld * ld + n * c_lam
+    m, ld, c_lam, n, n1 = _eta_row(C, lam, D, s11, s12, s1y, s2y, s2r, s3r, z, zd, A, c)
     if C[18] == 1:
         f = local1(6)
         call_implicit(C[19], y[0], y[1], f.ctypes)
