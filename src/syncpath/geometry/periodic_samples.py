@@ -10,7 +10,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 
 def _wrap(lam: float, period: float) -> float:
@@ -36,6 +35,8 @@ def _refine_min(f: Callable[[float], float], lam0: float, h: float,
     The search runs in the local coordinate ``u = lam - lam0`` so that Brent's relative
     tolerance (sqrt(eps) |u|) is relative to ``h``, not to ``lam``.
     """
+    from scipy.optimize import minimize_scalar  # 0.3 s to import: only when a minimum is refined
+
     res = minimize_scalar(lambda u: f(lam0 + u), bounds=(-h, h), method="bounded",
                           options={"xatol": 1e-12 * h, "maxiter": 200})
     f0 = f(lam0) if f0 is None else f0
