@@ -136,3 +136,21 @@ def test_interrupted_run_writes_its_outputs_and_exits_130(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and 0 < summary["t_final"] < 1e6
     assert summary["t_horizon"] == 1e6
+
+
+def test_a_row_whose_distance_is_not_a_number_is_a_non_finite_loop_not_a_tube_exit():
+    """Both drivers (compiled and stepped) name the status of the row that stops a run
+    through tube_failure: NaN is the law breaking down, not the output leaving."""
+    import numpy as np
+
+    from syncpath.sim import status as st
+    from syncpath.sim.loops import first_out_of_tube, tube_failure
+
+    rec = np.zeros((3, 4))
+    cols = np.array([1, 3], dtype=np.int64)
+    tubes = np.array([0.5, 0.5])
+    rec[1, 3] = 0.5
+    assert first_out_of_tube(rec, 0, 3, cols, tubes) == 1
+    assert tube_failure(rec, 1, cols, tubes, ["a", "b"]) == (st.LEFT_TUBE, "b")
+    rec[1, 1] = np.nan
+    assert tube_failure(rec, 1, cols, tubes, ["a", "b"]) == (st.NON_FINITE, "a")

@@ -53,6 +53,7 @@ __all__ = [
     "sampled_ticks",
     "solo_dense",
     "solo_ticks",
+    "tube_failure",
 ]
 
 
@@ -94,6 +95,18 @@ def first_out_of_tube(rec, r0, r1, dist_cols, tubes):
             if not (rec[r, dist_cols[a]] < tubes[a]):
                 return r
     return -1
+
+
+def tube_failure(rec: np.ndarray, row: int, dist_cols: np.ndarray, tubes: np.ndarray,
+                 names: list[str]) -> tuple[int, str]:
+    """(status, agents) of output row ``row``, found by :func:`first_out_of_tube`: an
+    agent's distance is at or beyond its tube (``LEFT_TUBE``), or not a number although
+    the state was finite (the law's coordinates broke down: ``NON_FINITE``)."""
+    d = rec[row, dist_cols]
+    nan = [names[j] for j in range(len(names)) if np.isnan(d[j])]
+    if nan:
+        return st.NON_FINITE, ", ".join(nan)
+    return st.LEFT_TUBE, ", ".join(names[j] for j in range(len(names)) if not d[j] < tubes[j])
 
 
 # --------------------------------------------------------------------------- a lone agent

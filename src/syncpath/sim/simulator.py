@@ -50,6 +50,7 @@ from .loops import (
     SOLO_TICKS,
     engine,
     first_out_of_tube,
+    tube_failure,
 )
 from .recording import EXTRAS
 from .result import SimulationError, SimulationResult
@@ -399,9 +400,8 @@ class _Run:
         rows = min(g.rows for g in self.groups)
         bad = first_out_of_tube(self.rec, 0, rows, self.dist_cols, self.tubes)
         if bad >= 0:
-            status = st.LEFT_TUBE
-            who = ", ".join(self.agents[k].name for k in range(len(self.agents))
-                            if not self.rec[bad, self.dist_cols[k]] < self.tubes[k])
+            status, who = tube_failure(self.rec, bad, self.dist_cols, self.tubes,
+                                       [a.name for a in self.agents])
             rows = bad + 1
         self.rows = rows
         return status, who

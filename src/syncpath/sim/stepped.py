@@ -35,7 +35,7 @@ from ..sync.messages import TangentialMessage
 from ..sync.node import SyncNode
 from . import status as st
 from .integrate import STATUS, integrate, new_stats
-from .loops import first_out_of_tube
+from .loops import first_out_of_tube, tube_failure
 from .recording import EXTRAS
 from .systems import held_record, solo_record
 
@@ -137,9 +137,9 @@ def simulate_stepped(run: Any) -> tuple[int, str, float]:
                 r_out = k // run.per_out
                 _record(run, robots, r_out, fallback)
                 if first_out_of_tube(run.rec, r_out, r_out + 1, run.dist_cols, run.tubes) >= 0:
-                    status = st.LEFT_TUBE  # as the compiled loops: the row is the last one
-                    who = ", ".join(a.name for j, a in enumerate(run.agents)
-                                    if not run.rec[r_out, run.dist_cols[j]] < run.tubes[j])
+                    # as the compiled loops: the row is the last one
+                    status, who = tube_failure(run.rec, r_out, run.dist_cols, run.tubes,
+                                               [a.name for a in run.agents])
                     break
             if k == run.n_ticks:
                 break
