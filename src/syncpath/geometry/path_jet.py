@@ -169,7 +169,7 @@ def _eta_row(C, lam, D, s11, s12, s1y, s2y, s2r, s3r, z, zd, A, c):
     return m, ld, c_lam, n, n1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def path_jet_from(C, D, y, ydot, lam, z, zd, A, c):
     """:func:`path_jet` from the derivatives ``D`` (K + 1, p) of sigma at lam, K =
     max(3, p + 1) (a caller that needs them too evaluates them once)."""

@@ -284,7 +284,7 @@ def closest_arc_many(C, Y, s_out, dist_out):
             dist_out[i] = d
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def track(C, y, lam_prev, window):
     """Closest point continued from lam_prev (unwrapped), searched in lam_prev +- window.
 
