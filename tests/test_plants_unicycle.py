@@ -178,3 +178,16 @@ def test_check_wheel_speeds_reports_first_violation(uni: Unicycle) -> None:
         Unicycle().check_wheel_speeds(t, x4, u2)
     res2 = Unicycle(0.437).check_wheel_speeds(t, x4, -u2, limit=0.8)
     assert res2.wheel == "left" and res2.first_violation_time == pytest.approx(t[k])
+
+
+def test_wheel_speed_peak_is_the_largest_wheel_speed_of_the_series():
+    p = Unicycle(track=0.3)
+    rng = np.random.default_rng(3)
+    v = rng.normal(size=5000)
+    w = rng.normal(size=5000) * 4.0
+    vl, vr = p.wheel_speeds(v, w)
+    assert p.wheel_speed_peak(v, w) == max(np.max(np.abs(vl)), np.max(np.abs(vr)))
+    w[1234] = np.nan
+    assert np.isnan(p.wheel_speed_peak(v, w))
+    with pytest.raises(ValueError, match="equal length"):
+        p.wheel_speed_peak(v, w[:10])

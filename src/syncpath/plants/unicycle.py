@@ -131,6 +131,20 @@ def plant_callbacks() -> tuple[int, int, int]:
 _KEEP: list[Any] = []  # the callbacks' objects, alive as long as their addresses are used
 
 
+@njit(cache=True)
+def _wheel_speed_peak(v, w, half_track):
+    """max over i of |v_i -+ half_track w_i| (NaN if any is NaN; -inf for no samples)."""
+    peak = -np.inf
+    for i in range(v.shape[0]):
+        half = half_track * w[i]
+        a = max(abs(v[i] - half), abs(v[i] + half))
+        if math.isnan(a):
+            return math.nan
+        if a > peak:
+            peak = a
+    return peak
+
+
 @dataclass(frozen=True)
 class WheelSpeedCheck:
     """Result of :meth:`Unicycle.check_wheel_speeds`.
@@ -293,6 +307,18 @@ class Unicycle:
         if vl.ndim == 0:
             return float(vl), float(vr)
         return vl, vr
+
+    def wheel_speed_peak(self, v: Any, omega: Any) -> float:
+        """Largest wheel rim speed magnitude over a series, max |v_left|, |v_right| (m/s).
+
+        The values of :meth:`wheel_speeds`, in one compiled pass (a run's summary takes it
+        over every output row; NaN if any speed is NaN).
+        """
+        v = np.asarray(v, dtype=float).ravel()
+        w = np.asarray(omega, dtype=float).ravel()
+        if v.shape != w.shape:
+            raise ValueError(f"expected v and omega of equal length, got {v.size}, {w.size}")
+        return float(_wheel_speed_peak(v, w, 0.5 * self.track))
 
     def body_velocity(self, v_left: Any, v_right: Any) -> tuple[Any, Any]:
         """Body velocity of the differential drive from wheel speeds.

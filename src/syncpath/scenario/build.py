@@ -238,9 +238,8 @@ def post_run_checks(b: Build, res: Any) -> list[str]:
         if isinstance(spec, UnicycleSpec):
             agent = b.system.agents[b.scenario.agent_index(name)]
             plant = agent.true_plant or agent.plant  # the wheels of the integrated plant
-            vl, vr = plant.wheel_speeds(res.signals[f"{name}.x4"], res.signals[f"{name}.u2"])
-            peak = float(max(np.max(np.abs(vl)), np.max(np.abs(vr))))
-            res.summary["agents"][name]["wheel_speed_peak"] = peak
+            res.summary["agents"][name]["wheel_speed_peak"] = plant.wheel_speed_peak(
+                res.signals[f"{name}.x4"], res.signals[f"{name}.u2"])
             if plant.wheel_speed_limit is not None:
                 chk = plant.check_wheel_speeds(res.t, res.signals[f"{name}.x4"],
                                                res.signals[f"{name}.u2"])
