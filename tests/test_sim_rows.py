@@ -43,7 +43,7 @@ def test_short_ranges_stay_on_the_calling_thread(monkeypatch):
     real = rows.record_rows
 
     def spy(*args):
-        calls.append(args[-2:])
+        calls.append(args[5:7])
         return real(*args)
 
     monkeypatch.setattr(rows, "record_rows", spy)
@@ -54,14 +54,39 @@ def test_short_ranges_stay_on_the_calling_thread(monkeypatch):
 
 
 @pytest.mark.parametrize("n", [2_000, 4_001, 9_999])
-def test_blocks_cover_the_range_once(monkeypatch, n):
+def test_blocks_cover_the_range_once_and_the_first_row_outside_the_tube_wins(monkeypatch, n):
     seen = []
-    monkeypatch.setattr(rows, "record_rows", lambda *args: seen.append(args[-2:]))
-    rows.record_rows_parallel(0, None, None, None, 0, 7, 7 + n, threads=4)
+
+    def fake(*args):
+        r0, r1 = args[5:7]
+        seen.append((r0, r1))
+        return r1 - 1 if r0 > 7 else -1  # every block but the first finds one at its end
+
+    monkeypatch.setattr(rows, "record_rows", fake)
+    first = rows.record_rows_parallel(0, None, None, None, 0, 7, 7 + n, 3, 0.1, threads=4)
     seen.sort()
     assert seen[0][0] == 7 and seen[-1][1] == 7 + n
     assert all(a[1] == b[0] for a, b in itertools.pairwise(seen))
     assert len(seen) == min(4, max(1, n // rows.MIN_ROWS_PER_THREAD))
+    assert first == (seen[1][1] - 1 if len(seen) > 1 else -1)
+
+
+def test_the_tube_check_of_the_row_pass_stops_where_a_scan_of_the_rows_does(monkeypatch):
+    """A start that leaves its tube (0.9 m outside the unit circle, whose reach is 1 m,
+    heading away at 0.6 m/s: it stops at t = 0.222 s): the run's last row is the first one
+    outside, found by the row pass."""
+    from syncpath.sim.loops import first_out_of_tube
+    from syncpath.sim.result import SimulationError
+
+    data = _circle(5.0, 0.001)
+    data["agents"]["vehicle"]["initial_state"] = [1.9, 0.0, 0.0, 0.6]
+    with pytest.raises(SimulationError, match="left the tube") as info:
+        _with_threads(monkeypatch, 2, data)
+    res = info.value.result
+    d = res.signals["vehicle.dist"]
+    assert d.size > 10 and d[-1] >= 1.0 and np.all(d[:-1] < 1.0)
+    scan = first_out_of_tube(d[:, None].copy(), 0, d.size, np.array([0]), np.array([1.0]))
+    assert scan == d.size - 1
 
 
 def test_row_threads_honours_numba_num_threads(monkeypatch):

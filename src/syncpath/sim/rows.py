@@ -39,10 +39,12 @@ _pool_lock = threading.Lock()
 
 
 @njit(cache=True, nogil=True)
-def record_rows(agent, xout, pout, rec, col, r0, r1):
+def record_rows(agent, xout, pout, rec, col, r0, r1, dcol, tube):
     """Rows [r0, r1) of ``rec`` from column ``col``: the law of the agent whose packed
     record is at address ``agent`` at the states ``xout[r]`` with parameters ``pout[r]``
-    (shapes (rows, n_x), (rows, n_par), (rows, width))."""
+    (shapes (rows, n_x), (rows, n_par), (rows, width)). Returns the first of these rows
+    whose distance (column ``dcol``) is not below ``tube`` (or is NaN), or -1: the tube
+    check of :func:`.loops.first_out_of_tube`, done while the row is at hand."""
     # views without a reference count: slicing the arrays themselves would update their
     # counts at every row, atomically, and threads working on the same arrays would then
     # contend for those counts' cache line (the pass ran 1.4x, not 2x, faster on 2 cores)
@@ -50,8 +52,12 @@ def record_rows(agent, xout, pout, rec, col, r0, r1):
     Pv = carray(as_fptr(pout.ctypes.data), pout.shape)
     R = carray(as_fptr(rec.ctypes.data), rec.shape)
     r = carray(as_fptr(agent), (pk.SIZE,))
+    first = -1
     for k in range(r0, r1):
         record_row(r, X[k], Pv[k], R[k, col:])
+        if first < 0 and not R[k, dcol] < tube:
+            first = k
+    return first
 
 
 def row_threads() -> int:
@@ -76,7 +82,8 @@ def _executor(n: int) -> ThreadPoolExecutor:
 
 
 def record_rows_parallel(agent: int, xout: np.ndarray, pout: np.ndarray, rec: np.ndarray,
-                         col: int, r0: int, r1: int, threads: int | None = None) -> None:
+                         col: int, r0: int, r1: int, dcol: int, tube: float,
+                         threads: int | None = None) -> int:
     """:func:`record_rows` over [r0, r1), split into contiguous blocks, one per thread.
 
     Parameters
@@ -89,24 +96,36 @@ def record_rows_parallel(agent: int, xout: np.ndarray, pout: np.ndarray, rec: np
         The run's rows; row r is written from column ``col``.
     r0, r1 : int
         The rows to record.
+    dcol : int
+        The column of the agent's distance to its curve (m).
+    tube : float
+        The radius of its tube (m).
     threads : int, optional
         At most this many threads (default :func:`row_threads`); fewer when the range is
         short (:data:`MIN_ROWS_PER_THREAD`).
+
+    Returns
+    -------
+    int
+        The first recorded row outside the tube, or -1.
     """
     n = r1 - r0
     if n <= 0:
-        return
+        return -1
     k = min(threads or row_threads(), max(1, n // MIN_ROWS_PER_THREAD))
     if k <= 1:
-        record_rows(agent, xout, pout, rec, col, r0, r1)
-        return
+        return int(record_rows(agent, xout, pout, rec, col, r0, r1, dcol, tube))
     bounds = [r0 + (n * i) // k for i in range(k + 1)]
     pool = _executor(k - 1)
     # the calling thread takes the first block itself
-    futures = [pool.submit(record_rows, agent, xout, pout, rec, col, bounds[i], bounds[i + 1])
+    futures = [pool.submit(record_rows, agent, xout, pout, rec, col, bounds[i], bounds[i + 1],
+                           dcol, tube)
                for i in range(1, k)]
+    firsts = []
     try:
-        record_rows(agent, xout, pout, rec, col, bounds[0], bounds[1])
+        firsts.append(int(record_rows(agent, xout, pout, rec, col, bounds[0], bounds[1], dcol,
+                                      tube)))
     finally:
-        for f in futures:
-            f.result()
+        firsts.extend(int(f.result()) for f in futures)
+    out = [f for f in firsts if f >= 0]
+    return min(out) if out else -1

@@ -149,6 +149,8 @@ class _Group:
 
     done: bool = False
     rows: int = 0  # rows recorded so far
+    checked: int = 0  # rows [0, checked) already checked against the tube ...
+    first_out: int = -1  # ... and the first of them outside it (-1: none)
     kind: int = 0
     # what a group does not use still needs an argument of the engine's one signature
     S: tuple
@@ -211,9 +213,17 @@ class _Group:
                self.fall, self.ts, self.NET, self.acc, sim.n_ticks, self.tick, self.tick,
                self.j)
         # the engine recorded row 0; the rows of the chunk's output instants are the law
-        # at the interpolated states, recorded here on all cores
-        record_rows_parallel(int(self.members_addr[0]), self.xout, self.pout, sim.rec,
-                             int(self.cols[0]), max(self.j, 1), int(self.js[0]))
+        # at the interpolated states, recorded here on all cores, and checked against the
+        # tube on the way (conclude then need not read them again)
+        dcol, tube = int(sim.dist_cols[self.k]), float(sim.tubes[self.k])
+        if self.j == 0 and not sim.rec[0, dcol] < tube:
+            self.first_out = 0
+        bad = record_rows_parallel(int(self.members_addr[0]), self.xout, self.pout, sim.rec,
+                                   int(self.cols[0]), max(self.j, 1), int(self.js[0]), dcol,
+                                   tube)
+        if self.first_out < 0:
+            self.first_out = bad
+        self.checked = int(self.js[0])
         self.t, self.h, self.j = float(self.ts[0]), float(self.hs[0]), int(self.js[0])
         self.after_chunk(sim, self.tick)
 
@@ -398,7 +408,11 @@ class _Run:
         groups' own rows, cut at the first row outside a tube); returns the final status
         and the agents it concerns."""
         rows = min(g.rows for g in self.groups)
-        bad = first_out_of_tube(self.rec, 0, rows, self.dist_cols, self.tubes)
+        if all(g.checked >= rows for g in self.groups):  # checked as they were recorded
+            outs = [g.first_out for g in self.groups if 0 <= g.first_out < rows]
+            bad = min(outs) if outs else -1
+        else:
+            bad = first_out_of_tube(self.rec, 0, rows, self.dist_cols, self.tubes)
         if bad >= 0:
             status, who = tube_failure(self.rec, bad, self.dist_cols, self.tubes,
                                        [a.name for a in self.agents])
