@@ -95,7 +95,8 @@ def test_inproc_launch_interrupted_keeps_its_rows(tmp_path):
         for t in timers:
             t.cancel()
     assert timers and stopped == st.INTERRUPTED
-    assert {r.status for r in results} == {st.INTERRUPTED}
+    assert {r.status for r in results} == {st.INTERRUPTED}, \
+        [(r.role, r.agent, r.status, r.message) for r in results]
     res = assemble(p, results, 1.0, transport="inproc", clock="lockstep", stopped=stopped)
     assert res.status == st.INTERRUPTED and "interrupted" in res.message
     assert "(of 600 s)" in res.message

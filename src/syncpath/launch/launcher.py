@@ -128,7 +128,20 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
     started = {(role, name): threading.Event()
                for name in p.plan.agents for role in ("plant", "controller")}
 
+    # A node's end is its own event, not its thread's liveness: on Python 3.11, a Ctrl-C that
+    # interrupts Thread.join can mark the joined thread as stopped while it still runs (the
+    # bpo-45274 fix in _wait_for_tstate_lock releases the lock the running thread holds), and
+    # the launch then read that node's result before it was written ("no result").
+    done = {(role, name): threading.Event()
+            for name in p.plan.agents for role in ("plant", "controller")}
+
     def work(role: str, name: str) -> None:
+        try:
+            _work(role, name)
+        finally:
+            done[(role, name)].set()
+
+    def _work(role: str, name: str) -> None:
         try:
             results[(role, name)] = run_node(p, role, name, bus, key, peer_timeout=peer_timeout,
                                              extra_readers=extra, clock=clock, gate=gate,
@@ -151,13 +164,13 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
         try:
             for th in threads:
                 th.start()
-            while any(th.is_alive() for th in threads):
+            while not all(ev.is_set() for ev in done.values()):
                 if rec is not None:
                     rec.poll()
-                for th in threads:
-                    th.join(timeout=0.01)
-                if deadline is None and all(ev.is_set() or not th.is_alive() for ev, th
-                                            in zip(started.values(), threads, strict=True)):
+                for ev in done.values():
+                    ev.wait(timeout=0.01)
+                if deadline is None and all(ev.is_set() or done[k].is_set()
+                                            for k, ev in started.items()):
                     deadline = time.monotonic() + budget
                     if on_started is not None:
                         on_started()
@@ -168,8 +181,8 @@ def _launch_inproc(p: Prepared, key: bytes, record: Any, peer_timeout: float,
             stopped = st.INTERRUPTED
             stop.set()
             end = time.monotonic() + _STOP_GRACE
-            for th in threads:
-                th.join(timeout=max(0.0, end - time.monotonic()))
+            for ev in done.values():
+                ev.wait(timeout=max(0.0, end - time.monotonic()))
     finally:
         if rec is not None:
             rec.poll()
