@@ -1,9 +1,9 @@
 """Speed of the simulator (team issue, "Speed"): against a reference script, and against N.
 
-``python benchmarks/bench_team.py [--repeats K] [--t-final T]`` (also part of
-``benchmarks/run_all.py``). Two measurements, each the minimum (and median) of K runs after
-one warm-up run (numba's kernels are compiled or loaded from its cache in the warm-up and
-excluded):
+``python benchmarks/bench_team.py [--repeats K] [--circle-pairs M] [--t-final T]`` (also
+part of ``benchmarks/run_all.py``). Two measurements, each the minimum (and median) of K runs
+(M interleaved pairs for the circle) after one warm-up run (numba's kernels are compiled or
+loaded from its cache in the warm-up and excluded):
 
 1. **Unit circle against a reference-style script.** The bundled ``circle-regular``
    scenario (thesis 5.2: the dynamic unicycle on the unit circle, implicit function
@@ -38,6 +38,10 @@ import numpy as np
 
 T_FINAL = 60.0
 OUTPUT_DT = 0.001
+#: Interleaved pairs of the circle: a pair takes about 70 ms, and on a shared 2-core machine
+#: the minimum of 15 pairs still moved the ratio by 30 % from run to run (2.85-3.73), that of
+#: 30 by 1 % (3.79, 3.82).
+CIRCLE_PAIRS = 30
 
 
 def _min_median(fn, repeats: int) -> tuple[float, float, object]:
@@ -290,7 +294,9 @@ def machine() -> dict[str, str]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--repeats", type=int, default=5, help="runs of each team size")
+    p.add_argument("--circle-pairs", type=int, default=CIRCLE_PAIRS,
+                   help="interleaved syncpath / reference pairs of the circle")
     p.add_argument("--t-final", type=float, default=T_FINAL, help="horizon of the circle (s)")
     p.add_argument("--growth-t-final", type=float, default=T_FINAL,
                    help="horizon of the default scenario and the chains (s)")
@@ -299,12 +305,12 @@ def main(argv: list[str] | None = None) -> int:
     results: dict = {}
     before = machine()
     if args.only in (None, "circle"):
-        bench_circle(results, args.repeats, args.t_final)
+        bench_circle(results, args.circle_pairs, args.t_final)
     if args.only in (None, "growth"):
         bench_growth(results, args.repeats, args.growth_t_final)
     out = {"machine": before, "t_final": args.t_final, "growth_t_final": args.growth_t_final,
            "load_average_after": machine().get("load_average"),
-           "repeats": args.repeats, "results": results}
+           "repeats": args.repeats, "circle_pairs": args.circle_pairs, "results": results}
     Path("out").mkdir(exist_ok=True)
     Path("out/bench_team.json").write_text(json.dumps(out, indent=2))
     print(f"machine: {out['machine']}, load after: {out['load_average_after']}")

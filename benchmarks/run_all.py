@@ -245,7 +245,7 @@ def main() -> int:
 
     for name, fig in bench_kernels.measure(calls=200_000, repeats=7).items():
         results[f"compiled kernel, {name}"] = fig
-    bench_team.bench_circle(results, repeats=3)
+    bench_team.bench_circle(results, repeats=bench_team.CIRCLE_PAIRS)
     bench_team.bench_growth(results, repeats=3, t_final=20.0)
     import bench_launch
 

@@ -15,6 +15,7 @@ number of threads.
 
 from __future__ import annotations
 
+import itertools
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -27,11 +28,14 @@ from ..agent import records as pk
 from ..agent.kernels import record_row
 from ..kernel_types import as_fptr
 
-__all__ = ["MIN_ROWS_PER_THREAD", "record_rows", "record_rows_parallel", "row_threads"]
+__all__ = ["BLOCKS_PER_THREAD", "MIN_ROWS_PER_THREAD", "record_rows", "record_rows_parallel",
+           "row_threads"]
 
 #: Fewest rows worth a thread of their own: a thread's hand-off costs about 50 us, some
 #: 100 rows of a unicycle's law.
 MIN_ROWS_PER_THREAD = 2_000
+#: Blocks of rows per thread, taken in turn (at most one per MIN_ROWS_PER_THREAD rows).
+BLOCKS_PER_THREAD = 8
 
 _pool: ThreadPoolExecutor | None = None
 _pool_size = 0
@@ -84,7 +88,8 @@ def _executor(n: int) -> ThreadPoolExecutor:
 def record_rows_parallel(agent: int, xout: np.ndarray, pout: np.ndarray, rec: np.ndarray,
                          col: int, r0: int, r1: int, dcol: int, tube: float,
                          threads: int | None = None) -> int:
-    """:func:`record_rows` over [r0, r1), split into contiguous blocks, one per thread.
+    """:func:`record_rows` over [r0, r1), split into contiguous blocks that the threads take
+    in turn (:data:`BLOCKS_PER_THREAD` per thread).
 
     Parameters
     ----------
@@ -115,17 +120,26 @@ def record_rows_parallel(agent: int, xout: np.ndarray, pout: np.ndarray, rec: np
     k = min(threads or row_threads(), max(1, n // MIN_ROWS_PER_THREAD))
     if k <= 1:
         return int(record_rows(agent, xout, pout, rec, col, r0, r1, dcol, tube))
-    bounds = [r0 + (n * i) // k for i in range(k + 1)]
+    # blocks taken in turn from a shared counter, several per thread: a thread whose core is
+    # busy with other work takes fewer (with one block per thread, the pass waited for the
+    # slower thread, and on a shared machine two threads were at times no faster than one)
+    n_blocks = min(BLOCKS_PER_THREAD * k, max(k, n // MIN_ROWS_PER_THREAD))
+    bounds = [r0 + (n * i) // n_blocks for i in range(n_blocks + 1)]
+    taken = itertools.count()  # next() is atomic under the GIL
+    firsts: list[int] = []
+
+    def take() -> None:
+        while (i := next(taken)) < n_blocks:
+            first = int(record_rows(agent, xout, pout, rec, col, bounds[i], bounds[i + 1],
+                                    dcol, tube))
+            if first >= 0:
+                firsts.append(first)
+
     pool = _executor(k - 1)
-    # the calling thread takes the first block itself
-    futures = [pool.submit(record_rows, agent, xout, pout, rec, col, bounds[i], bounds[i + 1],
-                           dcol, tube)
-               for i in range(1, k)]
-    firsts = []
+    futures = [pool.submit(take) for _ in range(k - 1)]
     try:
-        firsts.append(int(record_rows(agent, xout, pout, rec, col, bounds[0], bounds[1], dcol,
-                                      tube)))
+        take()  # the calling thread works too
     finally:
-        firsts.extend(int(f.result()) for f in futures)
-    out = [f for f in firsts if f >= 0]
-    return min(out) if out else -1
+        for f in futures:
+            f.result()
+    return min(firsts) if firsts else -1
