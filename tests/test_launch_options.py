@@ -161,6 +161,46 @@ def test_dds_launch_interrupted_writes_its_outputs_and_exits_130(tmp_path):
     assert not list(work.glob("syncpath-launch-*"))
 
 
+def test_dds_launch_interrupted_twice_still_writes_its_outputs(tmp_path):
+    """A second SIGINT while the nodes stop (50 ms after the first) ends the launcher's
+    grace: it kills the nodes still running, and the outputs hold the rows their journals
+    kept (before, the second interrupt left no outputs at all). Exit 130, one ``error:``
+    line, the launcher's directory gone."""
+    path = _scenario(tmp_path, 600.0)
+    launch(str(path), t_final=0.01)  # kernels compiled into the shared cache first
+    work = tmp_path / "tmp"
+    work.mkdir()
+    out = tmp_path / "out"
+    proc = _cli(["launch", str(path), "--transport", "dds", "--out", str(out)],
+                env={**os.environ, "TMPDIR": str(work)})
+    try:
+        deadline = time.monotonic() + 180.0
+        while time.monotonic() < deadline and proc.poll() is None:
+            journals = list(work.glob("syncpath-launch-*/*.controller.rows"))
+            if journals and all(j.stat().st_size > 0 for j in journals):
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, proc.communicate()[1]
+        time.sleep(1.0)
+        os.kill(proc.pid, signal.SIGINT)
+        time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=30)
+    assert proc.returncode == 130, err
+    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1 and "interrupted" in errors[0], err
+    assert "Traceback" not in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed"
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert len(rows) > 2  # the header and rows up to the interrupt
+    assert not list(work.glob("syncpath-launch-*"))
+
+
 def test_lone_plant_waits_start_timeout_for_its_controller(tmp_path):
     """A plant started alone waits ``--start-timeout`` for its peers (it waited at least
     60 s whatever it was given) and then says what did not match, exit 1."""

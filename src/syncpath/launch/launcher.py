@@ -219,6 +219,8 @@ class _Child:
         if self.journal is not None:
             extra += ["--journal", str(self.journal)]
         self.killed_at: float | None = None  # launch time (s) of a fault's SIGKILL
+        #: killed by the launcher as it stopped (a second Ctrl-C, or the grace spent)
+        self.ended_by_launcher = False
         self._log = open(self.log_path, "wb")
         self.proc = subprocess.Popen([*cmd, *extra], stdin=subprocess.DEVNULL,
                                      stdout=self._log, stderr=subprocess.STDOUT,
@@ -263,6 +265,12 @@ class _Child:
                 res.status, res.message = st.NODE_STOPPED, f"exit status {rc}"
             res.counts["incarnation"] = self.incarnation
             return res
+        if self.ended_by_launcher and self.journal is not None:
+            # stopped before it could write its result: the rows its journal kept
+            return NodeResult(self.role, self.name, st.INTERRUPTED,
+                              "killed by the launcher as it stopped",
+                              arrays=read_journal(self.journal, self.width),
+                              counts={"incarnation": self.incarnation})
         why = self.last_error() or "no output"
         if rc is not None and rc < 0:
             why = f"killed by signal {-rc}"
@@ -341,12 +349,17 @@ def _launch_dds(p: Prepared, source: Any, key_file: str | None, record: Any,
                     if clock == "wall" else None, faults)
             except KeyboardInterrupt:
                 stopped = st.INTERRUPTED
-                for c in children:
-                    c.signal(signal.SIGINT)
-                _wait_all(children, _STOP_GRACE)
+                # a second Ctrl-C ends the grace: the nodes still stopping are killed below
+                # and the launch writes what their journals kept
+                with contextlib.suppress(KeyboardInterrupt):
+                    for c in children:
+                        c.signal(signal.SIGINT)
+                    _wait_all(children, _STOP_GRACE)
             finally:
                 for c in children:  # whatever is still running now is ended
-                    c.signal(signal.SIGKILL)
+                    if c.proc.poll() is None:
+                        c.ended_by_launcher = True
+                        c.signal(signal.SIGKILL)
                 for c in children:
                     c.proc.wait()
                 if rec is not None:
