@@ -5,10 +5,11 @@ parameters. :func:`simulate_many` plans each run as :func:`~.simulator.simulate_
 would (:func:`~.simulator.new_run`), then advances every *batchable* run (one agent, no
 graph, its outputs interpolated, no zero-order hold, no external plant) together: each
 call of the compiled engine (:data:`~.loops.BATCH_DENSE`) gives every unfinished run of a
-batch one chunk of its dense sweep (:data:`~.loops.CHUNK_STEPS` steps at most), through the
-very loop a lone run takes, so each run's rows, step counts and status equal those of its
-own :func:`~.simulator.simulate_system`; a batch whose runs need one chunk each (most runs)
-is one call. The other runs go through :func:`~.simulator.execute` one by one.
+batch one chunk of its dense sweep (up to its next pause, :func:`~.loops.next_pause`),
+through the very loop a lone run takes and with the same pauses, so each run's rows, step
+counts and status equal those of its own :func:`~.simulator.simulate_system`; a run of a
+thousand steps takes seven calls. The other runs go through :func:`~.simulator.execute` one
+by one.
 
 Between calls the driver checks each run's wall-clock budget and SIGINT, as a lone run
 does between its chunks, and a run stopped there is not advanced any further. A run cannot

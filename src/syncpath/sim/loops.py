@@ -36,12 +36,19 @@ from .systems import HELD, SOLO, agent_of, member
 #: Steps of one chunk of a dense sweep (the driver checks the wall clock and SIGINT between
 #: chunks).
 CHUNK_STEPS = 20_000
+#: A dense sweep's first pause, after this many steps; the pauses then double the steps
+#: taken (16, 32, 64, ... steps in all) up to chunks of :data:`CHUNK_STEPS`. The early,
+#: short chunks let the driver hand the first output rows to other threads while it
+#: integrates further (:class:`.rows.RowPipeline`). The pauses depend on the step count
+#: alone, so that a run alone and in a batch pause at the same steps.
+FIRST_PAUSE = 16
 
 __all__ = [
     "BATCH_DENSE",
     "CHUNK_STEPS",
     "CONTINUOUS_DENSE",
     "CONTINUOUS_TICKS",
+    "FIRST_PAUSE",
     "SAMPLED_TICKS",
     "SOLO_DENSE",
     "SOLO_TICKS",
@@ -50,6 +57,7 @@ __all__ = [
     "continuous_dense",
     "continuous_ticks",
     "engine",
+    "next_pause",
     "sampled_ticks",
     "solo_dense",
     "solo_ticks",
@@ -113,6 +121,13 @@ def tube_failure(rec: np.ndarray, row: int, dist_cols: np.ndarray, tubes: np.nda
 
 
 @njit(cache=True, inline="always")
+def next_pause(done):
+    """The step count at which a dense sweep that has taken ``done`` steps pauses next
+    (:data:`FIRST_PAUSE`)."""
+    return done + min(CHUNK_STEPS, max(FIRST_PAUSE, done))
+
+
+@njit(cache=True, inline="always")
 def _chunk_spent(stats):
     """Whether a tick loop has taken the steps of its chunk (it then ends at this tick, so
     that the driver checks the wall clock and SIGINT even when one second of simulated
@@ -162,8 +177,8 @@ def solo_dense(S, x, par, t, t_end, rtol, atol, h, stats, tout, xout, pout, rec,
 @njit(cache=True)
 def batch_dense(members, n, G, goff, xs, pars, off, t_end, rtol, atol, hs, stats, tout, xout,
                 pout, rec, starts, ts, js, rows):
-    """One chunk (:data:`CHUNK_STEPS` steps at most) of the dense sweep of every unfinished
-    agent of a batch of independent agents.
+    """One chunk (up to the pause :func:`next_pause` sets) of the dense sweep of every
+    unfinished agent of a batch of independent agents.
 
     Each agent goes through :func:`solo_dense` exactly as it would alone, so that its rows
     equal those of its own run. ``members`` is the address of the agents' packed-record
@@ -185,7 +200,7 @@ def batch_dense(members, n, G, goff, xs, pars, off, t_end, rtol, atol, hs, stats
     for a in range(n):
         if (js[a] > 0 and ts[a] >= t_end) or stats[a, STATUS] != st.OK:
             continue
-        stats[a, PAUSE] = stats[a, ACCEPTED] + stats[a, REJECTED] + CHUNK_STEPS
+        stats[a, PAUSE] = next_pause(stats[a, ACCEPTED] + stats[a, REJECTED])
         # np.int64: the record's type must be that of solo_record's (one compilation)
         S = (np.int64(SOLO), addrs[a], goff, np.int64(1), G, goff)
         t, h, j = solo_dense(S, xs[off[a] : off[a + 1]], pars[off[n + 1 + a] : off[n + 2 + a]],
@@ -364,7 +379,7 @@ CONTINUOUS_DENSE = 4
 BATCH_DENSE = 5
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync, per_out, zoh,
            rtol, atol, h, hs, stats, t, t_end, tout, xout, pout, rec, cols, view, fresh, fall,
            ages, NET, acc, n_ticks, k0, k1, j):
@@ -384,6 +399,9 @@ def engine(kind, S, Sh, team, n, G, goff, x, par, paru, off, uoff, dt, per_sync,
     dense sweep (``SOLO_DENSE``) is a batch of one: the same branch, so that the dense
     sweep's loop is compiled once; it leaves the rows after row 0 to the caller
     (:mod:`.rows`), where a batch records its rows itself.
+
+    The engine releases the GIL, so that other threads (the row pass of a lone agent's
+    sweep) run while it integrates. Everything it calls is compiled code or a C callback.
     """
     if kind == SOLO_TICKS:
         tick, h = solo_ticks(S, Sh, x, par, paru, dt, per_out, zoh, rtol, atol, h, stats[0],
