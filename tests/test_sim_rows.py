@@ -8,6 +8,8 @@ the number of threads and wherever the blocks are cut.
 from __future__ import annotations
 
 import itertools
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -38,37 +40,95 @@ def test_rows_are_the_same_on_one_two_and_five_threads(monkeypatch):
             assert np.array_equal(got.signals[k], ref.signals[k]), (n, k)
 
 
-def test_short_ranges_stay_on_the_calling_thread(monkeypatch):
+def test_short_runs_stay_on_the_calling_thread(monkeypatch):
     calls = []
     real = rows.record_rows
 
     def spy(*args):
-        calls.append(args[5:7])
+        calls.append((threading.current_thread() is threading.main_thread(), *args[5:7]))
         return real(*args)
 
     monkeypatch.setattr(rows, "record_rows", spy)
     monkeypatch.setattr(rows, "row_threads", lambda: 8)
-    res = syncpath.simulate(_circle(2.0, 0.001))  # 2,000 rows after row 0: one block
+    res = syncpath.simulate(_circle(2.0, 0.001))  # 2,000 rows after row 0: no helper
     assert res.ok
-    assert calls == [(1, 2001)]
+    assert all(main for main, _, _ in calls)
+    spans = sorted((r0, r1) for _, r0, r1 in calls)
+    assert spans[0][0] == 1 and spans[-1][1] == 2001
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(spans))
 
 
-@pytest.mark.parametrize("n", [2_000, 4_001, 9_999])
-def test_blocks_cover_the_range_once_and_the_first_row_outside_the_tube_wins(monkeypatch, n):
-    seen = []
-
+def _fake_rows(monkeypatch, seen):
     def fake(*args):
         r0, r1 = args[5:7]
-        seen.append((r0, r1))
+        seen.append((r0, r1, threading.current_thread().name))
         return r1 - 1 if r0 > 7 else -1  # every block but the first finds one at its end
 
     monkeypatch.setattr(rows, "record_rows", fake)
-    first = rows.record_rows_parallel(0, None, None, None, 0, 7, 7 + n, 3, 0.1, threads=4)
-    seen.sort()
-    assert seen[0][0] == 7 and seen[-1][1] == 7 + n
-    assert all(a[1] == b[0] for a, b in itertools.pairwise(seen))
-    assert len(seen) == min(4, max(1, n // rows.MIN_ROWS_PER_THREAD))
-    assert first == (seen[1][1] - 1 if len(seen) > 1 else -1)
+
+
+@pytest.mark.parametrize("n", [2_000, 4_001, 9_999])
+def test_blocks_cover_the_rows_fed_once_and_the_first_row_outside_the_tube_wins(monkeypatch, n):
+    seen: list = []
+    _fake_rows(monkeypatch, seen)
+    pipe = rows.RowPipeline(0, None, None, None, 0, 3, 0.1, expected=n, threads=4)
+    cut = 7 + n // 3
+    pipe.feed(7, cut)  # as a chunk of the sweep leaves them
+    pipe.feed(cut, cut)
+    pipe.feed(cut, 7 + n)
+    first = pipe.close()
+    spans = sorted((r0, r1) for r0, r1, _ in seen)
+    assert spans[0][0] == 7 and spans[-1][1] == 7 + n
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(spans))
+    helpers = min(4, n // rows.MIN_ROWS_PER_THREAD) - 1
+    if helpers:
+        assert all(r1 - r0 <= rows.BLOCK_ROWS for r0, r1 in spans)
+    else:  # alone: each range fed in one call
+        assert spans == [(7, cut), (cut, 7 + n)]
+    assert first == (spans[1][1] - 1 if len(spans) > 1 else -1)
+
+
+def test_helpers_record_rows_before_the_caller_closes_the_pipeline(monkeypatch):
+    """The point of the pipeline: rows of a chunk are recorded while the caller goes on
+    integrating (here: before it calls close)."""
+    seen: list = []
+    _fake_rows(monkeypatch, seen)
+    pipe = rows.RowPipeline(0, None, None, None, 0, 3, 0.1, expected=10_000, threads=2)
+    try:
+        pipe.feed(1, 1 + rows.BLOCK_ROWS)
+        for _ in range(1000):  # at most 10 s
+            if seen:
+                break
+            time.sleep(0.01)
+        assert seen and seen[0][2].startswith("syncpath-rows")
+    finally:
+        pipe.close()
+
+
+def test_an_interrupt_between_chunks_keeps_every_integrated_row(monkeypatch):
+    """SIGINT (KeyboardInterrupt) after a chunk of the sweep: the run stops as
+    interrupted, and every row it integrated is recorded and equal to the full run's."""
+    from syncpath.sim.result import SimulationError
+
+    data = _circle(20.0, 0.001)
+    full = syncpath.simulate(data)
+    calls = [0]
+    real = rows.RowPipeline.feed
+
+    def feed(self, r0, r1):
+        real(self, r0, r1)
+        calls[0] += 1
+        if calls[0] == 4:  # the fourth chunk's rows are fed: Ctrl-C
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(rows.RowPipeline, "feed", feed)
+    with pytest.raises(SimulationError, match="interrupted") as info:
+        syncpath.simulate(data)
+    res = info.value.result
+    n = res.t.size
+    assert 100 < n < full.t.size
+    for k in ("vehicle.x1", "vehicle.u1", "vehicle.xi1", "vehicle.dist"):
+        assert np.array_equal(res.signals[k], full.signals[k][:n]), k
 
 
 def test_the_tube_check_of_the_row_pass_stops_where_a_scan_of_the_rows_does(monkeypatch):

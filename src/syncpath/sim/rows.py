@@ -7,15 +7,16 @@ agent's control law evaluated at that state (inputs, normal-form coordinates, di
 :func:`~syncpath.agent.kernels.record_row`), and at one row per millisecond the rows cost
 several times more than the integration itself. A row depends only on its own ``xout[r]``
 and ``pout[r]`` (the law starts its projection from the hint of ``pout[r]`` and restores
-it), so the rows are independent: :func:`record_rows` releases the GIL and
-:func:`record_rows_parallel` splits a range of rows between threads. Each row is the same
-computation on the same numbers whatever the split, so the table does not depend on the
-number of threads.
+it), so the rows are independent: :func:`record_rows` releases the GIL, and
+:class:`RowPipeline` has helper threads record the rows of each chunk of the sweep while the
+engine (which releases the GIL too) integrates the next one; once the integration is done,
+the calling thread records rows as well. Each row is the same computation on the same
+numbers whatever the split, so the table does not depend on the number of threads.
 """
 
 from __future__ import annotations
 
-import itertools
+import collections
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -28,14 +29,15 @@ from ..agent import records as pk
 from ..agent.kernels import record_row
 from ..kernel_types import as_fptr
 
-__all__ = ["BLOCKS_PER_THREAD", "MIN_ROWS_PER_THREAD", "record_rows", "record_rows_parallel",
-           "row_threads"]
+__all__ = ["BLOCK_ROWS", "MIN_ROWS_PER_THREAD", "RowPipeline", "record_rows", "row_threads"]
 
 #: Fewest rows worth a thread of their own: a thread's hand-off costs about 50 us, some
 #: 100 rows of a unicycle's law.
 MIN_ROWS_PER_THREAD = 2_000
-#: Blocks of rows per thread, taken in turn (at most one per MIN_ROWS_PER_THREAD rows).
-BLOCKS_PER_THREAD = 8
+#: Rows of one block of :class:`RowPipeline` (about 0.3 ms of a unicycle's law): small
+#: enough that the threads end together, large enough that handing a block over (some
+#: 10 us) costs little.
+BLOCK_ROWS = 1_000
 
 _pool: ThreadPoolExecutor | None = None
 _pool_size = 0
@@ -85,11 +87,15 @@ def _executor(n: int) -> ThreadPoolExecutor:
         return _pool
 
 
-def record_rows_parallel(agent: int, xout: np.ndarray, pout: np.ndarray, rec: np.ndarray,
-                         col: int, r0: int, r1: int, dcol: int, tube: float,
-                         threads: int | None = None) -> int:
-    """:func:`record_rows` over [r0, r1), split into contiguous blocks that the threads take
-    in turn (:data:`BLOCKS_PER_THREAD` per thread).
+class RowPipeline:
+    """Rows recorded by helper threads while the caller integrates further.
+
+    The caller :meth:`feed` s the output rows whose states its last chunk left in
+    ``xout``, ``pout``; the helpers (``threads - 1`` of the process's pool) record them in
+    blocks of :data:`BLOCK_ROWS` as they come, and :meth:`close`, which the caller must
+    call, records what is left on the calling thread too and waits for the helpers. With
+    one thread, or a run of fewer rows than :data:`MIN_ROWS_PER_THREAD` per thread,
+    :meth:`feed` records the rows at once on the calling thread.
 
     Parameters
     ----------
@@ -99,47 +105,66 @@ def record_rows_parallel(agent: int, xout: np.ndarray, pout: np.ndarray, rec: np
         States and parameter vectors at the output instants.
     rec : ndarray, shape (rows, width)
         The run's rows; row r is written from column ``col``.
-    r0, r1 : int
-        The rows to record.
+    col : int
     dcol : int
         The column of the agent's distance to its curve (m).
     tube : float
         The radius of its tube (m).
+    expected : int
+        About how many rows will be fed (the run's remaining rows): below
+        :data:`MIN_ROWS_PER_THREAD` per thread, no helper is started.
     threads : int, optional
-        At most this many threads (default :func:`row_threads`); fewer when the range is
-        short (:data:`MIN_ROWS_PER_THREAD`).
-
-    Returns
-    -------
-    int
-        The first recorded row outside the tube, or -1.
+        At most this many threads, the caller's included (default :func:`row_threads`).
     """
-    n = r1 - r0
-    if n <= 0:
-        return -1
-    k = min(threads or row_threads(), max(1, n // MIN_ROWS_PER_THREAD))
-    if k <= 1:
-        return int(record_rows(agent, xout, pout, rec, col, r0, r1, dcol, tube))
-    # blocks taken in turn from a shared counter, several per thread: a thread whose core is
-    # busy with other work takes fewer (with one block per thread, the pass waited for the
-    # slower thread, and on a shared machine two threads were at times no faster than one)
-    n_blocks = min(BLOCKS_PER_THREAD * k, max(k, n // MIN_ROWS_PER_THREAD))
-    bounds = [r0 + (n * i) // n_blocks for i in range(n_blocks + 1)]
-    taken = itertools.count()  # next() is atomic under the GIL
-    firsts: list[int] = []
 
-    def take() -> None:
-        while (i := next(taken)) < n_blocks:
-            first = int(record_rows(agent, xout, pout, rec, col, bounds[i], bounds[i + 1],
-                                    dcol, tube))
-            if first >= 0:
-                firsts.append(first)
+    def __init__(self, agent: int, xout: np.ndarray, pout: np.ndarray, rec: np.ndarray,
+                 col: int, dcol: int, tube: float, expected: int,
+                 threads: int | None = None) -> None:
+        self._args = (agent, xout, pout, rec, col)
+        self._dcol, self._tube = dcol, tube
+        k = min(threads or row_threads(), max(1, expected // MIN_ROWS_PER_THREAD))
+        self._blocks: collections.deque[tuple[int, int]] = collections.deque()
+        self._ready = threading.Condition()
+        self._closed = False
+        self._firsts: list[int] = []
+        self._helpers = [] if k <= 1 else [_executor(k - 1).submit(self._work)
+                                           for _ in range(k - 1)]
 
-    pool = _executor(k - 1)
-    futures = [pool.submit(take) for _ in range(k - 1)]
-    try:
-        take()  # the calling thread works too
-    finally:
-        for f in futures:
-            f.result()
-    return min(firsts) if firsts else -1
+    def feed(self, r0: int, r1: int) -> None:
+        """Rows [r0, r1) are ready to be recorded (their states are in ``xout``)."""
+        if not self._helpers:  # alone: at once, in one call
+            if r1 > r0:
+                self._record((r0, r1))
+            return
+        with self._ready:
+            for a in range(r0, r1, BLOCK_ROWS):
+                self._blocks.append((a, min(a + BLOCK_ROWS, r1)))
+            self._ready.notify_all()
+
+    def _take(self, wait: bool) -> tuple[int, int] | None:
+        with self._ready:
+            while wait and not self._blocks and not self._closed:
+                self._ready.wait(timeout=1.0)
+            return self._blocks.popleft() if self._blocks else None
+
+    def _record(self, block: tuple[int, int]) -> None:
+        first = int(record_rows(*self._args, block[0], block[1], self._dcol, self._tube))
+        if first >= 0:
+            self._firsts.append(first)
+
+    def _work(self) -> None:
+        while (block := self._take(wait=True)) is not None:
+            self._record(block)
+
+    def close(self) -> int:
+        """Record every row fed and not yet recorded, on this thread too, and wait for the
+        helpers. Returns the first recorded row outside the tube, or -1."""
+        with self._ready:
+            self._closed = True
+            self._ready.notify_all()
+        while (block := self._take(wait=False)) is not None:
+            self._record(block)
+        for f in self._helpers:
+            if not f.cancel():  # a helper still queued behind another run's is not needed
+                f.result()
+        return min(self._firsts) if self._firsts else -1

@@ -54,7 +54,7 @@ from .loops import (
 )
 from .recording import EXTRAS
 from .result import SimulationError, SimulationResult
-from .rows import record_rows_parallel
+from .rows import RowPipeline
 from .systems import NO_GRAPH, held_record, solo_record, team_record
 
 __all__ = ["SimulationError", "SimulationResult", "System", "execute", "new_run",
@@ -165,6 +165,9 @@ class _Group:
     t: float = 0.0
     tick: int = 0
     j: int = 0
+    pipe: RowPipeline | None = None  # a lone agent's dense sweep: its rows being recorded
+    fed: int = 0  # ... the next row to hand to it
+    j_first: int = 0  # ... and the output index its sweep started from
 
     def _setup_work(self, sim, n_state: int, n_par: int, n_members: int) -> None:
         self.hs = np.zeros(n_members)
@@ -202,29 +205,50 @@ class _Group:
         self.after_chunk(sim, tick)
 
     def _run_solo_dense(self, sim) -> None:
-        """A chunk of a lone agent's dense sweep: a batch of one (the loop of :mod:`.batch`),
-        so that a run alone and in a batch take the same compiled code; its rows are
-        recorded after the chunk (:mod:`.rows`)."""
-        self.ts[0], self.js[0], self.hs[0] = self.t, self.j, self.h
+        """A chunk of a lone agent's dense sweep: one call of the batch loop for a batch of
+        one (so that a run alone and in a batch take the same compiled code and pause at
+        the same steps). The engine records row 0; the rows after it are the law at the
+        interpolated states, which a :class:`~.rows.RowPipeline` records (and checks
+        against the tube) on other threads while the next chunks are integrated;
+        :meth:`flush` records the rest when the sweep ends or the run stops."""
+        if self.pipe is None:
+            self.j_first = self.j
+            self.fed = max(self.j, 1)
+            self.ts[0], self.js[0], self.hs[0] = self.t, self.j, self.h
+            self.pipe = RowPipeline(int(self.members_addr[0]), self.xout, self.pout,
+                                    sim.rec, int(self.cols[0]), int(sim.dist_cols[self.k]),
+                                    float(sim.tubes[self.k]), sim.n_out - self.fed)
         engine(SOLO_DENSE, self.S, self.Sh, self.team, 1, self.G, int(self.S[2]), self.x,
                self.par, self.paru, self.off, self.uoff, sim.dt, self.per_sync, sim.per_out,
                sim.zoh, sim.rtol, sim.atol, self.h, self.hs, self.stats, self.t, sim.t_end,
                sim.tout, self.xout, self.pout, sim.rec, self.cols[:1], self.view, self.js,
                self.fall, self.ts, self.NET, self.acc, sim.n_ticks, self.tick, self.tick,
                self.j)
-        # the engine recorded row 0; the rows of the chunk's output instants are the law
-        # at the interpolated states, recorded here on all cores, and checked against the
-        # tube on the way (conclude then need not read them again)
+        self.pipe.feed(self.fed, int(self.js[0]))
+        self.fed = int(self.js[0])
+        self.t, self.h, self.j = float(self.ts[0]), float(self.hs[0]), int(self.js[0])
+        self.after_chunk(sim, self.tick)
+        if self.done:
+            self.flush(sim)
+
+    def flush(self, sim) -> None:
+        """Record the rows of a lone agent's sweep that its pipeline has not recorded yet,
+        and check them against the tube (the driver calls it before it concludes, also
+        after SIGINT: the group's time, rows and checks then agree with its state)."""
+        if self.pipe is None:
+            return
+        # a range fed twice is written twice alike, and a flush that a second SIGINT cut
+        # short is done again by the next one
+        self.pipe.feed(self.fed, int(self.js[0]))
+        bad = self.pipe.close()
+        self.pipe = None
         dcol, tube = int(sim.dist_cols[self.k]), float(sim.tubes[self.k])
-        if self.j == 0 and not sim.rec[0, dcol] < tube:
+        if self.j_first == 0 and not sim.rec[0, dcol] < tube:
             self.first_out = 0
-        bad = record_rows_parallel(int(self.members_addr[0]), self.xout, self.pout, sim.rec,
-                                   int(self.cols[0]), max(self.j, 1), int(self.js[0]), dcol,
-                                   tube)
         if self.first_out < 0:
             self.first_out = bad
-        self.checked = int(self.js[0])
         self.t, self.h, self.j = float(self.ts[0]), float(self.hs[0]), int(self.js[0])
+        self.checked = self.j
         self.after_chunk(sim, self.tick)
 
     def after_chunk(self, sim, tick: int) -> None:
@@ -400,8 +424,18 @@ class _Run:
                     break
         except KeyboardInterrupt:
             status = st.INTERRUPTED
+        try:
+            self.flush()
+        except KeyboardInterrupt:  # a second Ctrl-C while the last rows are recorded
+            status = st.INTERRUPTED
+            self.flush()
         status, who = self.conclude(status, who)
         return status, who, time.perf_counter() - start
+
+    def flush(self) -> None:
+        """Every group's rows recorded (:meth:`_Group.flush`)."""
+        for g in self.groups:
+            g.flush(self)
 
     def conclude(self, status: int, who: str) -> tuple[int, str]:
         """Set the rows of the result after the groups stopped with ``status`` (the
