@@ -127,10 +127,11 @@ def _cli(args: list[str], **kw) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
-def test_dds_launch_interrupted_writes_its_outputs_and_exits_130(tmp_path):
-    """SIGINT to a DDS launch whose nodes have recorded rows: the nodes stop, the outputs
-    hold the rows up to then, one ``error:`` line says interrupted, exit 130 (it was 1),
-    and the launcher's directory (keys, results) is gone."""
+def _interrupted_dds_launch(tmp_path, interrupts: int) -> tuple[Path, Path]:
+    """A DDS launch of a long scenario, sent ``interrupts`` SIGINTs 50 ms apart once every
+    controller has journaled rows; checks what every interrupted launch must do (exit 130,
+    one ``error:`` line, no traceback, a failed summary). Returns (--out, the launch's
+    TMPDIR)."""
     path = _scenario(tmp_path, 600.0)
     launch(str(path), t_final=0.01)  # kernels compiled into the shared cache first
     work = tmp_path / "tmp"
@@ -147,7 +148,10 @@ def test_dds_launch_interrupted_writes_its_outputs_and_exits_130(tmp_path):
             time.sleep(0.2)
         assert proc.poll() is None, proc.communicate()[1]
         time.sleep(1.0)
-        os.kill(proc.pid, signal.SIGINT)
+        for k in range(interrupts):
+            if k:
+                time.sleep(0.05)
+            os.kill(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
@@ -158,6 +162,14 @@ def test_dds_launch_interrupted_writes_its_outputs_and_exits_130(tmp_path):
     assert len(errors) == 1 and "interrupted" in errors[0], err
     assert "Traceback" not in err
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
+    return out, work
+
+
+def test_dds_launch_interrupted_writes_its_outputs_and_exits_130(tmp_path):
+    """SIGINT to a DDS launch whose nodes have recorded rows: the nodes stop, the outputs
+    hold the rows up to then, one ``error:`` line says interrupted, exit 130 (it was 1),
+    and the launcher's directory (keys, results) is gone."""
+    _, work = _interrupted_dds_launch(tmp_path, 1)
     assert not list(work.glob("syncpath-launch-*"))
 
 
@@ -166,36 +178,7 @@ def test_dds_launch_interrupted_twice_still_writes_its_outputs(tmp_path):
     grace: it kills the nodes still running, and the outputs hold the rows their journals
     kept (before, the second interrupt left no outputs at all). Exit 130, one ``error:``
     line, the launcher's directory gone."""
-    path = _scenario(tmp_path, 600.0)
-    launch(str(path), t_final=0.01)  # kernels compiled into the shared cache first
-    work = tmp_path / "tmp"
-    work.mkdir()
-    out = tmp_path / "out"
-    proc = _cli(["launch", str(path), "--transport", "dds", "--out", str(out)],
-                env={**os.environ, "TMPDIR": str(work)})
-    try:
-        deadline = time.monotonic() + 180.0
-        while time.monotonic() < deadline and proc.poll() is None:
-            journals = list(work.glob("syncpath-launch-*/*.controller.rows"))
-            if journals and all(j.stat().st_size > 0 for j in journals):
-                break
-            time.sleep(0.2)
-        assert proc.poll() is None, proc.communicate()[1]
-        time.sleep(1.0)
-        os.kill(proc.pid, signal.SIGINT)
-        time.sleep(0.05)
-        os.kill(proc.pid, signal.SIGINT)
-        _, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(timeout=30)
-    assert proc.returncode == 130, err
-    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
-    assert len(errors) == 1 and "interrupted" in errors[0], err
-    assert "Traceback" not in err
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "failed"
+    out, work = _interrupted_dds_launch(tmp_path, 2)
     rows = (out / "trajectory.csv").read_text().splitlines()
     assert len(rows) > 2  # the header and rows up to the interrupt
     assert not list(work.glob("syncpath-launch-*"))
