@@ -154,3 +154,82 @@ def test_row_threads_honours_numba_num_threads(monkeypatch):
 
     monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 1)
     assert rows.row_threads() == 1
+
+
+def _helper_free(timeout: float = 10.0) -> bool:
+    """Whether the row pool's threads are free: a trivial task runs within ``timeout``."""
+    pool = rows._pool
+    return pool is None or pool.submit(lambda: True).result(timeout=timeout)
+
+
+def test_an_error_out_of_a_chunk_leaves_no_helper_behind(monkeypatch):
+    """An exception other than SIGINT out of the driver (here MemoryError from the 4th
+    engine call) propagates, and the pool's threads are free again: the next run still
+    records rows on a helper (before, the helper waited for its pipeline for good, later
+    runs lost it and the process hung at exit)."""
+    from syncpath.sim import simulator
+
+    data = _circle(20.0, 0.001)
+    syncpath.simulate(data)
+    real = simulator.engine
+    calls = [0]
+
+    def engine(*args):
+        calls[0] += 1
+        if calls[0] == 4:
+            raise MemoryError("injected")
+        return real(*args)
+
+    monkeypatch.setattr(simulator, "engine", engine)
+    with pytest.raises(MemoryError, match="injected"):
+        syncpath.simulate(data)
+    monkeypatch.setattr(simulator, "engine", real)
+    assert _helper_free()
+    names = []
+    record = rows.record_rows
+
+    def spy(*args):
+        names.append(threading.current_thread().name)
+        return record(*args)
+
+    monkeypatch.setattr(rows, "record_rows", spy)
+    monkeypatch.setattr(rows, "row_threads", lambda: 2)
+    assert syncpath.simulate(data).ok
+    assert any(n.startswith("syncpath-rows") for n in names)
+
+
+@pytest.mark.parametrize("when", ["before", "after"])
+def test_sigint_while_the_caller_records_a_block_loses_no_row(monkeypatch, when):
+    """SIGINT arriving while the calling thread records a block (raised before or after
+    that block's rows are written): the run stops as interrupted, and every row up to the
+    stop is recorded, equal to the full run's (before, that block was lost: NaN rows, or a
+    tube exit in it unseen)."""
+    from syncpath.sim.result import SimulationError
+
+    data = _circle(20.0, 0.001)
+    monkeypatch.setattr(rows, "row_threads", lambda: 2)
+    full = syncpath.simulate(data)
+    real = rows.record_rows
+    armed = [True]
+
+    def record(*args):
+        main = threading.current_thread() is threading.main_thread()
+        hit = main and armed[0] and args[6] - args[5] == rows.BLOCK_ROWS and args[5] > 1
+        if hit and when == "before":
+            armed[0] = False
+            raise KeyboardInterrupt
+        first = real(*args)
+        if hit:
+            armed[0] = False
+            raise KeyboardInterrupt
+        return first
+
+    monkeypatch.setattr(rows, "record_rows", record)
+    with pytest.raises(SimulationError, match="interrupted") as info:
+        syncpath.simulate(data)
+    assert not armed[0]  # the interrupt came
+    res = info.value.result
+    n = res.t.size
+    assert rows.BLOCK_ROWS < n <= full.t.size
+    for k in ("vehicle.x1", "vehicle.u1", "vehicle.xi1", "vehicle.dist"):
+        assert np.array_equal(res.signals[k], full.signals[k][:n]), k

@@ -19,7 +19,7 @@ from __future__ import annotations
 import collections
 import os
 import threading
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numba
 import numpy as np
@@ -29,7 +29,8 @@ from ..agent import records as pk
 from ..agent.kernels import record_row
 from ..kernel_types import as_fptr
 
-__all__ = ["BLOCK_ROWS", "MIN_ROWS_PER_THREAD", "RowPipeline", "record_rows", "row_threads"]
+__all__ = ["BLOCK_ROWS", "MAX_BACKLOG", "MIN_ROWS_PER_THREAD", "RowPipeline", "record_rows",
+           "row_threads"]
 
 #: Fewest rows worth a thread of their own: a thread's hand-off costs about 50 us, some
 #: 100 rows of a unicycle's law.
@@ -38,6 +39,9 @@ MIN_ROWS_PER_THREAD = 2_000
 #: enough that the threads end together, large enough that handing a block over (some
 #: 10 us) costs little.
 BLOCK_ROWS = 1_000
+#: Blocks that may wait for a helper before the caller of :meth:`RowPipeline.feed` records
+#: the excess itself.
+MAX_BACKLOG = 4
 
 _pool: ThreadPoolExecutor | None = None
 _pool_size = 0
@@ -78,10 +82,13 @@ def row_threads() -> int:
 
 
 def _executor(n: int) -> ThreadPoolExecutor:
-    """The pool of helper threads, with at least ``n`` of them (made on first use)."""
+    """The pool of helper threads, with at least ``n`` of them (made on first use; a
+    smaller pool it replaces finishes what it has and ends its threads)."""
     global _pool, _pool_size
     with _pool_lock:
         if _pool is None or _pool_size < n:
+            if _pool is not None:
+                _pool.shutdown(wait=False)
             _pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="syncpath-rows")
             _pool_size = n
         return _pool
@@ -91,10 +98,14 @@ class RowPipeline:
     """Rows recorded by helper threads while the caller integrates further.
 
     The caller :meth:`feed` s the output rows whose states its last chunk left in
-    ``xout``, ``pout``; the helpers (``threads - 1`` of the process's pool) record them in
-    blocks of :data:`BLOCK_ROWS` as they come, and :meth:`close`, which the caller must
-    call, records what is left on the calling thread too and waits for the helpers. With
-    one thread, or a run of fewer rows than :data:`MIN_ROWS_PER_THREAD` per thread,
+    ``xout``, ``pout``; they are cut into blocks of :data:`BLOCK_ROWS`, and up to
+    ``threads - 1`` helper tasks of the process's pool record blocks until none is left,
+    then end (a helper never waits: a pipeline that is not closed holds no thread, and
+    several pipelines share the pool). When more than :data:`MAX_BACKLOG` blocks wait, the
+    caller records the excess itself before it goes on, so that the rows keep up with the
+    integration (and the driver's wall-clock checks between chunks see the rows' time).
+    :meth:`close` records what is left on the calling thread and waits for the helpers.
+    With one thread, or a run of fewer rows than :data:`MIN_ROWS_PER_THREAD` per thread,
     :meth:`feed` records the rows at once on the calling thread.
 
     Parameters
@@ -112,7 +123,7 @@ class RowPipeline:
         The radius of its tube (m).
     expected : int
         About how many rows will be fed (the run's remaining rows): below
-        :data:`MIN_ROWS_PER_THREAD` per thread, no helper is started.
+        :data:`MIN_ROWS_PER_THREAD` per thread, no helper is used.
     threads : int, optional
         At most this many threads, the caller's included (default :func:`row_threads`).
     """
@@ -123,29 +134,36 @@ class RowPipeline:
         self._args = (agent, xout, pout, rec, col)
         self._dcol, self._tube = dcol, tube
         k = min(threads or row_threads(), max(1, expected // MIN_ROWS_PER_THREAD))
+        self._helpers = k - 1
+        self._lock = threading.Lock()
         self._blocks: collections.deque[tuple[int, int]] = collections.deque()
-        self._ready = threading.Condition()
-        self._closed = False
+        self._running = 0  # helper tasks submitted and not ended
+        self._futures: list[Future] = []
         self._firsts: list[int] = []
-        self._helpers = [] if k <= 1 else [_executor(k - 1).submit(self._work)
-                                           for _ in range(k - 1)]
 
     def feed(self, r0: int, r1: int) -> None:
         """Rows [r0, r1) are ready to be recorded (their states are in ``xout``)."""
-        if not self._helpers:  # alone: at once, in one call
-            if r1 > r0:
-                self._record((r0, r1))
+        if r1 <= r0:
             return
-        with self._ready:
+        if not self._helpers:  # alone: at once, in one call
+            self._record((r0, r1))
+            return
+        with self._lock:
             for a in range(r0, r1, BLOCK_ROWS):
                 self._blocks.append((a, min(a + BLOCK_ROWS, r1)))
-            self._ready.notify_all()
+            start = min(self._helpers - self._running, len(self._blocks))
+            self._running += start
+        if start > 0:
+            pool = _executor(self._helpers)
+            self._futures = [f for f in self._futures if not f.done()]
+            self._futures += [pool.submit(self._work) for _ in range(start)]
+        while (block := self._take(keep=MAX_BACKLOG)) is not None:
+            self._record(block)
 
-    def _take(self, wait: bool) -> tuple[int, int] | None:
-        with self._ready:
-            while wait and not self._blocks and not self._closed:
-                self._ready.wait(timeout=1.0)
-            return self._blocks.popleft() if self._blocks else None
+    def _take(self, keep: int = 0) -> tuple[int, int] | None:
+        """The next block, unless no more than ``keep`` wait."""
+        with self._lock:
+            return self._blocks.popleft() if len(self._blocks) > keep else None
 
     def _record(self, block: tuple[int, int]) -> None:
         first = int(record_rows(*self._args, block[0], block[1], self._dcol, self._tube))
@@ -153,18 +171,35 @@ class RowPipeline:
             self._firsts.append(first)
 
     def _work(self) -> None:
-        while (block := self._take(wait=True)) is not None:
-            self._record(block)
+        """A helper: record blocks until none is left, then end."""
+        try:
+            while True:
+                with self._lock:
+                    if not self._blocks:
+                        self._running -= 1
+                        return
+                    block = self._blocks.popleft()
+                self._record(block)
+        except BaseException:
+            with self._lock:
+                self._running -= 1
+            raise
 
     def close(self) -> int:
         """Record every row fed and not yet recorded, on this thread too, and wait for the
-        helpers. Returns the first recorded row outside the tube, or -1."""
-        with self._ready:
-            self._closed = True
-            self._ready.notify_all()
-        while (block := self._take(wait=False)) is not None:
+        helpers (then raise the first error one of them met, if any). Returns the first
+        recorded row outside the tube, or -1."""
+        while (block := self._take()) is not None:
             self._record(block)
-        for f in self._helpers:
-            if not f.cancel():  # a helper still queued behind another run's is not needed
-                f.result()
+        errors = []
+        for f in self._futures:
+            if f.cancel():  # still queued (the pool's threads busy elsewhere): not needed
+                with self._lock:
+                    self._running -= 1
+                continue
+            if f.exception() is not None:
+                errors.append(f.exception())
+        self._futures = []
+        if errors:
+            raise errors[0]
         return min(self._firsts) if self._firsts else -1

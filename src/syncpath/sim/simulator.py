@@ -25,6 +25,7 @@ keeps the trajectory up to then, with ``status`` and ``message`` saying when and
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -224,7 +225,11 @@ class _Group:
                sim.tout, self.xout, self.pout, sim.rec, self.cols[:1], self.view, self.js,
                self.fall, self.ts, self.NET, self.acc, sim.n_ticks, self.tick, self.tick,
                self.j)
-        self.pipe.feed(self.fed, int(self.js[0]))
+        try:
+            self.pipe.feed(self.fed, int(self.js[0]))
+        except BaseException:  # e.g. SIGINT while this thread recorded a block
+            self.fed = max(self.j_first, 1)  # the flush records every row again
+            raise
         self.fed = int(self.js[0])
         self.t, self.h, self.j = float(self.ts[0]), float(self.hs[0]), int(self.js[0])
         self.after_chunk(sim, self.tick)
@@ -237,10 +242,15 @@ class _Group:
         after SIGINT: the group's time, rows and checks then agree with its state)."""
         if self.pipe is None:
             return
-        # a range fed twice is written twice alike, and a flush that a second SIGINT cut
-        # short is done again by the next one
-        self.pipe.feed(self.fed, int(self.js[0]))
-        bad = self.pipe.close()
+        try:
+            self.pipe.feed(self.fed, int(self.js[0]))
+            bad = self.pipe.close()
+        except BaseException:
+            # a block this thread was recording when a second SIGINT came is lost: the
+            # next flush records every row of the sweep again (a row written twice is
+            # written alike)
+            self.fed = max(self.j_first, 1)
+            raise
         self.pipe = None
         dcol, tube = int(sim.dist_cols[self.k]), float(sim.tubes[self.k])
         if self.j_first == 0 and not sim.rec[0, dcol] < tube:
@@ -424,6 +434,12 @@ class _Run:
                     break
         except KeyboardInterrupt:
             status = st.INTERRUPTED
+        except Exception:
+            for g in self.groups:  # the helpers' rows are finished before the error goes on
+                if g.pipe is not None:
+                    with contextlib.suppress(Exception):
+                        g.pipe.close()
+            raise
         try:
             self.flush()
         except KeyboardInterrupt:  # a second Ctrl-C while the last rows are recorded
