@@ -233,3 +233,34 @@ def test_sigint_while_the_caller_records_a_block_loses_no_row(monkeypatch, when)
     assert rows.BLOCK_ROWS < n <= full.t.size
     for k in ("vehicle.x1", "vehicle.u1", "vehicle.xi1", "vehicle.dist"):
         assert np.array_equal(res.signals[k], full.signals[k][:n]), k
+
+
+def test_a_helper_error_reaches_close_even_after_later_feeds(monkeypatch):
+    """An error inside a helper (its block then stays unrecorded) is raised by close, also
+    when further rows were fed after it (before, feeding forgot finished helpers and their
+    errors, and close returned as if every row were written)."""
+    def fake(*args):
+        if threading.current_thread() is not threading.main_thread():
+            raise ZeroDivisionError("in a helper")
+        return -1
+
+    monkeypatch.setattr(rows, "record_rows", fake)
+    pipe = rows.RowPipeline(0, None, None, None, 0, 3, 0.1, expected=10_000, threads=2)
+    pipe.feed(1, 1 + rows.BLOCK_ROWS)
+    for _ in range(1000):  # at most 10 s for the helper to fail
+        with pipe._done:
+            if pipe._errors:
+                break
+        time.sleep(0.01)
+    pipe.feed(1 + rows.BLOCK_ROWS, 1 + 2 * rows.BLOCK_ROWS)
+    with pytest.raises(ZeroDivisionError, match="in a helper"):
+        pipe.close()
+
+
+def test_a_larger_pool_leaves_the_smaller_one_usable():
+    """A run that needs more helpers than the pool has gets a new pool; a pipeline that
+    took the old one still submits to it (it was shut down: 'cannot schedule new futures
+    after shutdown')."""
+    small = rows._executor(1)
+    rows._executor(rows._pool_size + 1)
+    assert small.submit(lambda: 7).result(timeout=10) == 7

@@ -19,7 +19,8 @@ from __future__ import annotations
 import collections
 import os
 import threading
-from concurrent.futures import Future, ThreadPoolExecutor
+import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
@@ -29,8 +30,8 @@ from ..agent import records as pk
 from ..agent.kernels import record_row
 from ..kernel_types import as_fptr
 
-__all__ = ["BLOCK_ROWS", "MAX_BACKLOG", "MIN_ROWS_PER_THREAD", "RowPipeline", "record_rows",
-           "row_threads"]
+__all__ = ["BLOCK_ROWS", "CLOSE_LIMIT_S", "MAX_BACKLOG", "MIN_ROWS_PER_THREAD", "RowPipeline",
+           "record_rows", "row_threads"]
 
 #: Fewest rows worth a thread of their own: a thread's hand-off costs about 50 us, some
 #: 100 rows of a unicycle's law.
@@ -42,6 +43,9 @@ BLOCK_ROWS = 1_000
 #: Blocks that may wait for a helper before the caller of :meth:`RowPipeline.feed` records
 #: the excess itself.
 MAX_BACKLOG = 4
+#: Longest wait of :meth:`RowPipeline.close` for its helpers (s); a helper never waits, so
+#: it ends within one block's time.
+CLOSE_LIMIT_S = 600.0
 
 _pool: ThreadPoolExecutor | None = None
 _pool_size = 0
@@ -82,13 +86,12 @@ def row_threads() -> int:
 
 
 def _executor(n: int) -> ThreadPoolExecutor:
-    """The pool of helper threads, with at least ``n`` of them (made on first use; a
-    smaller pool it replaces finishes what it has and ends its threads)."""
+    """The pool of helper threads, with at least ``n`` of them (made on first use). A
+    smaller pool it replaces is left to finish what it was given (it is not shut down: a
+    pipeline may still submit to it)."""
     global _pool, _pool_size
     with _pool_lock:
         if _pool is None or _pool_size < n:
-            if _pool is not None:
-                _pool.shutdown(wait=False)
             _pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="syncpath-rows")
             _pool_size = n
         return _pool
@@ -98,15 +101,20 @@ class RowPipeline:
     """Rows recorded by helper threads while the caller integrates further.
 
     The caller :meth:`feed` s the output rows whose states its last chunk left in
-    ``xout``, ``pout``; they are cut into blocks of :data:`BLOCK_ROWS`, and up to
-    ``threads - 1`` helper tasks of the process's pool record blocks until none is left,
-    then end (a helper never waits: a pipeline that is not closed holds no thread, and
-    several pipelines share the pool). When more than :data:`MAX_BACKLOG` blocks wait, the
-    caller records the excess itself before it goes on, so that the rows keep up with the
+    ``xout``, ``pout``; they are cut into blocks of :data:`BLOCK_ROWS`, and helper tasks of
+    the process's pool (``threads - 1`` threads) record blocks until none is left, then
+    end: a helper never waits, so a pipeline holds no thread between chunks and several
+    pipelines share the pool. When more than :data:`MAX_BACKLOG` blocks wait, the caller
+    records the excess itself before it goes on, so that the rows keep up with the
     integration (and the driver's wall-clock checks between chunks see the rows' time).
-    :meth:`close` records what is left on the calling thread and waits for the helpers.
-    With one thread, or a run of fewer rows than :data:`MIN_ROWS_PER_THREAD` per thread,
-    :meth:`feed` records the rows at once on the calling thread.
+    :meth:`close` records what is left on the calling thread and waits until no helper
+    runs. With one thread, or a run of fewer rows than :data:`MIN_ROWS_PER_THREAD` per
+    thread, :meth:`feed` records the rows at once on the calling thread.
+
+    Every helper counts itself in and out under the pipeline's lock and keeps its error
+    there, so :meth:`close` needs no record of the tasks it submitted (a task still queued
+    when the pipeline is closed starts, finds it closed and ends), and a SIGINT anywhere in
+    :meth:`feed` or :meth:`close` leaves nothing running behind the next :meth:`close`.
 
     Parameters
     ----------
@@ -135,10 +143,12 @@ class RowPipeline:
         self._dcol, self._tube = dcol, tube
         k = min(threads or row_threads(), max(1, expected // MIN_ROWS_PER_THREAD))
         self._helpers = k - 1
-        self._lock = threading.Lock()
+        self._done = threading.Condition()  # guards everything below
         self._blocks: collections.deque[tuple[int, int]] = collections.deque()
-        self._running = 0  # helper tasks submitted and not ended
-        self._futures: list[Future] = []
+        self._closed = False
+        self._active = 0  # helpers recording now
+        self._queued = 0  # helper tasks submitted and not started
+        self._errors: list[BaseException] = []
         self._firsts: list[int] = []
 
     def feed(self, r0: int, r1: int) -> None:
@@ -148,21 +158,22 @@ class RowPipeline:
         if not self._helpers:  # alone: at once, in one call
             self._record((r0, r1))
             return
-        with self._lock:
+        with self._done:
+            self._closed = False  # a close cut short by SIGINT: fed again, then closed
             for a in range(r0, r1, BLOCK_ROWS):
                 self._blocks.append((a, min(a + BLOCK_ROWS, r1)))
-            start = min(self._helpers - self._running, len(self._blocks))
-            self._running += start
+            start = min(self._helpers - self._active - self._queued, len(self._blocks))
+            self._queued += max(0, start)
         if start > 0:
             pool = _executor(self._helpers)
-            self._futures = [f for f in self._futures if not f.done()]
-            self._futures += [pool.submit(self._work) for _ in range(start)]
+            for _ in range(start):
+                pool.submit(self._work)
         while (block := self._take(keep=MAX_BACKLOG)) is not None:
             self._record(block)
 
     def _take(self, keep: int = 0) -> tuple[int, int] | None:
         """The next block, unless no more than ``keep`` wait."""
-        with self._lock:
+        with self._done:
             return self._blocks.popleft() if len(self._blocks) > keep else None
 
     def _record(self, block: tuple[int, int]) -> None:
@@ -171,35 +182,41 @@ class RowPipeline:
             self._firsts.append(first)
 
     def _work(self) -> None:
-        """A helper: record blocks until none is left, then end."""
+        """A helper: record blocks until none is left (or the pipeline is closed), then
+        end; an error is kept for :meth:`close`."""
+        with self._done:
+            self._queued = max(0, self._queued - 1)
+            self._active += 1
         try:
             while True:
-                with self._lock:
-                    if not self._blocks:
-                        self._running -= 1
+                with self._done:
+                    if self._closed or not self._blocks:
                         return
                     block = self._blocks.popleft()
                 self._record(block)
-        except BaseException:
-            with self._lock:
-                self._running -= 1
-            raise
+        except BaseException as exc:  # handed to the caller by close
+            with self._done:
+                self._errors.append(exc)
+        finally:
+            with self._done:
+                self._active -= 1
+                self._done.notify_all()
 
-    def close(self) -> int:
-        """Record every row fed and not yet recorded, on this thread too, and wait for the
-        helpers (then raise the first error one of them met, if any). Returns the first
-        recorded row outside the tube, or -1."""
+    def close(self, limit: float = CLOSE_LIMIT_S) -> int:
+        """Record every row fed and not yet recorded, on this thread too, wait until no
+        helper runs (at most ``limit`` s), then raise the first error a helper met, if any.
+        Returns the first recorded row outside the tube, or -1."""
         while (block := self._take()) is not None:
             self._record(block)
-        errors = []
-        for f in self._futures:
-            if f.cancel():  # still queued (the pool's threads busy elsewhere): not needed
-                with self._lock:
-                    self._running -= 1
-                continue
-            if f.exception() is not None:
-                errors.append(f.exception())
-        self._futures = []
+        deadline = time.monotonic() + limit
+        with self._done:
+            self._closed = True
+            while self._active:
+                left = deadline - time.monotonic()
+                if left <= 0.0:
+                    raise RuntimeError(f"row helpers still running after {limit:g} s")
+                self._done.wait(timeout=min(left, 1.0))
+            errors, self._errors = self._errors, []
         if errors:
             raise errors[0]
         return min(self._firsts) if self._firsts else -1
